@@ -1,1 +1,1 @@
-"""worlds/abstract."""
+"""The abstract transition world: failure model, preconditions, durations, hidden progress."""
