@@ -1,0 +1,151 @@
+"""Load a task YAML safely into a validated :class:`TaskSpec`, with file:line errors.
+
+YAML is read with ruamel.yaml's round-trip loader (YAML 1.2: ``1e-3`` is a number,
+``on``/``NO`` are strings, no Python objects are ever constructed), which keeps the
+position of every key so that an error names the file, the line and the key path.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+from ruamel.yaml import YAML
+from ruamel.yaml.error import MarkedYAMLError, YAMLError
+
+from dftseq.errors import SpecError
+from dftseq.spec import semantics
+from dftseq.spec.locate import locate, to_plain
+from dftseq.spec.model import TaskSpec
+from dftseq.spec.overrides import apply_overrides
+
+
+@dataclass(frozen=True)
+class LoadedTask:
+    """A validated spec plus where it came from (for the run directory)."""
+
+    spec: TaskSpec
+    path: Path
+    text: str
+    overrides: list[str] = field(default_factory=list)
+
+    @property
+    def sha256(self) -> str:
+        return hashlib.sha256(self.text.encode()).hexdigest()
+
+
+def _yaml() -> YAML:
+    yaml = YAML(typ="rt")
+    yaml.allow_duplicate_keys = False
+    return yaml
+
+
+def parse_yaml(text: str, filename: str) -> Any:
+    """Parse YAML text (round-trip, positions kept); syntax errors become SpecError."""
+    try:
+        return _yaml().load(text)
+    except MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark else None
+        col = mark.column + 1 if mark else None
+        problem = (exc.problem or exc.context or "invalid YAML").strip()
+        raise SpecError(f"invalid YAML: {problem}", file=filename, line=line, col=col) from None
+    except YAMLError as exc:
+        raise SpecError(f"invalid YAML: {exc}", file=filename) from None
+
+
+def load_task(path: str | Path, overrides: list[str] | None = None) -> LoadedTask:
+    """Read, override and validate a task file; raise :class:`SpecError` on any problem."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SpecError(f"task file not found: {path}", hint="check the path") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise SpecError(f"cannot read task file {path}: {exc}") from None
+    spec = spec_from_text(text, str(path), overrides or [])
+    return LoadedTask(spec=spec, path=path, text=text, overrides=list(overrides or []))
+
+
+def spec_from_text(text: str, filename: str, overrides: list[str] | None = None) -> TaskSpec:
+    """Validate YAML text (plus ``--set`` overrides) into a TaskSpec."""
+    doc = parse_yaml(text, filename)
+    if not isinstance(doc, dict):
+        raise SpecError("a task file must be a YAML mapping of keys to values", file=filename)
+    data = apply_overrides(to_plain(doc), overrides or [])
+    overridden = {o.split("=", 1)[0].strip(): o for o in overrides or []}
+    try:
+        spec = TaskSpec.model_validate(data)
+    except ValidationError as exc:
+        raise _first_error(exc, doc, filename, overridden) from None
+    for loc, message, hint in semantics.problems(spec):
+        raise _located(loc, message, hint, doc, filename, overridden)
+    return spec
+
+
+def _located(
+    loc: tuple[str | int, ...],
+    message: str,
+    hint: str | None,
+    doc: Any,
+    filename: str,
+    overridden: dict[str, str],
+) -> SpecError:
+    key = ".".join(str(p) for p in loc)
+    for prefix, text in overridden.items():
+        if key == prefix or key.startswith(prefix + "."):
+            return SpecError(message, hint=hint, file=f"--set {text}", key=key)
+    line, col = locate(doc, loc)
+    return SpecError(message, hint=hint, file=filename, line=line, col=col, key=key or None)
+
+
+def _first_error(
+    exc: ValidationError, doc: Any, filename: str, overridden: dict[str, str]
+) -> SpecError:
+    err = exc.errors()[0]
+    loc = tuple(err["loc"])
+    message = err["msg"]
+    hint = None
+    if err["type"] == "extra_forbidden":
+        message = "unknown key"
+        allowed = allowed_keys(loc[:-1])
+        close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
+        hint = f"did you mean '{close[0]}'?" if close else f"allowed keys: {', '.join(allowed)}"
+    elif err["type"] == "missing":
+        message = "required key is missing"
+    elif "input" in err and err["type"] not in {"model_type", "dict_type"}:
+        message = f"{message} (got {err['input']!r})"
+    return _located(loc, message, hint, doc, filename, overridden)
+
+
+def model_at(path: tuple[str | int, ...]) -> type[BaseModel] | None:
+    """The pydantic model class found at a key path of TaskSpec, or None."""
+    model: type[BaseModel] = TaskSpec
+    for part in path:
+        fld = _field_by_key(model, str(part))
+        if fld is None:
+            return None
+        ann = fld.annotation
+        if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
+            return None
+        model = ann
+    return model
+
+
+def allowed_keys(path: tuple[str | int, ...]) -> list[str]:
+    """The keys accepted at a mapping of TaskSpec (their YAML spelling)."""
+    model = model_at(path)
+    if model is None:
+        return []
+    return [f.alias or name for name, f in model.model_fields.items()]
+
+
+def _field_by_key(model: type[BaseModel], key: str):  # noqa: ANN202 - pydantic FieldInfo
+    for name, fld in model.model_fields.items():
+        if key in (name, fld.alias):
+            return fld
+    return None

@@ -1,0 +1,166 @@
+"""The task schema: typed, validated pydantic models with every default in one place.
+
+A task names the behaviours, the rewarding sequence, the world, the failure model,
+rewards and shaping, the learner, exploration, the run length and the seed. Key paths
+such as ``learner.alpha`` or ``reward.shaping.enabled`` are the names used by
+``--set``, sweeps and the docs.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, StrictBool
+
+from dftseq.spec.bullet_section import BulletSection
+from dftseq.spec.neural_section import NeuralSection
+
+Probability = Annotated[float, Field(ge=0.0, le=1.0)]
+Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
+DurationRange = Annotated[tuple[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]], Field()]
+
+FAILURE_STATE = "failure"
+
+
+class StrictModel(BaseModel):
+    """Base: unknown keys are errors; fields accept their YAML alias or Python name."""
+
+    model_config = ConfigDict(extra="forbid", populate_by_name=True, validate_default=True)
+
+
+class Shaping(StrictModel):
+    """Intermediate rewards for correct steps of the sequence (the paper's shaping)."""
+
+    enabled: StrictBool = Field(True, description="Give rewards for correct intermediate steps.")
+    step: float = Field(1.0, ge=0.0, description="Reward after each correct step after the first.")
+    reward_first: StrictBool = Field(
+        False, description="Also reward the first correct step (the paper does not)."
+    )
+
+
+class Reward(StrictModel):
+    """Rewards: the final reward for completing the sequence, plus optional shaping."""
+
+    final: float = Field(100.0, gt=0.0, description="Reward when the whole sequence completes.")
+    shaping: Shaping = Field(default_factory=Shaping)
+
+
+class Learner(StrictModel):
+    """The learner and its parameters (paper: alpha, gamma, lambda; eq. 2)."""
+
+    kind: Literal["tlearn", "sarsa", "qlambda"] = Field(
+        "tlearn",
+        description="tlearn = T(lambda), sarsa = SARSA(lambda), qlambda = Watkins Q(lambda).",
+    )
+    alpha: float = Field(0.05, gt=0.0, le=1.0, description="Learning rate.")
+    gamma: float = Field(0.5, ge=0.0, le=1.0, description="Discount factor.")
+    lambda_: float = Field(
+        0.95, alias="lambda", ge=0.0, le=1.0, description="Eligibility-trace decay (0 = no trace)."
+    )
+    trace: Literal["replacing", "accumulating", "replacing_clear"] = Field(
+        "replacing", description="Eligibility-trace kind."
+    )
+    ties: Literal["random", "first"] = Field(
+        "random",
+        description="Greedy tie-breaking: uniformly among equal maxima, or the lowest index.",
+    )
+    bootstrap: Literal["realised", "max"] = Field(
+        "realised",
+        description="tlearn only: bootstrap on the realised next transition T(s',s'') "
+        "(eq. 2) or on max T(s',.) (unconfirmed variant).",
+    )
+    initial_value: float = Field(0.0, description="Initial value of every table entry.")
+    trace_cutoff: float = Field(
+        1e-12, ge=0.0, lt=1.0, description="Traces below this are set to zero."
+    )
+
+
+class Exploration(StrictModel):
+    """epsilon-greedy: epsilon starts at epsilon0, times decay after every transition."""
+
+    epsilon0: Probability = Field(0.999, description="Initial random-choice probability.")
+    decay: float = Field(0.9999, gt=0.0, le=1.0, description="Factor per behavioural transition.")
+    epsilon_min: Probability = Field(0.0, description="Floor of epsilon.")
+
+
+class Run(StrictModel):
+    """How long and how many: trials are independent learners with their own streams."""
+
+    trials: int = Field(100, ge=1, description="Independent learning trials.")
+    transitions: int = Field(20_000, ge=1, description="Behavioural transitions per trial.")
+    seed: int = Field(
+        0, ge=0, description="Root seed; trial i uses SeedSequence(seed, spawn_key=(i,))."
+    )
+    checkpoint_every: int = Field(
+        200, ge=1, description="Transitions between metric checkpoints (and resume points)."
+    )
+
+
+class Failure(StrictModel):
+    """The (state x behaviour) failure model of the abstract world.
+
+    ``p(s, b)`` is looked up in ``from[s][b]``, then ``anywhere[b]``, then ``default``.
+    Failures end in the failure state through the timer CoD after ``timeout`` steps.
+    """
+
+    default: Probability = Field(1.0, description="Failure probability of unlisted pairs.")
+    anywhere: dict[str, Probability] = Field(
+        default_factory=dict,
+        description="Behaviours possible from every state, with their failure probability.",
+    )
+    from_: dict[str, dict[str, Probability]] = Field(
+        default_factory=dict,
+        alias="from",
+        description="Explicit pairs: from-state -> {behaviour: failure probability}.",
+    )
+    timeout: int = Field(200, ge=1, description="Time steps until the timer CoD fires.")
+    ends_episode: StrictBool = Field(
+        False, description="Whether a failure ends the learner's episode (paper: no)."
+    )
+
+
+class Log(StrictModel):
+    """What the run records besides the curves."""
+
+    events: StrictBool = Field(False, description="Write the transition event log to data.h5.")
+    values: StrictBool = Field(True, description="Write value tables at every checkpoint.")
+
+
+class TaskSpec(StrictModel):
+    """A dftseq task: behaviours, rewarding sequence, world, learner and run."""
+
+    name: Name = Field(description="Task name (used in run-directory names).")
+    description: str = Field("", description="Free text: which experiment this is.")
+    world: Literal["abstract", "bullet"] = Field(
+        "abstract", description="abstract transition simulator, or the pybullet youBot."
+    )
+    agent: Literal["transition", "neural"] = Field(
+        "transition",
+        description="transition = fast transition-level learner; neural = DFT "
+        "elementary behaviours at the time-step level.",
+    )
+    behaviours: list[Name] = Field(min_length=1, description="Elementary behaviours, in order.")
+    sequence: list[Name] = Field(min_length=1, description="The rewarding sequence of behaviours.")
+    failure: Failure = Field(default_factory=Failure)
+    preconditions: dict[str, list[str]] = Field(
+        default_factory=dict,
+        description="behaviour -> states it needs to start from; attempted from any other "
+        "state it fails at once (unmet precondition).",
+    )
+    durations: dict[str, DurationRange] = Field(
+        default_factory=lambda: {"default": (20, 120)},
+        description="Time steps [min, max] a successful attempt takes; key 'default' or a "
+        "behaviour name.",
+    )
+    reward: Reward = Field(default_factory=Reward)
+    learner: Learner = Field(default_factory=Learner)
+    exploration: Exploration = Field(default_factory=Exploration)
+    run: Run = Field(default_factory=Run)
+    log: Log = Field(default_factory=Log)
+    neural: NeuralSection = Field(default_factory=NeuralSection)
+    bullet: BulletSection = Field(default_factory=BulletSection)
+
+    @property
+    def states(self) -> list[str]:
+        """Stable states: the CoS of each behaviour plus the failure state (last)."""
+        return [*self.behaviours, FAILURE_STATE]

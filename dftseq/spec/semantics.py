@@ -1,0 +1,124 @@
+"""Cross-field checks pydantic cannot express: every name refers to something declared.
+
+Each check yields ``(key_path, message, hint)`` so the loader can point at the line.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterator
+
+from dftseq.spec.model import FAILURE_STATE, TaskSpec
+
+Problem = tuple[tuple[str | int, ...], str, str | None]
+
+
+def _unknown(kind: str, name: str, known: list[str]) -> tuple[str, str | None]:
+    close = difflib.get_close_matches(name, known, n=1)
+    hint = f"did you mean '{close[0]}'?" if close else f"declared {kind}s: {', '.join(known)}"
+    return f"'{name}' is not a declared {kind}", hint
+
+
+def problems(spec: TaskSpec) -> Iterator[Problem]:
+    """All semantic problems of a structurally valid spec, in document order."""
+    yield from _behaviour_names(spec)
+    yield from _sequence(spec)
+    yield from _failure_names(spec)
+    yield from _precondition_names(spec)
+    yield from _duration_names(spec)
+    yield from _precondition_contradictions(spec)
+
+
+def _behaviour_names(spec: TaskSpec) -> Iterator[Problem]:
+    seen: set[str] = set()
+    for i, name in enumerate(spec.behaviours):
+        if name == FAILURE_STATE:
+            yield ("behaviours", i), f"'{FAILURE_STATE}' is reserved for the failure state", None
+        if name in seen:
+            yield ("behaviours", i), f"behaviour '{name}' is declared twice", None
+        seen.add(name)
+
+
+def _sequence(spec: TaskSpec) -> Iterator[Problem]:
+    known = spec.behaviours
+    successor: dict[str, tuple[str, int]] = {}
+    previous = FAILURE_STATE
+    for i, name in enumerate(spec.sequence):
+        if name not in known:
+            msg, hint = _unknown("behaviour", name, known)
+            yield ("sequence", i), msg, hint
+            return
+        if previous in successor and successor[previous][0] != name:
+            first, j = successor[previous]
+            yield (
+                ("sequence", i),
+                f"state '{previous}' is followed by '{first}' (item {j}) and by '{name}' "
+                f"(item {i}): a memoryless policy over stable states cannot learn this",
+                "make each state of the sequence have one correct successor",
+            )
+            return
+        successor[previous] = (name, i)
+        previous = name
+
+
+def _failure_names(spec: TaskSpec) -> Iterator[Problem]:
+    known = spec.behaviours
+    states = spec.states
+    for name in spec.failure.anywhere:
+        if name not in known:
+            msg, hint = _unknown("behaviour", name, known)
+            yield ("failure", "anywhere", name), msg, hint
+    for state, row in spec.failure.from_.items():
+        if state not in states:
+            msg, hint = _unknown("state", state, states)
+            yield ("failure", "from", state), msg, hint
+            continue
+        for name in row:
+            if name not in known:
+                msg, hint = _unknown("behaviour", name, known)
+                yield ("failure", "from", state, name), msg, hint
+
+
+def _precondition_names(spec: TaskSpec) -> Iterator[Problem]:
+    known = spec.behaviours
+    states = spec.states
+    for name, required in spec.preconditions.items():
+        if name not in known:
+            msg, hint = _unknown("behaviour", name, known)
+            yield ("preconditions", name), msg, hint
+            continue
+        if not required:
+            yield ("preconditions", name), "needs at least one state to start from", None
+        for i, state in enumerate(required):
+            if state not in states:
+                msg, hint = _unknown("state", state, states)
+                yield ("preconditions", name, i), msg, hint
+
+
+def _duration_names(spec: TaskSpec) -> Iterator[Problem]:
+    known = spec.behaviours
+    for name, (lo, hi) in spec.durations.items():
+        if name != "default" and name not in known:
+            msg, hint = _unknown("behaviour", name, [*known, "default"])
+            yield ("durations", name), msg, hint
+        if lo > hi:
+            yield ("durations", name), f"minimum {lo} is larger than maximum {hi}", None
+        if hi >= spec.failure.timeout:
+            yield (
+                ("durations", name),
+                f"maximum {hi} must be shorter than failure.timeout ({spec.failure.timeout})",
+                None,
+            )
+
+
+def _precondition_contradictions(spec: TaskSpec) -> Iterator[Problem]:
+    for state, row in spec.failure.from_.items():
+        for name, p in row.items():
+            required = spec.preconditions.get(name)
+            if required and state not in required and p < 1.0:
+                yield (
+                    ("failure", "from", state, name),
+                    f"'{name}' has a precondition ({', '.join(required)}) that '{state}' does "
+                    f"not meet, so it always fails from there",
+                    "drop this pair or add the state to the precondition",
+                )
