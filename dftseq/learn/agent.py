@@ -1,0 +1,106 @@
+"""A single-trial learner object (for the neural agent), driving the compiled rules.
+
+The neural agent (``dftseq.behavior``) calls :meth:`Learner.select` when a behaviour's
+CoS (or the failure state) has stabilised and :meth:`Learner.observe` once the next stable
+state is known. Both go straight to :mod:`dftseq.learn.rules`; there is no second
+implementation of the update rules.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dftseq.learn import rules
+from dftseq.learn.params import LearnerParams
+from dftseq.learn.rng import seed_from_sequence
+
+
+class Learner:
+    """ε-greedy T(λ) / SARSA(λ) / Q(λ) learner over ``n_behaviours`` behaviours.
+
+    States are ``0..n_behaviours-1`` (CoS of each behaviour) and ``n_behaviours`` (F).
+    """
+
+    def __init__(
+        self, params: LearnerParams, n_behaviours: int, seed_seq: np.random.SeedSequence
+    ) -> None:
+        self.params = params
+        self.n_behaviours = int(n_behaviours)
+        self.n_states = self.n_behaviours + 1
+        self.n_columns = rules.value_columns(params.kind, self.n_behaviours)
+        self._p = rules.params_vector(params)
+        self._mem = rules.new_memory(params, self.n_behaviours)
+        self._rng = seed_from_sequence(seed_seq)
+
+    # ---- acting / learning -----------------------------------------------------------
+    def select(self, state: int) -> int:
+        """The behaviour to attempt from stable ``state`` (ε-greedy, ties per params)."""
+        self._check_state(state)
+        m = self._mem
+        return int(
+            rules.select(self._p, m["values"], m["fvars"], self.n_columns, self.n_behaviours,
+                         int(state), self._rng)
+        )
+
+    def observe(
+        self, state: int, behaviour: int, next_state: int, reward: float, terminal: bool,
+        truncated: bool = False,
+    ) -> None:
+        """Learn from ``behaviour`` tried in ``state`` ending in ``next_state`` with ``reward``.
+
+        ``next_state`` is the CoS of ``behaviour`` on success, else the failure state.
+        ``terminal``: the rewarding sequence was completed (the next episode starts in F).
+        ``truncated``: the episode ended otherwise (traces are cleared after the update).
+        Decays ε once.
+        """
+        self._check_state(state)
+        self._check_state(next_state)
+        if not 0 <= behaviour < self.n_behaviours:
+            raise ValueError(f"behaviour {behaviour} out of range 0..{self.n_behaviours - 1}")
+        m = self._mem
+        rules.observe(self._p, m["values"], m["traces"], m["active"], m["ivars"], m["fvars"],
+                      self.n_columns, self.n_behaviours, int(state), int(behaviour),
+                      int(next_state), float(reward), bool(terminal), bool(truncated))
+
+    def _check_state(self, state: int) -> None:
+        if not 0 <= state < self.n_states:
+            raise ValueError(f"state {state} out of range 0..{self.n_states - 1}")
+
+    # ---- inspection ------------------------------------------------------------------
+    @property
+    def values(self) -> np.ndarray:
+        """The value table (S, K) — a read-only view: T[s, s'] or Q[s, b]."""
+        v = self._mem["values"].reshape(self.n_states, self.n_columns).view()
+        v.flags.writeable = False
+        return v
+
+    @property
+    def traces(self) -> np.ndarray:
+        """The eligibility traces (S, K), read-only view."""
+        e = self._mem["traces"].reshape(self.n_states, self.n_columns).view()
+        e.flags.writeable = False
+        return e
+
+    @property
+    def epsilon(self) -> float:
+        return float(self._mem["fvars"][rules.FV_EPS])
+
+    def greedy_choice(self, state: int) -> int:
+        """The greedy behaviour in ``state`` with ties broken at the lowest index (no draw)."""
+        row = self.values[state, : self.n_behaviours]
+        return int(np.argmax(row))
+
+    # ---- persistence -----------------------------------------------------------------
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Everything needed to resume exactly (copies)."""
+        d = {k: v.copy() for k, v in self._mem.items()}
+        d["rng"] = self._rng.copy()
+        return d
+
+    def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
+        for key, arr in self._mem.items():
+            src = np.asarray(d[key], dtype=arr.dtype)
+            if src.shape != arr.shape:
+                raise ValueError(f"state_dict[{key!r}] has shape {src.shape}, expected {arr.shape}")
+            arr[...] = src
+        self._rng[...] = np.asarray(d["rng"], dtype=np.uint64)

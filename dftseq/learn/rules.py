@@ -1,0 +1,338 @@
+"""THE update rules: ε-greedy choice, T(λ), T-max, SARSA(λ) and Watkins's Q(λ), compiled.
+
+Everything here works on ONE trial's arrays (the batched kernel, the neural agent's
+:class:`~dftseq.learn.agent.Learner` and the tests all call these functions; there is
+no second implementation besides the readable oracle in ``reference.py``).
+
+One trial's learner memory (see :func:`new_memory`):
+
+* ``values``  float64 ``(S*K,)``: the table, row-major. ``tlearn``: T[s, s'] with K = S
+  (columns = target stable states, the last one is the failure state F);
+  ``sarsa``/``qlambda``: Q[s, b] with K = B. State ``b < B`` is the CoS of behaviour ``b``.
+* ``traces``  float64 ``(S*K,)``: eligibility traces E, same layout.
+* ``active``  int64 ``(S*K,)``: flat indices of the non-zero traces (the first
+  ``ivars[IV_NACTIVE]``), so an update touches only those entries.
+* ``ivars``   int64 ``(N_IVARS,)``: active count and the pending transition.
+* ``fvars``   float64 ``(N_FVARS,)``: ε and the pending reward.
+
+Parameters are passed as the float vector from :func:`params_vector` (codes as floats).
+
+Choices the paper leaves open (learning.md §5), as implemented here:
+
+* **Choice set.** The learner chooses among the B behaviours; for T(λ) that is the
+  columns T[s, 0..B-1] (the CoS targets). F is never a target.
+* **ε-greedy draw order.** One uniform u; if u < ε, one ``below(B)`` draw (uniform over all
+  behaviours, the greedy one included); else the greedy choice, and with ``ties=random``
+  and several exact maxima one more ``below(count)`` draw (uniform among the maxima);
+  ``ties=first`` takes the lowest index. ε is multiplied by ``decay`` once per behavioural
+  transition, after the update (so transition t uses ε0·decay^t), floored at ε_min.
+* **T(λ), eq. (2) of the paper.** T(s,s') ← T(s,s') + α[r + γT(s',s'') − T(s,s')] with
+  s, s', s'' three successive stable states: the update of the transition s→s' lands one
+  transition late, on the realised successor s'' (the *pending* transition). A failed
+  attempt credits T(s, F), never T(s, CoS(b)).
+* **SARSA(λ) and Q(λ)** are written in the same delayed form: the pending (s, b, r) is
+  updated when the next behaviour b' has been chosen, which is exactly the textbook
+  order (b' is chosen from the table before the update of (s, b)).
+* **Traces.** The credited entry is set to 1 (``replacing``, default), incremented
+  (``accumulating``), or set to 1 with the rest of its row zeroed (``replacing_clear``,
+  Singh & Sutton 1996). After each update E ← γλE; entries below ``trace_cutoff`` become 0.
+  Traces are never cut on exploratory choices, except by Watkins's Q(λ), which zeroes
+  them when the next choice is not greedy.
+* **Terminal** (the sequence completed): the last transition is updated at once without
+  bootstrap (δ = r − V), then all traces are zeroed and nothing is pending: the next
+  episode starts in F and nothing bootstraps across this reset.
+* **Failure** leads to F and does not end the episode by default: F is an ordinary state
+  (also the start state) whose outgoing values are learned, and the update of the
+  transition into F bootstraps on the value of the transition taken out of F.
+* **Truncation** (failure with ``failure_ends_episode``): the transition into F still
+  bootstraps (on the next transition out of F) but the traces are zeroed right after
+  that update, so no credit crosses the episode boundary.
+* **T-max** (``bootstrap=max``, unconfirmed variant): the transition s→s' is updated at
+  once with δ = r + γ·max_g T(s', g) − T(s, s') (no bootstrap at the goal); no trace cutting.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from dftseq.learn.params import (
+    ACCUMULATING,
+    BOOTSTRAP_MAX,
+    QLAMBDA,
+    REPLACING_CLEAR,
+    SARSA,
+    TIES_FIRST,
+    TLEARN,
+    LearnerParams,
+)
+from dftseq.learn.rng import below, uniform
+
+# ---- layout of the parameter vector ----------------------------------------------------
+P_KIND = 0
+P_ALPHA = 1
+P_GAMMA = 2
+P_LAMBDA = 3
+P_TRACE = 4
+P_TIES = 5
+P_BOOTSTRAP = 6
+P_DECAY = 7
+P_EPS_MIN = 8
+P_CUTOFF = 9
+N_PARAMS = 10
+
+# ---- layout of the per-trial scalar memory ---------------------------------------------
+IV_NACTIVE = 0  # number of valid entries in ``active``
+IV_HAS_PEND = 1  # 1 if a transition awaits its (delayed) update
+IV_PEND_S = 2  # pending transition: row (state it started from)
+IV_PEND_K = 3  # pending transition: column (target state for T, behaviour for Q)
+IV_PEND_END = 4  # 1 if the pending transition was truncated (zero traces after its update)
+N_IVARS = 5
+
+FV_EPS = 0  # current ε
+FV_PEND_R = 1  # reward of the pending transition
+N_FVARS = 2
+
+
+def params_vector(params: LearnerParams) -> np.ndarray:
+    """The float64 parameter vector the compiled rules read (codes stored as floats)."""
+    p = np.zeros(N_PARAMS, dtype=np.float64)
+    p[P_KIND] = params.kind
+    p[P_ALPHA] = params.alpha
+    p[P_GAMMA] = params.gamma
+    p[P_LAMBDA] = params.lam
+    p[P_TRACE] = params.trace
+    p[P_TIES] = params.ties
+    p[P_BOOTSTRAP] = params.bootstrap
+    p[P_DECAY] = params.decay
+    p[P_EPS_MIN] = params.epsilon_min
+    p[P_CUTOFF] = params.trace_cutoff
+    return p
+
+
+def value_columns(kind: int, n_behaviours: int) -> int:
+    """K, the number of value columns: S = B + 1 targets for T(λ), B behaviours otherwise."""
+    return n_behaviours + 1 if kind == TLEARN else n_behaviours
+
+
+def new_memory(params: LearnerParams, n_behaviours: int) -> dict[str, np.ndarray]:
+    """Fresh memory of one trial: values at ``initial_value``, no traces, ε = ε0."""
+    size = (n_behaviours + 1) * value_columns(params.kind, n_behaviours)
+    fvars = np.zeros(N_FVARS, dtype=np.float64)
+    fvars[FV_EPS] = params.epsilon0
+    return {
+        "values": np.full(size, params.initial_value, dtype=np.float64),
+        "traces": np.zeros(size, dtype=np.float64),
+        "active": np.zeros(size, dtype=np.int64),
+        "ivars": np.zeros(N_IVARS, dtype=np.int64),
+        "fvars": fvars,
+    }
+
+
+# ---- choice ----------------------------------------------------------------------------
+@numba.njit(cache=True)
+def greedy(values: np.ndarray, base: int, n: int, ties: int, rng: np.ndarray) -> int:
+    """Index of the largest of ``values[base:base+n]``; exact ties by ``ties`` (may draw)."""
+    best = values[base]
+    first = 0
+    count = 1
+    for k in range(1, n):
+        v = values[base + k]
+        if v > best:
+            best = v
+            first = k
+            count = 1
+        elif v == best:
+            count += 1
+    if count == 1 or ties == TIES_FIRST:
+        return first
+    j = below(rng, count)
+    for k in range(first, n):
+        if values[base + k] == best:
+            if j == 0:
+                return k
+            j -= 1
+    return first  # unreachable
+
+
+@numba.njit(cache=True)
+def select(
+    p: np.ndarray, values: np.ndarray, fvars: np.ndarray, K: int, n_choices: int, s: int,
+    rng: np.ndarray,
+) -> int:
+    """ε-greedy behaviour in state ``s`` over columns ``0..n_choices-1`` of row ``s``."""
+    if uniform(rng) < fvars[FV_EPS]:
+        return below(rng, n_choices)
+    return greedy(values, s * K, n_choices, int(p[P_TIES]), rng)
+
+
+@numba.njit(cache=True)
+def row_max(values: np.ndarray, base: int, n: int) -> float:
+    """max(values[base:base+n])."""
+    m = values[base]
+    for k in range(1, n):
+        if values[base + k] > m:
+            m = values[base + k]
+    return m
+
+
+# ---- traces ----------------------------------------------------------------------------
+@numba.njit(cache=True)
+def _credit(
+    p: np.ndarray, traces: np.ndarray, active: np.ndarray, ivars: np.ndarray, K: int, i: int
+) -> None:
+    """Make entry ``i`` eligible: replacing (=1), accumulating (+=1) or replacing_clear."""
+    kind = int(p[P_TRACE])
+    if kind == REPLACING_CLEAR:  # zero the rest of the row; zeros leave ``active`` at decay
+        base = (i // K) * K
+        for k in range(base, base + K):
+            if k != i:
+                traces[k] = 0.0
+    if traces[i] == 0.0:
+        active[ivars[IV_NACTIVE]] = i
+        ivars[IV_NACTIVE] += 1
+    if kind == ACCUMULATING:
+        traces[i] += 1.0
+    else:
+        traces[i] = 1.0
+
+
+@numba.njit(cache=True)
+def _apply(
+    p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
+    ivars: np.ndarray, delta: float, clear: bool,
+) -> None:
+    """V += αδE over the active entries, then E ← γλE (cutoff to 0), or E ← 0 if ``clear``."""
+    ad = p[P_ALPHA] * delta
+    n = ivars[IV_NACTIVE]
+    if clear:
+        for j in range(n):
+            i = active[j]
+            values[i] += ad * traces[i]
+            traces[i] = 0.0
+        ivars[IV_NACTIVE] = 0
+        return
+    gl = p[P_GAMMA] * p[P_LAMBDA]
+    cutoff = p[P_CUTOFF]
+    m = 0
+    for j in range(n):
+        i = active[j]
+        e = traces[i]
+        values[i] += ad * e
+        e *= gl
+        if e < cutoff or e == 0.0:
+            traces[i] = 0.0
+        else:
+            traces[i] = e
+            active[m] = i
+            m += 1
+    ivars[IV_NACTIVE] = m
+
+
+@numba.njit(cache=True)
+def clear_traces(traces: np.ndarray, active: np.ndarray, ivars: np.ndarray) -> None:
+    """E ← 0 (used at episode ends)."""
+    for j in range(ivars[IV_NACTIVE]):
+        traces[active[j]] = 0.0
+    ivars[IV_NACTIVE] = 0
+
+
+# ---- the learners ----------------------------------------------------------------------
+@numba.njit(cache=True)
+def _update_pending(
+    p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
+    ivars: np.ndarray, fvars: np.ndarray, K: int, bootstrap_value: float, cut: bool,
+) -> None:
+    """Delayed update of the pending transition with δ = r + γ·bootstrap − V(pending)."""
+    i = ivars[IV_PEND_S] * K + ivars[IV_PEND_K]
+    delta = fvars[FV_PEND_R] + p[P_GAMMA] * bootstrap_value - values[i]
+    _credit(p, traces, active, ivars, K, i)
+    _apply(p, values, traces, active, ivars, delta, cut or ivars[IV_PEND_END] == 1)
+    ivars[IV_HAS_PEND] = 0
+
+
+@numba.njit(cache=True)
+def _finish(
+    p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
+    ivars: np.ndarray, fvars: np.ndarray, K: int, s: int, k: int, r: float,
+    terminal: bool, truncated: bool,
+) -> None:
+    """Terminal: update (s, k) at once without bootstrap, zero E. Else make it pending."""
+    if terminal:
+        i = s * K + k
+        _credit(p, traces, active, ivars, K, i)
+        _apply(p, values, traces, active, ivars, r - values[i], True)
+        return
+    ivars[IV_HAS_PEND] = 1
+    ivars[IV_PEND_S] = s
+    ivars[IV_PEND_K] = k
+    ivars[IV_PEND_END] = 1 if truncated else 0
+    fvars[FV_PEND_R] = r
+
+
+@numba.njit(cache=True)
+def _tmax(
+    p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
+    ivars: np.ndarray, K: int, n_choices: int, s: int, s_next: int, r: float,
+    terminal: bool, truncated: bool,
+) -> None:
+    """T-max: immediate δ = r + γ·max_g T(s', g)·[not terminal] − T(s, s')."""
+    i = s * K + s_next
+    boot = 0.0 if terminal else row_max(values, s_next * K, n_choices)
+    delta = r + p[P_GAMMA] * boot - values[i]
+    _credit(p, traces, active, ivars, K, i)
+    _apply(p, values, traces, active, ivars, delta, terminal or truncated)
+
+
+@numba.njit(cache=True)
+def update(
+    p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
+    ivars: np.ndarray, fvars: np.ndarray, K: int, n_choices: int,
+    s: int, b: int, s_next: int, r: float, terminal: bool, truncated: bool,
+) -> None:
+    """Learn from one behavioural transition: behaviour ``b`` tried in ``s`` led to ``s_next``.
+
+    ``r`` is the reward received on arriving in ``s_next``; ``terminal`` = the sequence was
+    completed; ``truncated`` = the episode ended otherwise (failure with
+    ``failure_ends_episode``). Does not touch ε (see :func:`observe`).
+    """
+    kind = int(p[P_KIND])
+    if kind == TLEARN:
+        if int(p[P_BOOTSTRAP]) == BOOTSTRAP_MAX:
+            _tmax(p, values, traces, active, ivars, K, n_choices, s, s_next, r, terminal,
+                  truncated)
+            return
+        if ivars[IV_HAS_PEND] == 1:  # eq. (2) for (s-, s) with s'' = s_next
+            _update_pending(p, values, traces, active, ivars, fvars, K,
+                            values[s * K + s_next], False)
+        _finish(p, values, traces, active, ivars, fvars, K, s, s_next, r, terminal, truncated)
+    elif kind == SARSA:
+        if ivars[IV_HAS_PEND] == 1:  # δ = r + γQ(s, b) − Q(s-, b-)
+            _update_pending(p, values, traces, active, ivars, fvars, K, values[s * K + b],
+                            False)
+        _finish(p, values, traces, active, ivars, fvars, K, s, b, r, terminal, truncated)
+    elif kind == QLAMBDA:
+        if ivars[IV_HAS_PEND] == 1:  # δ = r + γ max Q(s, ·) − Q(s-, b-); cut if b exploratory
+            m = row_max(values, s * K, n_choices)
+            _update_pending(p, values, traces, active, ivars, fvars, K, m,
+                            values[s * K + b] != m)
+        _finish(p, values, traces, active, ivars, fvars, K, s, b, r, terminal, truncated)
+
+
+@numba.njit(cache=True)
+def decay_epsilon(p: np.ndarray, fvars: np.ndarray) -> None:
+    """ε ← max(ε·decay, ε_min), once per behavioural transition."""
+    e = fvars[FV_EPS] * p[P_DECAY]
+    fvars[FV_EPS] = e if e > p[P_EPS_MIN] else p[P_EPS_MIN]
+
+
+@numba.njit(cache=True)
+def observe(
+    p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
+    ivars: np.ndarray, fvars: np.ndarray, K: int, n_choices: int,
+    s: int, b: int, s_next: int, r: float, terminal: bool, truncated: bool,
+) -> None:
+    """:func:`update` followed by the per-transition ε decay (what an agent calls)."""
+    update(p, values, traces, active, ivars, fvars, K, n_choices, s, b, s_next, r, terminal,
+           truncated)
+    decay_epsilon(p, fvars)
