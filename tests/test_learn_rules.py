@@ -143,7 +143,9 @@ def test_truncation_clears_traces_after_bootstrapped_update() -> None:
     p = LearnerParams(kind=SARSA, alpha=0.5, gamma=1.0, lam=1.0)
     mem = rules.new_memory(p, B)
     pv = rules.params_vector(p)
-    steps = [(F, 0, 0, 1.0, False, False), (0, 1, F, 0.0, False, True), (F, 0, 0, 0.0, False, False)]
+    steps = [
+        (F, 0, 0, 1.0, False, False), (0, 1, F, 0.0, False, True), (F, 0, 0, 0.0, False, False)
+    ]
     for s, b, s2, r, term, trunc in steps:
         rules.update(pv, mem["values"], mem["traces"], mem["active"], mem["ivars"], mem["fvars"],
                      2, B, s, b, s2, r, term, trunc)
