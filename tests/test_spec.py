@@ -182,3 +182,12 @@ def test_json_schema_is_draft7_compatible() -> None:
     schema = json_schema()
     assert "$defs" not in str(schema) and "definitions" in schema
     assert "lambda" in schema["definitions"]["Learner"]["properties"]
+
+
+def test_committed_task_reference_is_current() -> None:
+    from dftseq.spec.reference import markdown_reference
+
+    page = Path(__file__).resolve().parents[1] / "docs" / "task-reference.md"
+    assert page.read_text() == markdown_reference(), (
+        "docs/task-reference.md is stale: python -m dftseq.spec.reference > docs/task-reference.md"
+    )
