@@ -1,0 +1,130 @@
+"""Field regimes (reference/dft.md 3.7): detection, self-sustained memory, selection; kernels."""
+
+import numpy as np
+import pytest
+
+from dftseq.dft import (
+    ZERO,
+    Chain,
+    Contract,
+    Expand,
+    Gauss,
+    Kernel,
+    Pattern,
+    Simulator,
+    Smooth,
+    gauss_pattern,
+)
+
+N = 100
+
+
+def _field_1d(excitation: float, inhibition: float, global_: float) -> Simulator:
+    sim = Simulator(dt=1.0, seed=0)
+    comps = [Gauss(excitation, 5.0)]
+    if inhibition:
+        comps.append(Gauss(-inhibition, 10.0))
+    sim.add_field("f", N, tau=20.0, h=-5.0, kernel=Kernel(tuple(comps), global_))
+    return sim
+
+
+def _peak_after_removal(sim: Simulator) -> tuple[float, float]:
+    sim.set_input("f", gauss_pattern((N,), (50,), 5.0, 8.0))
+    sim.run(300)
+    during = float(sim.activation("f").max())
+    sim.set_input("f", 0.0)
+    sim.run(1000)
+    return during, float(sim.activation("f").max())
+
+
+def test_memory_regime_peak_is_self_sustained_after_input_removal():
+    during, after = _peak_after_removal(_field_1d(30.0, 27.5, 0.0))
+    assert during > 0 and after > 2.0
+    assert int(np.argmax(_field_1d(30.0, 27.5, 0.0).activation("f"))) >= 0
+
+
+def test_stabilized_regime_peak_decays_after_input_removal():
+    during, after = _peak_after_removal(_field_1d(17.5, 15.0, 0.0))
+    assert during > 0
+    assert after == pytest.approx(-5.0, abs=1e-3)
+
+
+def test_selection_field_picks_one_of_two_inputs():
+    sim = _field_1d(17.5, 0.0, -0.9)
+    sim.set_input("f", gauss_pattern((N,), (30,), 5.0, 6.0) + gauss_pattern((N,), (70,), 5.0, 5.5))
+    sim.run(500)
+    u = sim.activation("f")
+    assert u[30] > 0 > u[70]
+    assert int(np.argmax(u)) == 30
+    # without the global inhibition both peaks form
+    sim2 = _field_1d(17.5, 0.0, 0.0)
+    sim2.set_input("f", sim.fields["f"].stimulus)
+    sim2.run(500)
+    u2 = sim2.activation("f")
+    assert u2[30] > 0 and u2[70] > 0
+
+
+def test_periodic_kernel_wraps_and_zero_border_does_not():
+    k_per = Kernel((Gauss(1.0, 2.0),))
+    k_zero = Kernel((Gauss(1.0, 2.0),), border=ZERO)
+    f = np.zeros(20)
+    f[0] = 1.0
+    per, zero = k_per.bind((20,)).apply(f), k_zero.bind((20,)).apply(f)
+    assert per.sum() == pytest.approx(1.0)  # normalised kernel, nothing lost
+    assert per[19] == pytest.approx(per[1]) and per[19] > 0.1
+    assert zero[19] == pytest.approx(0.0, abs=1e-12)
+    assert zero[1] == pytest.approx(per[1])
+    k = k_zero.dense(1)
+    full = np.convolve(f, k, mode="full")[k.size // 2: k.size // 2 + f.size]
+    np.testing.assert_allclose(full, zero, atol=1e-12)
+
+
+def test_2d_fft_convolution_matches_direct_sum():
+    rng = np.random.default_rng(1)
+    f = rng.random((16, 24))
+    kern = Kernel((Gauss(3.0, (1.5, 2.0)), Gauss(-1.0, 3.0)), global_inhibition=-0.01)
+    out = kern.bind(f.shape).apply(f)
+    k = kern.dense(2)
+    hr, hc = k.shape[0] // 2, k.shape[1] // 2
+    ref = np.zeros_like(f)
+    for i in range(16):
+        for j in range(24):
+            for a in range(k.shape[0]):
+                for b in range(k.shape[1]):
+                    ref[(i + a - hr) % 16, (j + b - hc) % 24] += k[a, b] * f[i, j]
+    np.testing.assert_allclose(out, ref - 0.01 * f.sum(), atol=1e-10)
+
+
+def test_projections_contract_expand_pattern_and_smooth():
+    sim = Simulator(dt=1.0, seed=0)
+    sim.add_field("p", (8, 12), tau=1.0, h=-5.0)
+    sim.add_field("ridge", (8, 12), tau=1.0, h=0.0)
+    sim.add_field("col", 12, tau=1.0, h=0.0)
+    sim.add_field("pre", 12, tau=1.0, h=0.0)
+    sim.add_node("n", tau=1.0, h=0.0)
+    stim = np.zeros((8, 12))
+    stim[2, 5] = 15.0
+    sim.set_input("p", stim)
+    sim.connect("p", "col", 1.0, Contract(axes=(0,), mode="max"))
+    sim.connect("col", "ridge", 2.0, Expand(0, 8))
+    sim.connect("p", "n", 1.0, Chain(Contract(mode="max")))
+    sim.connect("n", "pre", 1.0, Pattern(gauss_pattern((12,), (6,), 2.0)))
+    sim.connect("col", "pre", 1.0, Smooth((12,), 1.0))
+    sim.run(3)
+    col = sim.activation("col")
+    assert col[5] == pytest.approx(1.0, abs=1e-6) and col[0] < 1e-8
+    ridge = sim.activation("ridge")
+    # a ridge: constant along the new axis, 2 x the column field's output read in this step
+    np.testing.assert_allclose(ridge[:, 5], 2.0 * sim.output("col")[5], atol=1e-12)
+    assert sim.activation("n") == pytest.approx(1.0, abs=1e-6)
+    assert int(np.argmax(sim.activation("pre"))) in (5, 6)
+
+
+def test_connect_rejects_shape_mismatch():
+    sim = Simulator()
+    sim.add_field("a", 10)
+    sim.add_node("n")
+    with pytest.raises(ValueError, match="projection"):
+        sim.connect("a", "n")
+    with pytest.raises(ValueError, match="op maps"):
+        sim.connect("a", "n", op=Contract(axes=()))
