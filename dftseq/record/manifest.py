@@ -1,0 +1,142 @@
+"""``manifest.json``: what ran, where, when, and how it ended (schema ``dftseq.run/1``).
+
+The manifest is a plain JSON object, rewritten atomically on every change (start,
+heartbeat, checkpoint, stop), so a reader never sees half a file. Statuses follow
+Sacred: ``running`` then ``completed`` | ``interrupted`` | ``failed``. A process killed
+with SIGKILL leaves ``running`` with a stale heartbeat; :func:`effective_status`
+reports that as ``dead``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from dftseq.errors import UserError
+from dftseq.record.atomic import write_json_atomic
+
+SCHEMA = "dftseq.run/1"
+FILENAME = "manifest.json"
+RUNNING, COMPLETED, INTERRUPTED, FAILED, DEAD = (
+    "running",
+    "completed",
+    "interrupted",
+    "failed",
+    "dead",
+)
+HEARTBEAT_EVERY_S = 10.0
+STALE_AFTER_S = 60.0
+
+
+def utc_now() -> str:
+    """The current UTC time in ISO 8601 with a ``Z`` suffix (second resolution)."""
+    return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def parse_utc(text: str) -> datetime:
+    """Inverse of :func:`utc_now`."""
+    return datetime.strptime(text, "%Y-%m-%dT%H:%M:%SZ").replace(tzinfo=timezone.utc)
+
+
+@dataclass
+class Manifest:
+    """The manifest of one run directory, kept in memory and saved atomically."""
+
+    path: Path
+    data: dict[str, Any]
+    _last_beat: float = field(default=0.0, repr=False)
+
+    def save(self) -> None:
+        write_json_atomic(self.path, self.data)
+
+    def update(self, **fields: Any) -> None:
+        """Set top-level fields and save."""
+        self.data.update(fields)
+        self.save()
+
+    def heartbeat(self, force: bool = False, **fields: Any) -> None:
+        """Refresh ``heartbeat_utc`` (at most every ``HEARTBEAT_EVERY_S`` unless forced)."""
+        now = time.monotonic()
+        if not force and now - self._last_beat < HEARTBEAT_EVERY_S:
+            return
+        self._last_beat = now
+        self.data["heartbeat_utc"] = utc_now()
+        self.update(**fields)
+
+    def finish(self, status: str, error: dict[str, Any] | None = None, **fields: Any) -> None:
+        """Record the final status, stop time and duration."""
+        stopped = utc_now()
+        started = parse_utc(self.data["started_utc"])
+        self.data.update(
+            status=status,
+            stopped_utc=stopped,
+            heartbeat_utc=stopped,
+            duration_s=(parse_utc(stopped) - started).total_seconds(),
+            error=error,
+        )
+        self.update(**fields)
+
+
+def read_manifest(run_dir: Path) -> dict[str, Any]:
+    """The manifest of ``run_dir`` as a dict; :class:`UserError` if it is not a run."""
+    run_dir = Path(run_dir)
+    if not run_dir.exists():
+        raise UserError(f"{run_dir}: no such directory")
+    if not run_dir.is_dir():
+        raise UserError(f"{run_dir}: not a directory")
+    path = run_dir / FILENAME
+    if not path.is_file():
+        raise UserError(
+            f"{run_dir}: not a dftseq run directory (no {FILENAME})",
+            hint="run directories are made by `dftseq train`; `dftseq ls` lists them",
+        )
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UserError(f"{path}: unreadable manifest ({exc})") from exc
+    if not isinstance(data, dict) or not str(data.get("schema", "")).startswith("dftseq.run/"):
+        raise UserError(f"{path}: not a dftseq run manifest (schema {data.get('schema')!r})")
+    return data
+
+
+def load_manifest(run_dir: Path) -> Manifest:
+    """A :class:`Manifest` for an existing run directory (to update it)."""
+    return Manifest(Path(run_dir) / FILENAME, read_manifest(run_dir))
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def effective_status(data: dict[str, Any], now: datetime | None = None) -> str:
+    """The recorded status, or ``dead`` for a ``running`` run that stopped beating.
+
+    On the same host a ``running`` run whose process is gone is dead at once;
+    elsewhere it is dead when the heartbeat is older than ``STALE_AFTER_S``.
+    """
+    status = str(data.get("status", "?"))
+    if status != RUNNING:
+        return status
+    host = data.get("host") or {}
+    pid = host.get("pid")
+    same_host = host.get("hostname") == socket.gethostname()
+    if same_host and isinstance(pid, int) and not _pid_alive(pid):
+        return DEAD
+    beat = data.get("heartbeat_utc") or data.get("started_utc")
+    if beat is None:
+        return DEAD
+    now = now or datetime.now(timezone.utc)
+    age = (now - parse_utc(beat)).total_seconds()
+    return DEAD if age > STALE_AFTER_S else RUNNING

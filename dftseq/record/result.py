@@ -1,0 +1,56 @@
+"""The ``result`` summary stored in ``manifest.json`` (and printed by ``dftseq train``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+def _median(x: np.ndarray) -> float | None:
+    return float(np.median(x)) if x.size else None
+
+
+def _quantiles(x: np.ndarray) -> list[float] | None:
+    return [float(q) for q in np.percentile(x, [25, 75])] if x.size else None
+
+
+def convergence(curve: np.ndarray, transitions: np.ndarray) -> np.ndarray:
+    """Per-trial convergence transition (-1 = not converged) from the learner's metrics."""
+    from dftseq.learn.metrics import convergence_transition
+
+    if curve.shape[1] == 0:
+        return np.full(curve.shape[0], -1, dtype=np.int64)
+    return np.asarray(convergence_transition(curve, transitions), dtype=np.int64)
+
+
+def result_summary(
+    final_pc: np.ndarray,
+    discovery: np.ndarray,
+    converged: np.ndarray,
+    transitions_done: int,
+    checkpoints: int,
+) -> dict[str, Any]:
+    """Summary over trials: final policy correctness, discovery and convergence.
+
+    ``discovery`` and ``converged`` hold a transition per trial, -1 for never;
+    medians and quartiles are over the trials that did discover / converge.
+    """
+    found = discovery[discovery >= 0]
+    conv = converged[converged >= 0]
+    n = max(len(discovery), 1)
+    return {
+        "trials": int(len(discovery)),
+        "transitions_done": int(transitions_done),
+        "checkpoints": int(checkpoints),
+        "final_policy_correctness_mean": float(np.mean(final_pc)) if final_pc.size else None,
+        "final_policy_correctness_perfect_rate": float(np.mean(final_pc >= 1.0))
+        if final_pc.size
+        else None,
+        "discovery_rate": len(found) / n,
+        "discovery_transition_median": _median(found),
+        "discovery_transition_iqr": _quantiles(found),
+        "convergence_rate": len(conv) / n,
+        "convergence_transition_median": _median(conv),
+        "convergence_transition_iqr": _quantiles(conv),
+    }
