@@ -1,0 +1,86 @@
+"""Where cells run: local processes or a Dask cluster, both as ``concurrent.futures``.
+
+Local: a :class:`~concurrent.futures.ProcessPoolExecutor` on all cores (``spawn``
+start method: the parent may hold threads, e.g. rich's refresh thread, which a
+``fork`` would copy mid-lock). Dask: ``distributed.Client(address).get_executor()``,
+which is also a ``concurrent.futures.Executor``, so the sweep loop is one code path.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Iterator
+from concurrent.futures import Executor, ProcessPoolExecutor
+from contextlib import contextmanager
+
+from dftseq.errors import UserError
+
+
+def default_workers() -> int:
+    """All cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _one_thread_per_worker() -> None:
+    """Worker initializer: cells run side by side, so each uses one compiled-loop thread."""
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    try:
+        import numba
+
+        numba.set_num_threads(1)
+    except (ImportError, ValueError):
+        pass
+
+
+@contextmanager
+def local_executor(workers: int | None = None) -> Iterator[Executor]:
+    """A process pool of ``workers`` processes (default: all cores)."""
+    n = workers or default_workers()
+    if n < 1:
+        raise UserError(f"--workers must be at least 1, got {n}")
+    ctx = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_one_thread_per_worker)
+    try:
+        yield pool
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+@contextmanager
+def dask_executor(scheduler: str) -> Iterator[Executor]:
+    """The executor of a Dask distributed cluster at ``scheduler`` (``tcp://host:8786``)."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise UserError(
+            "--scheduler needs Dask distributed, which is not installed",
+            hint="pip install 'dftseq[dask]'",
+        ) from None
+    try:
+        client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError) as exc:
+        raise UserError(
+            f"cannot reach the Dask scheduler at {scheduler} ({exc})",
+            hint="start one with `dask scheduler` and workers with `dask worker tcp://HOST:8786`",
+        ) from None
+    try:
+        # pure=False: two cells with equal arguments would still both run
+        yield client.get_executor(pure=False)
+    finally:
+        client.close()
+
+
+@contextmanager
+def open_executor(workers: int | None = None, scheduler: str | None = None
+                  ) -> Iterator[Executor]:
+    """Dask when ``scheduler`` is given, else local processes."""
+    if scheduler:
+        with dask_executor(scheduler) as ex:
+            yield ex
+    else:
+        with local_executor(workers) as ex:
+            yield ex

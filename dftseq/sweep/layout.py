@@ -1,0 +1,205 @@
+"""The sweep directory: ``sweep.yaml``, one run directory per cell, results, a lock.
+
+::
+
+    sweeps/<name>/
+      sweep.yaml        base spec (verbatim), base overrides, grid, seeds, the cells
+      results.json      one summary per cell, rewritten atomically as cells finish
+      runs/<run>/       a normal run directory per cell (as `dftseq train` makes it),
+                        plus sweep_cell.json: which cell it is and its summary
+      stale/<run>/      unfinished or failed attempts, moved aside when a sweep resumes
+      figures/          written by `dftseq plot SWEEP_DIR`
+      sweep.lock        held while a sweep process drives the directory
+
+A cell counts as done when a run directory holds a ``sweep_cell.json`` with the cell's
+key (the sha256 of its resolved spec) and its manifest says ``completed``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import shutil
+import socket
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ruamel.yaml import YAML
+
+from dftseq.errors import UserError
+from dftseq.record import manifest as M
+from dftseq.record.atomic import write_json_atomic, write_text_atomic
+
+SCHEMA = "dftseq.sweep/1"
+CELL_SCHEMA = "dftseq.sweep-cell/1"
+SWEEP_FILE = "sweep.yaml"
+RESULTS_FILE = "results.json"
+CELL_FILE = "sweep_cell.json"
+LOCK_FILE = "sweep.lock"
+RUNS, STALE, FIGURES = "runs", "stale", "figures"
+
+
+def config_hash(config: dict[str, Any]) -> str:
+    """A short, stable hash of what defines a sweep (spec text, overrides, grid)."""
+    keys = ("spec_text", "base_overrides", "grid")
+    blob = json.dumps({k: config[k] for k in keys}, sort_keys=True).encode()
+    return hashlib.sha256(blob).hexdigest()[:8]
+
+
+def is_sweep_dir(path: Path) -> bool:
+    return (Path(path) / SWEEP_FILE).is_file()
+
+
+def _yaml() -> YAML:
+    yaml = YAML(typ="rt")
+    yaml.width = 100
+    return yaml
+
+
+def _literal(config: dict[str, Any]) -> dict[str, Any]:
+    from ruamel.yaml.scalarstring import LiteralScalarString
+
+    out = dict(config)
+    out["spec_text"] = LiteralScalarString(config["spec_text"])
+    return out
+
+
+def write_config(sweep_dir: Path, config: dict[str, Any]) -> None:
+    buf = io.StringIO()
+    buf.write("# dftseq sweep: the base task (verbatim), its overrides, the grid and the seeds.\n")
+    buf.write("# Do not edit: resume with `dftseq sweep --resume <this directory>`.\n")
+    _yaml().dump(_literal(config), buf)
+    write_text_atomic(sweep_dir / SWEEP_FILE, buf.getvalue())
+
+
+def read_config(sweep_dir: Path) -> dict[str, Any]:
+    """``sweep.yaml`` as plain data; :class:`UserError` if ``sweep_dir`` is not a sweep."""
+    path = Path(sweep_dir) / SWEEP_FILE
+    if not path.is_file():
+        raise UserError(f"{sweep_dir}: not a dftseq sweep directory (no {SWEEP_FILE})",
+                        hint="sweep directories are made by `dftseq sweep TASK.yaml --grid ...`")
+    data = YAML(typ="safe", pure=True).load(path.read_text(encoding="utf-8"))
+    if not isinstance(data, dict) or data.get("schema") != SCHEMA:
+        raise UserError(f"{path}: not a {SCHEMA} file")
+    return data
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """A run directory inside ``runs/`` and what it says about its cell."""
+
+    path: Path
+    status: str
+    cell: dict[str, Any] | None  # the sweep_cell.json marker, if written
+
+
+def attempts(sweep_dir: Path) -> list[Attempt]:
+    """Every run directory under ``runs/`` with its effective status and marker."""
+    runs = Path(sweep_dir) / RUNS
+    out = []
+    for path in sorted(p for p in runs.iterdir() if p.is_dir()) if runs.is_dir() else []:
+        try:
+            status = M.effective_status(M.read_manifest(path))
+        except UserError:
+            status = "broken"
+        marker = read_marker(path)
+        out.append(Attempt(path, status, marker))
+    return out
+
+
+def read_marker(run_dir: Path) -> dict[str, Any] | None:
+    try:
+        data = json.loads((Path(run_dir) / CELL_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and data.get("schema") == CELL_SCHEMA else None
+
+
+def write_marker(run_dir: Path, marker: dict[str, Any]) -> None:
+    write_json_atomic(Path(run_dir) / CELL_FILE, {"schema": CELL_SCHEMA, **marker})
+
+
+def done_cells(sweep_dir: Path, keys: set[str]) -> dict[str, Attempt]:
+    """Completed attempts by cell key (the latest one wins if a cell ran twice)."""
+    done: dict[str, Attempt] = {}
+    for a in attempts(sweep_dir):
+        if a.status == M.COMPLETED and a.cell is not None and a.cell.get("key") in keys:
+            done[a.cell["key"]] = a
+    return done
+
+
+def set_aside(sweep_dir: Path, keep: set[Path]) -> list[Path]:
+    """Move every run directory not in ``keep`` to ``stale/``; refuse live ones."""
+    moved = []
+    for a in attempts(sweep_dir):
+        if a.path in keep:
+            continue
+        if a.status == M.RUNNING:
+            raise UserError(f"{a.path}: a cell of this sweep is still running",
+                            hint="wait for the other sweep process, or stop it first")
+        target = Path(sweep_dir) / STALE / a.path.name
+        target.parent.mkdir(exist_ok=True)
+        shutil.move(str(a.path), str(target))
+        moved.append(target)
+    return moved
+
+
+def write_results(sweep_dir: Path, results: list[dict[str, Any]]) -> None:
+    write_json_atomic(Path(sweep_dir) / RESULTS_FILE,
+                      {"schema": SCHEMA, "cells": sorted(results, key=lambda r: r["index"])})
+
+
+def read_results(sweep_dir: Path) -> list[dict[str, Any]]:
+    """The per-cell summaries of ``results.json`` (empty if none finished yet)."""
+    path = Path(sweep_dir) / RESULTS_FILE
+    if not path.is_file():
+        return []
+    return list(json.loads(path.read_text(encoding="utf-8")).get("cells", []))
+
+
+class SweepLock:
+    """``sweep.lock`` (host and pid), taken with an exclusive create; stale locks are taken over."""
+
+    def __init__(self, sweep_dir: Path):
+        self.path = Path(sweep_dir) / LOCK_FILE
+
+    def __enter__(self) -> SweepLock:
+        me = {"hostname": socket.gethostname(), "pid": os.getpid(), "utc": M.utc_now()}
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                if self._held_elsewhere():
+                    raise UserError(f"{self.path.parent}: another sweep process is driving it "
+                                    f"({self.path.read_text(encoding='utf-8').strip()})",
+                                    hint="wait for it to finish, or stop it") from None
+                self.path.unlink(missing_ok=True)
+                continue
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(json.dumps(me) + "\n")
+            return self
+        raise UserError(f"{self.path}: cannot take the sweep lock")
+
+    def _held_elsewhere(self) -> bool:
+        try:
+            owner = json.loads(self.path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return False
+        if owner.get("hostname") != socket.gethostname():
+            return True  # another host: cannot check, assume alive
+        pid = owner.get("pid")
+        if not isinstance(pid, int) or pid <= 0:
+            return False
+        try:
+            os.kill(pid, 0)  # signal 0: only checks that the process exists
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return True
+
+    def __exit__(self, *exc: object) -> None:
+        self.path.unlink(missing_ok=True)

@@ -1,0 +1,78 @@
+"""A cell's small summary: rates and final policy correctness with 95 % intervals.
+
+Rates (discovery, convergence) get Wilson score intervals (exact enough at 0 and 1, no
+random draws); the mean final policy correctness gets a percentile bootstrap over
+trials with a fixed seed, so the same data always gives the same interval.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+BOOTSTRAP_RESAMPLES = 4000
+BOOTSTRAP_SEED = 20130  # fixed: intervals are a deterministic function of the data
+Z95 = 1.959963984540054
+
+
+def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion."""
+    if n <= 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def bootstrap_mean_ci(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of ``x`` (deterministic)."""
+    x = np.asarray(x, dtype=np.float64)
+    if x.size == 0:
+        return (math.nan, math.nan)
+    if np.all(x == x[0]):
+        return (float(x[0]), float(x[0]))
+    rng = np.random.default_rng(np.random.SeedSequence(BOOTSTRAP_SEED))
+    idx = rng.integers(0, x.size, size=(BOOTSTRAP_RESAMPLES, x.size))
+    means = x[idx].mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    return (float(lo), float(hi))
+
+
+def _median(x: np.ndarray) -> float | None:
+    return float(np.median(x)) if x.size else None
+
+
+def summarize(final_pc: np.ndarray, discovery: np.ndarray, convergence: np.ndarray
+              ) -> dict[str, Any]:
+    """Summary of one cell from per-trial arrays (``-1`` = never discovered / converged)."""
+    final_pc = np.asarray(final_pc, dtype=np.float64)
+    discovery, convergence = np.asarray(discovery), np.asarray(convergence)
+    n = int(final_pc.size)
+    n_disc, n_conv = int(np.sum(discovery >= 0)), int(np.sum(convergence >= 0))
+    lo, hi = bootstrap_mean_ci(final_pc)
+    return {
+        "trials": n,
+        "final_policy_correctness_mean": float(final_pc.mean()) if n else None,
+        "final_policy_correctness_ci": [lo, hi],
+        "final_policy_perfect_rate": float(np.mean(final_pc >= 1.0)) if n else None,
+        "discovery_rate": n_disc / n if n else None,
+        "discovery_rate_ci": list(wilson(n_disc, n)),
+        "discovery_transition_median": _median(discovery[discovery >= 0]),
+        "convergence_rate": n_conv / n if n else None,
+        "convergence_rate_ci": list(wilson(n_conv, n)),
+        "convergence_transition_median": _median(convergence[convergence >= 0]),
+    }
+
+
+def summarize_run(run_dir: Any) -> dict[str, Any]:
+    """Summary of a finished run directory, read from its ``data.h5``."""
+    from dftseq.record.reader import read_run
+
+    rec = read_run(run_dir, values=False)
+    final = rec.policy_correctness[:, -1] if rec.n_checkpoints else np.zeros(rec.n_trials)
+    return summarize(final, rec.trials["discovery_transition"],
+                     rec.trials["convergence_transition"])
