@@ -1,8 +1,8 @@
 """A cell's small summary: rates and final policy correctness with 95 % intervals.
 
 Rates (discovery, convergence) get Wilson score intervals (exact enough at 0 and 1, no
-random draws); the mean final policy correctness gets a percentile bootstrap over
-trials with a fixed seed, so the same data always gives the same interval.
+random draws); the mean final policy correctness gets the percentile bootstrap of
+:mod:`dftseq.analysis.stats` (fixed seed: the same data always gives the same interval).
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-BOOTSTRAP_RESAMPLES = 4000
-BOOTSTRAP_SEED = 20130  # fixed: intervals are a deterministic function of the data
+from dftseq.analysis.stats import bootstrap_mean_ci
+
 Z95 = 1.959963984540054
 
 
@@ -26,20 +26,6 @@ def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
     return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def bootstrap_mean_ci(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
-    """Percentile bootstrap interval of the mean of ``x`` (deterministic)."""
-    x = np.asarray(x, dtype=np.float64)
-    if x.size == 0:
-        return (math.nan, math.nan)
-    if np.all(x == x[0]):
-        return (float(x[0]), float(x[0]))
-    rng = np.random.default_rng(np.random.SeedSequence(BOOTSTRAP_SEED))
-    idx = rng.integers(0, x.size, size=(BOOTSTRAP_RESAMPLES, x.size))
-    means = x[idx].mean(axis=1)
-    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
-    return (float(lo), float(hi))
 
 
 def _median(x: np.ndarray) -> float | None:
