@@ -40,7 +40,7 @@ def results_table(results: list[dict[str, Any]], grid_keys: list[str], title: st
     for key in grid_keys:
         table.add_column(short[key])
     table.add_column("status")
-    for name in ("discovery", "convergence", "final policy correctness"):
+    for name in ("discovery", "convergence", "final correctness"):
         table.add_column(f"{name} [95% CI]", justify="right")
     table.add_column("median conv.", justify="right")
     table.add_column("wall s", justify="right")

@@ -1,0 +1,138 @@
+"""``dftseq sweep`` and ``dftseq reproduce``: thin typer commands over the sweep and
+report functions. ``register(app)`` adds them to the main typer app."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from dftseq.errors import UserError
+
+SWEEP_HELP = """Run a parameter grid: every combination of the --grid values is one cell, a
+normal run directory inside one sweep directory.
+
+Cells run on all local cores by default, or on a Dask cluster with --scheduler.
+Rerunning the same command (or --resume SWEEP_DIR) runs only the cells that are
+missing or unfinished. Every cell uses the same root seed, so a cell equals
+`dftseq train TASK --set KEY=VALUE ...` with its values.
+
+Examples:
+
+  dftseq sweep tasks/pick_place.yaml --grid learner.alpha=0.05,0.1 \\
+      --grid reward.shaping.enabled=true,false --grid learner.kind=tlearn,sarsa --trials 100
+
+  dftseq sweep tasks/pick_place.yaml --grid learner.lambda=0,0.5,0.95 --scheduler tcp://head:8786
+
+  dftseq sweep --resume sweeps/pick_place-1a2b3c4d
+"""
+
+REPRODUCE_HELP = """Run the paper's experiments on the abstract world and write report.md
+with figures: each claim of the paper, the measured figure with its 95 % CI, and
+whether it held.
+
+Examples:
+
+  dftseq reproduce --quick            # fewer trials, under a minute
+
+  dftseq reproduce --out docs/reproduction
+"""
+
+
+def _fail(err: UserError) -> typer.Exit:
+    console = Console(stderr=True, highlight=False)
+    console.print(f"[bold red]error:[/] {err}", markup=True)
+    if err.hint:
+        console.print(f"[bold]hint:[/] {err.hint}", markup=True)
+    return typer.Exit(2)
+
+
+def sweep(
+    task: Path | None = typer.Argument(None, help="Task YAML (not needed with --resume)."),
+    grid: list[str] = typer.Option([], "--grid", "-g", metavar="KEY=V1,V2,...",
+                                   help="A swept key path and its values (repeatable)."),
+    set_: list[str] = typer.Option([], "--set", "-s", metavar="KEY=VALUE",
+                                   help="Override for every cell (repeatable)."),
+    trials: int | None = typer.Option(None, help="Trials per cell (run.trials)."),
+    seed: int | None = typer.Option(None, help="Root seed of every cell (run.seed)."),
+    workers: int | None = typer.Option(None, help="Local worker processes [all cores]."),
+    scheduler: str | None = typer.Option(None, metavar="tcp://HOST:8786",
+                                            help="Run the cells on this Dask scheduler."),
+    sweeps_dir: Path = typer.Option(Path("sweeps"), help="Where sweep directories go."),
+    name: str | None = typer.Option(None, help="Sweep directory name [<task>-<hash>]."),
+    resume: Path | None = typer.Option(None, metavar="SWEEP_DIR",
+                                          help="Finish an existing sweep directory."),
+) -> None:
+    from dftseq.sweep.display import SweepDisplay, results_table
+    from dftseq.sweep.runner import open_sweep, plan_sweep, run_sweep
+
+    err = Console(stderr=True)
+    plan = None
+    try:
+        if resume is not None:
+            if task is not None or grid or set_:
+                raise UserError("--resume takes the sweep as it is: give no TASK, --grid or --set")
+            plan = open_sweep(resume)
+        else:
+            if task is None:
+                raise UserError("missing TASK.yaml", hint="dftseq sweep TASK.yaml --grid KEY=V1,V2")
+            plan = plan_sweep(task, grid, set_, trials, seed, sweeps_dir, name)
+        display = SweepDisplay(err, plan.grid_keys, enabled=err.is_terminal)
+        try:
+            outcome = run_sweep(plan, workers, scheduler, display.on_result, display.on_plan)
+        finally:
+            display.close()
+    except UserError as exc:
+        raise _fail(exc) from None
+    except KeyboardInterrupt:
+        where = f"`dftseq sweep --resume {plan.path}`" if plan else "the same command"
+        err.print(f"interrupted: to finish the sweep, run {where}")
+        raise typer.Exit(130) from None
+    out = Console(highlight=False, width=max(Console().width, 140))
+    title = (f"{plan.config['task']['name']}: {len(outcome.results)} cells, "
+             f"{len(outcome.ran)} run now, {len(outcome.reused)} reused, "
+             f"{outcome.wall_s:.1f} s")
+    out.print(results_table(outcome.results, plan.grid_keys, title))
+    for r in outcome.failed:
+        err.print(f"[red]cell {r['index']} ({r['label']}) {r.get('status')}:[/] {r.get('error')}")
+    typer.echo(str(plan.path))
+    if outcome.failed:
+        raise typer.Exit(1)
+
+
+def reproduce(
+    quick: bool = typer.Option(False, "--quick", help="Fewer trials and shorter runs (< 1 min)."),
+    out: Path | None = typer.Option(None, help="Output directory [a new runs/ directory]."),
+    runs_dir: Path = typer.Option(Path("runs"), help="Where the new directory goes."),
+    seed: int = typer.Option(0, help="Root seed of every experiment."),
+) -> None:
+    from dftseq.analysis.report import reproduce as run_report
+
+    err = Console(stderr=True)
+    try:
+        path = run_report(out=out, quick=quick, runs_dir=runs_dir, seed=seed,
+                          log=lambda msg: err.print(msg, highlight=False))
+    except UserError as exc:
+        raise _fail(exc) from None
+    except KeyboardInterrupt:
+        err.print("interrupted")
+        raise typer.Exit(130) from None
+    typer.echo(str(path))
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``sweep`` and ``reproduce`` to ``app``."""
+    app.command("sweep", help=SWEEP_HELP)(sweep)
+    app.command("reproduce", help=REPRODUCE_HELP)(reproduce)
+
+
+def main() -> None:  # pragma: no cover - for `python -m dftseq.sweep.cli` before main.py exists
+    app = typer.Typer(add_completion=False, no_args_is_help=True)
+    register(app)
+    app(sys.argv[1:])
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
