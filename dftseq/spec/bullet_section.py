@@ -1,11 +1,153 @@
-"""The task's `bullet:` section (placeholder until its owner lands the real model)."""
+"""The task's ``bullet:`` section: the pybullet youBot world (robot, scene, sensors, EB gains).
+
+Every value has a default, so ``world: bullet`` with an empty section runs the standard
+find-pick-and-place scene. Lengths are metres, angles radians, times behaviour ticks unless
+named otherwise. The CoD timer is the task's ``failure.timeout`` (in behaviour ticks).
+"""
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Colour = Literal["yellow", "red", "blue", "green", "orange", "cyan", "magenta"]
+XY = tuple[float, float]
+Positive = Annotated[float, Field(gt=0.0)]
 
 
-class BulletSection(BaseModel):
-    """Settings of the `bullet:` section."""
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True, validate_default=True)
 
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+class Block(_Strict):
+    """A coloured cube resting on a low box (pedestal)."""
+
+    colour: Colour = Field(description="Colour name; its hue is what the camera sees.")
+    position: XY = Field(description="Block and pedestal centre (x, y) on the floor.")
+    pedestal_height: float = Field(
+        0.10, gt=0.0, le=0.12, description="Height of the box top (<= 0.12 m so the arm reaches)."
+    )
+
+
+class Obstacle(_Strict):
+    """A cylinder the robot must avoid (seen by the IR sensors)."""
+
+    position: XY = Field(description="Centre (x, y).")
+    radius: Positive = Field(0.08, description="Radius.")
+    height: Positive = Field(0.30, description="Height.")
+
+
+class Container(_Strict):
+    """The grey deposit container (an open box)."""
+
+    position: XY = Field((0.0, -1.4), description="Centre (x, y).")
+    inner: Positive = Field(0.22, description="Inner side length of the square opening.")
+    wall_height: Positive = Field(0.07, description="Wall height (below the carried block).")
+    wall: Positive = Field(0.015, description="Wall thickness.")
+
+
+class Camera(_Strict):
+    """The front RGB-D camera (TinyRenderer, no shadows, no segmentation)."""
+
+    width: int = Field(80, ge=16, le=320, description="Image width in pixels = image columns.")
+    height: int = Field(60, ge=12, le=240, description="Image height in pixels.")
+    fov: float = Field(60.0, gt=10.0, lt=120.0, description="Vertical field of view, degrees.")
+    pitch: float = Field(-0.08, ge=-0.6, le=0.3, description="Camera pitch (negative = down).")
+    min_saturation: float = Field(0.4, ge=0.0, le=1.0, description="Pixels below are colourless.")
+    min_value: float = Field(0.3, ge=0.0, le=1.0, description="Darker pixels are ignored.")
+
+
+class Perception(_Strict):
+    """The hue x image-column perceptual field (reference dft.md section 3.6)."""
+
+    hue_bins: int = Field(24, ge=6, le=96, description="Hue samples of the field.")
+    tau: Positive = Field(1.0, description="Time constant in ticks (dt = 1 tick).")
+    h: float = Field(-5.0, lt=0.0, description="Resting level.")
+    input_gain: Positive = Field(4.0, description="Colour-histogram input amplitude (saturating).")
+    saturation_count: Positive = Field(2.0, description="Pixels per column that give ~76 % input.")
+    ridge_amplitude: Positive = Field(3.0, description="Target-hue ridge amplitude.")
+    ridge_sigma: Positive = Field(1.5, description="Ridge width in hue bins.")
+    excitation: float = Field(4.0, ge=0.0, description="Local excitation amplitude.")
+    excitation_sigma: Positive = Field(1.5, description="Local excitation width (bins, columns).")
+    global_inhibition: float = Field(-0.02, le=0.0, description="Global inhibition per output.")
+    cos_sigma: Positive = Field(3.0, description="Width (columns) of the central CoS preshape.")
+
+
+class Motion(_Strict):
+    """Gains and limits of the motor dynamics."""
+
+    v_max: Positive = Field(0.4, description="Base speed limit, m/s.")
+    omega_max: Positive = Field(1.2, description="Base turn-rate limit, rad/s.")
+    search_omega: Positive = Field(1.2, description="Turn rate of the default search movement.")
+    heading_gain: Positive = Field(3.0, description="Heading attractor strength, 1/s.")
+    speed_distance: Positive = Field(0.15, description="Distance scale of the speed dynamics.")
+    grasp_distance: Positive = Field(
+        0.42, description="Target distance from the base centre at the approach CoS."
+    )
+    approach_tolerance: Positive = Field(0.03, description="Approach CoS: point-to-goal error.")
+    ir_range: Positive = Field(0.5, description="IR sensor range.")
+    ir_strength: float = Field(2.5, ge=0.0, description="IR repulsive forcelet strength, 1/s.")
+    ir_decay: Positive = Field(0.15, description="Forcelet strength decay with distance.")
+    ir_sigma: Positive = Field(0.6, description="Angular width of a forcelet, rad.")
+    arm_gain: Positive = Field(3.0, description="Arm-platform attractor strength, 1/s.")
+    orient_tolerance: Positive = Field(0.02, description="Orient CoS: angle error, rad.")
+    reach_gain: Positive = Field(2.0, description="Resolved-rate gain, 1/s.")
+    reach_damping: Positive = Field(0.05, description="Damped least squares lambda.")
+    reach_tolerance: Positive = Field(0.008, description="Reach CoS: TCP position error.")
+    reach_above: float = Field(0.005, ge=0.0, le=0.03, description="TCP goal above block centre.")
+    finger_force: Positive = Field(10.0, description="Finger motor force, N.")
+    finger_speed: Positive = Field(0.05, description="Finger speed, m/s.")
+    grip_threshold: Positive = Field(3.0, description="Close CoS: contact force per finger, N.")
+    rest_arm: tuple[float, float, float, float] = Field(
+        (1.3, 0.0, -0.77, -1.21), description="Arm joints 1-4 at reset (platform turned aside)."
+    )
+
+
+class BulletSection(_Strict):
+    """Settings of the pybullet youBot world (``world: bullet``)."""
+
+    physics_hz: int = Field(240, ge=60, le=2000, description="Physics steps per second.")
+    substeps: int = Field(8, ge=1, le=100, description="Physics steps per behaviour tick.")
+    solver_iterations: int = Field(50, ge=50, le=500, description="Constraint-solver iterations.")
+    target_colour: Colour = Field("yellow", description="Colour of the object to deposit.")
+    block_size: Positive = Field(0.04, description="Edge of the coloured cubes.")
+    block_mass: Positive = Field(0.05, description="Mass of a cube, kg.")
+    blocks: list[Block] = Field(
+        default_factory=lambda: [
+            Block(colour="yellow", position=(1.3, 0.4)),
+            Block(colour="red", position=(0.9, 1.3)),
+            Block(colour="blue", position=(-1.1, 0.9)),
+        ],
+        description="Coloured blocks on pedestals.",
+    )
+    obstacles: list[Obstacle] = Field(
+        default_factory=lambda: [Obstacle(position=(-0.9, -0.6)), Obstacle(position=(1.1, -1.2))],
+        description="Cylindrical obstacles.",
+    )
+    container: Container = Field(default_factory=Container)
+    robot_start: tuple[float, float, float] = Field(
+        (0.0, 0.0, 0.0), description="Base pose (x, y, yaw) at reset."
+    )
+    randomise: bool = Field(True, description="Jitter the layout at each reset (trial seed).")
+    jitter: float = Field(0.12, ge=0.0, le=0.5, description="Uniform position jitter, m.")
+    yaw_jitter: float = Field(3.1416, ge=0.0, le=3.1416, description="Start-yaw jitter, rad.")
+    settle_ticks: int = Field(5, ge=0, le=100, description="Ticks after open-gripper CoS before "
+                              "the container check.")
+    camera: Camera = Field(default_factory=Camera)
+    perception: Perception = Field(default_factory=Perception)
+    motion: Motion = Field(default_factory=Motion)
+    robot_urdf: str | None = Field(None, description="youBot URDF (default robots/youbot.urdf).")
+    init_values: str | None = Field(
+        None, description="Start the learner from the values in this .npy file or run directory."
+    )
+
+    @model_validator(mode="after")
+    def _target_present(self) -> BulletSection:
+        colours = [b.colour for b in self.blocks]
+        if self.target_colour not in colours:
+            raise ValueError(f"target_colour {self.target_colour!r} is not the colour of any "
+                             f"block (blocks: {colours})")
+        if colours.count(self.target_colour) > 1:
+            raise ValueError(f"target_colour {self.target_colour!r} appears on more than one block")
+        return self

@@ -1,0 +1,131 @@
+"""The youBot body: joint map, holonomic base, arm posture, gripper, frames of camera and IR.
+
+The base is driven through the URDF's virtual planar joints (VELOCITY_CONTROL, finite forces so
+obstacles stop it); the arm follows a commanded posture ``q_cmd`` (POSITION_CONTROL with the URDF
+efforts); the fingers are coupled by a gear constraint and close with limited speed and force
+(reference youbot-pybullet.md sections 4-7 and 13).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from dftseq.worlds.bullet.sim import Sim
+
+ROBOT_URDF = Path(__file__).resolve().parents[3] / "robots" / "youbot.urdf"
+BASE_JOINTS = ("base_x", "base_y", "base_yaw")
+ARM_JOINTS = ("arm_joint_1", "arm_joint_2", "arm_joint_3", "arm_joint_4")
+FINGERS = ("finger_left", "finger_right")
+ARM_EFFORT = np.array([9.5, 9.5, 6.0, 2.0])
+ARM_VELOCITY = np.pi / 2
+FINGER_OPEN = 0.025
+N_IR = 8
+
+
+class YouBot:
+    """A loaded youBot in a :class:`Sim` (name ``"youbot"``)."""
+
+    def __init__(self, sim: Sim, urdf: str | Path | None = None, finger_force: float = 10.0,
+                 finger_speed: float = 0.05) -> None:
+        self.sim = sim
+        self.uid = sim.load_urdf("youbot", str(urdf or ROBOT_URDF), fixed=True)
+        c = sim.client
+        self.joint = {}
+        self.link = {}
+        for j in range(c.getNumJoints(self.uid)):
+            info = c.getJointInfo(self.uid, j)
+            self.joint[info[1].decode()] = j
+            self.link[info[12].decode()] = j
+        self.base = [self.joint[n] for n in BASE_JOINTS]
+        self.arm = [self.joint[n] for n in ARM_JOINTS]
+        self.fingers = [self.joint[n] for n in FINGERS]
+        lim = [c.getJointInfo(self.uid, j)[8:10] for j in self.arm]
+        self.arm_lower = np.array([a for a, _ in lim])
+        self.arm_upper = np.array([b for _, b in lim])
+        self.tcp = self.link["tcp"]
+        self.camera = self.link["camera_link"]
+        self.base_link = self.link["base_link"]
+        self.ir_links = [self.link[f"ir_{i}"] for i in range(N_IR)]
+        self.finger_force = float(finger_force)
+        self.finger_speed = float(finger_speed)
+        self.q_cmd = np.zeros(4)
+        self.finger_cmd = FINGER_OPEN
+        gear = c.createConstraint(self.uid, self.fingers[0], self.uid, self.fingers[1],
+                                  pb.JOINT_GEAR, [0, 1, 0], [0, 0, 0], [0, 0, 0])
+        c.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50)
+
+    # ----- reset --------------------------------------------------------------------------
+    def reset(self, pose: tuple[float, float, float], arm: np.ndarray) -> None:
+        """Teleport the base, set the arm posture, open the fingers, zero all velocities."""
+        c = self.sim.client
+        for j, v in zip(self.base, pose, strict=True):
+            c.resetJointState(self.uid, j, float(v), 0.0)
+        self.q_cmd = np.clip(np.asarray(arm, dtype=np.float64), self.arm_lower, self.arm_upper)
+        for j, v in zip(self.arm, self.q_cmd, strict=True):
+            c.resetJointState(self.uid, j, float(v), 0.0)
+        for j in self.fingers:
+            c.resetJointState(self.uid, j, FINGER_OPEN, 0.0)
+        self.finger_cmd = FINGER_OPEN
+        self.drive(0.0, 0.0, 0.0)
+        self.apply()
+
+    # ----- commands -----------------------------------------------------------------------
+    def drive(self, vx: float, vy: float, omega: float) -> None:
+        """Body-frame velocity (vx forward, vy left, omega counter-clockwise)."""
+        yaw = self.pose()[2]
+        cy, sy = np.cos(yaw), np.sin(yaw)
+        c = self.sim.client
+        c.setJointMotorControlArray(
+            self.uid, self.base, pb.VELOCITY_CONTROL,
+            targetVelocities=[cy * vx - sy * vy, sy * vx + cy * vy, omega],
+            forces=[500.0, 500.0, 200.0])
+
+    def apply(self) -> None:
+        """Send the commanded arm posture and finger target to the motors."""
+        c = self.sim.client
+        self.q_cmd = np.clip(self.q_cmd, self.arm_lower, self.arm_upper)
+        for j, q, f in zip(self.arm, self.q_cmd, ARM_EFFORT, strict=True):
+            c.setJointMotorControl2(self.uid, j, pb.POSITION_CONTROL, targetPosition=float(q),
+                                    force=float(f), positionGain=0.3, maxVelocity=ARM_VELOCITY)
+        for j in self.fingers:
+            c.setJointMotorControl2(self.uid, j, pb.POSITION_CONTROL,
+                                    targetPosition=float(self.finger_cmd),
+                                    force=self.finger_force, maxVelocity=self.finger_speed)
+
+    # ----- state --------------------------------------------------------------------------
+    def pose(self) -> np.ndarray:
+        """Base (x, y, yaw) from the virtual joints (odometry)."""
+        states = self.sim.client.getJointStates(self.uid, self.base)
+        return np.array([s[0] for s in states])
+
+    def arm_q(self) -> np.ndarray:
+        return np.array([s[0] for s in self.sim.client.getJointStates(self.uid, self.arm)])
+
+    def finger_q(self) -> np.ndarray:
+        return np.array([s[0] for s in self.sim.client.getJointStates(self.uid, self.fingers)])
+
+    def link_pose(self, link: int) -> tuple[np.ndarray, np.ndarray]:
+        """World position and 3x3 rotation of a link frame."""
+        st = self.sim.client.getLinkState(self.uid, link, computeForwardKinematics=True)
+        rot = np.array(self.sim.client.getMatrixFromQuaternion(st[5])).reshape(3, 3)
+        return np.array(st[4]), rot
+
+    def tcp_position(self) -> np.ndarray:
+        return self.link_pose(self.tcp)[0]
+
+    def grip_forces(self) -> np.ndarray:
+        """Contact-normal force on each finger from anything but the robot itself."""
+        return np.array([self.sim.contact_normal_sum(self.uid, f, self.uid) for f in self.fingers])
+
+    def ir_rays(self, max_range: float, inset: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Ray starts (``inset`` inside the hull; negative = outside) and ends of the IR rays."""
+        starts, ends = [], []
+        for link in self.ir_links:
+            pos, rot = self.link_pose(link)
+            d = rot[:, 0]
+            starts.append(pos - inset * d)
+            ends.append(pos + max_range * d)
+        return np.array(starts), np.array(ends)
