@@ -247,6 +247,8 @@ class _Drive:
 
     def _drain_logs(self) -> None:
         drain_events = getattr(self.runner, "drain_events", None)
+        if drain_events is None and getattr(self.runner, "log_events", False):
+            drain_events = getattr(self.runner, "events", None)  # TrialBatch's name
         if drain_events is not None:
             events = drain_events()
             if events is not None:

@@ -1,0 +1,287 @@
+"""The ``dftseq`` command line (typer + rich): thin wrappers around the library.
+
+train / plot / compare / validate / ls / schema. Errors are one ``error:`` line on
+stderr (plus ``hint:``); exit codes 0 ok, 1 failed run, 2 bad input, 130 interrupted.
+The last line ``train`` and ``compare`` print on stdout is the directory they wrote.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+import dftseq
+from dftseq.cli import tables
+from dftseq.cli.console import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    State,
+    err,
+    guard,
+    out,
+    print_error,
+    print_note,
+)
+from dftseq.cli.progress import RunProgress
+from dftseq.errors import UserError
+
+DEFAULT_COMPARE_TASK = Path("tasks/pick_place_high_failure.yaml")
+
+app = typer.Typer(
+    name="dftseq",
+    help="Learn behaviour sequences with neural dynamics: DFT elementary behaviours chained "
+    "by T(lambda) / SARSA(lambda) with shaping rewards.",
+    epilog="Examples\n\n  dftseq train tasks/pick_place.yaml\n\n  dftseq plot runs/<run>\n\n"
+    "  dftseq compare sarsa tlearn --trials 20",
+    rich_markup_mode="rich",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"dftseq {dftseq.__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+    debug: Annotated[bool, typer.Option("--debug", help="Show tracebacks on errors.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q",
+                                        help="No progress bars.")] = False,
+) -> None:
+    State.debug = debug
+    State.quiet = quiet
+
+
+def _argv() -> list[str]:
+    return ["dftseq", *sys.argv[1:]]
+
+
+def _overrides(sets: list[str], trials: int | None, seed: int | None,
+               transitions: int | None) -> list[str]:
+    extra = [f"run.{key}={value}" for key, value in
+             (("trials", trials), ("seed", seed), ("transitions", transitions))
+             if value is not None]
+    return [*sets, *extra]
+
+
+SetOpt = Annotated[list[str], typer.Option(
+    "--set", "-s", metavar="KEY.PATH=VALUE",
+    help="Override a spec value (YAML scalar), e.g. learner.alpha=0.1; repeatable.")]
+TrialsOpt = Annotated[int | None, typer.Option(min=1, help="Shorthand for --set run.trials=N.")]
+SeedOpt = Annotated[int | None, typer.Option(min=0, help="Shorthand for --set run.seed=N.")]
+TransOpt = Annotated[int | None, typer.Option(
+    min=1, help="Shorthand for --set run.transitions=N.")]
+RunsDirOpt = Annotated[Path, typer.Option("--runs-dir", help="Where run directories go.")]
+
+
+# ---------------------------------------------------------------------------- train
+@app.command(epilog="Examples\n\n  dftseq train tasks/pick_place.yaml\n\n"
+             "  dftseq train tasks/pick_place.yaml --set learner.kind=sarsa --trials 20\n\n"
+             "  dftseq train tasks/pick_place.yaml --set reward.shaping.enabled=false "
+             "--set run.transitions=150000\n\n"
+             "  dftseq train --resume runs/20261213-214005_pick_place_tlearn_a1b2c3\n\n"
+             "  RUN=$(dftseq train tasks/pick_place.yaml | tail -n 1)")
+def train(
+    task: Annotated[Path | None, typer.Argument(metavar="TASK.yaml",
+                                                help="Task spec (YAML).")] = None,
+    set_: SetOpt = [],  # noqa: B006 - typer reads the default
+    trials: TrialsOpt = None,
+    seed: SeedOpt = None,
+    transitions: TransOpt = None,
+    runs_dir: RunsDirOpt = Path("runs"),
+    name: Annotated[str | None, typer.Option(
+        help="Name in the run directory instead of the task's name.")] = None,
+    resume_dir: Annotated[Path | None, typer.Option(
+        "--resume", metavar="RUN_DIR", help="Continue an interrupted run.")] = None,
+) -> None:
+    """Train a learner on a task; write a run directory with manifest.json and data.h5.
+
+    Ctrl-C (or SIGTERM) stops within a second with everything up to the last
+    checkpoint saved; `--resume` continues to exactly the uninterrupted result.
+    """
+    from dftseq.record import session
+
+    with guard():
+        t0 = time.perf_counter()
+        if resume_dir is not None:
+            if task is not None or set_ or trials or seed is not None or transitions or name:
+                raise UserError("--resume continues a run exactly as recorded; it takes no "
+                                "TASK, --set, --trials, --seed, --transitions or --name")
+            with RunProgress(err(), "resume", not State.quiet) as bar:
+                outcome = session.resume(resume_dir, argv=_argv(), progress=bar)
+        else:
+            if task is None:
+                raise UserError("missing TASK.yaml",
+                                hint="e.g. `dftseq train tasks/pick_place.yaml`")
+            loaded = _load(task, _overrides(set_, trials, seed, transitions))
+            label = loaded.spec.learner.kind
+            with RunProgress(err(), label, not State.quiet) as bar:
+                outcome = session.train(loaded, runs_dir, name=name, argv=_argv(),
+                                        progress=bar)
+        out().print(tables.run_summary(outcome.path.name, outcome.status, outcome.result,
+                                       time.perf_counter() - t0))
+        _finish(outcome)
+
+
+def _load(task: Path, overrides: list[str]):
+    from dftseq.spec import load_task
+
+    return load_task(task, overrides)
+
+
+def _finish(outcome) -> None:
+    """Print the run directory (last stdout line) and exit with the run's code."""
+    typer.echo(str(outcome.path))
+    if outcome.status == "interrupted":
+        print_note(f"interrupted: continue with `dftseq train --resume {outcome.path}`")
+        raise typer.Exit(EXIT_INTERRUPTED)
+    if outcome.status == "failed":
+        error = outcome.error or {}
+        print_error(f"run failed: {error.get('type')}: {error.get('message')}",
+                    f"details in {outcome.path / 'manifest.json'}")
+        if State.debug and error.get("traceback"):
+            err().print(error["traceback"], markup=False, highlight=False)
+        raise typer.Exit(EXIT_FAILED)
+
+
+# ----------------------------------------------------------------------------- plot
+@app.command(epilog="Examples\n\n  dftseq plot runs/20261213-214005_pick_place_tlearn_a1b2c3\n\n"
+             "  dftseq plot runs/*/")
+def plot(
+    paths: Annotated[list[Path], typer.Argument(metavar="RUN_DIR...",
+                                                help="Run, comparison or sweep directories.")],
+) -> None:
+    """Draw a run's figures (PNG + SVG) into RUN_DIR/figures/ and print their paths.
+
+    Policy correctness over transitions (mean, 95 % bootstrap band, single trials),
+    the value graph, the value table heat map, the histogram of discovery transitions,
+    and the neural-dynamics timeline when the run logged fields.
+    """
+    from dftseq.analysis.plots import plot_path
+
+    with guard():
+        for path in paths:
+            for written in plot_path(path):
+                typer.echo(str(written))
+
+
+# -------------------------------------------------------------------------- compare
+@app.command(epilog="Examples\n\n  dftseq compare sarsa tlearn\n\n"
+             "  dftseq compare sarsa tlearn --task tasks/pick_place.yaml --trials 20\n\n"
+             "  dftseq compare runs/<run a> runs/<run b>")
+def compare(
+    targets: Annotated[list[str], typer.Argument(metavar="LEARNER... | RUN_DIR...",
+                                                 help="Learner names, or run directories.")],
+    task: Annotated[Path, typer.Option(help="Task for learner names.")] = DEFAULT_COMPARE_TASK,
+    set_: SetOpt = [],  # noqa: B006
+    trials: TrialsOpt = None,
+    seed: SeedOpt = None,
+    transitions: TransOpt = None,
+    runs_dir: RunsDirOpt = Path("runs"),
+) -> None:
+    """Run learners on one task with the same seeds (or read existing runs) and compare.
+
+    Prints per learner the discovery rate, the median transitions to discovery with
+    IQR, the convergence rate and the final policy correctness with a 95 % bootstrap
+    CI; between learners the probability of improvement and a Mann-Whitney U test.
+    Writes a comparison directory with each run inside and one figure of all curves.
+    """
+    from dftseq.cli import comparing
+
+    with guard():
+        paths = [t for t in targets if Path(t).is_dir() or "/" in t]
+        if paths and len(paths) != len(targets):
+            raise UserError("give either learner names or run directories, not both",
+                            hint="e.g. `dftseq compare sarsa tlearn`")
+        if paths:
+            if set_ or trials or seed is not None or transitions:
+                raise UserError("--set/--trials/--seed/--transitions apply to learner "
+                                "names, not to existing runs")
+            result = comparing.compare_existing([Path(p) for p in paths], runs_dir, _argv())
+        else:
+            overrides = _overrides(set_, trials, seed, transitions)
+            result = comparing.compare_learners(targets, task, overrides, runs_dir, _argv(),
+                                                not State.quiet)
+        code = result.exit_code
+        for table in result.tables:
+            out().print(table)
+        for fig in result.figures:
+            out().print(str(fig), highlight=False)
+        typer.echo(str(result.path))
+        if code:
+            raise typer.Exit(code)
+
+
+# ------------------------------------------------------------------------- validate
+@app.command(epilog="Examples\n\n  dftseq validate tasks/pick_place.yaml\n\n"
+             "  dftseq validate tasks/pick_place.yaml --set learner.alpha=0.1")
+def validate(
+    task: Annotated[Path, typer.Argument(metavar="TASK.yaml", help="Task spec (YAML).")],
+    set_: SetOpt = [],  # noqa: B006
+) -> None:
+    """Check a task spec and print the resolved spec (defaults and overrides applied)."""
+    from dftseq.spec import dump_resolved
+
+    with guard():
+        typer.echo(dump_resolved(_load(task, set_).spec).rstrip("\n"))
+
+
+# ------------------------------------------------------------------------------- ls
+@app.command(name="ls", epilog="Examples\n\n  dftseq ls\n\n  dftseq ls sweeps/ --status failed")
+def ls(
+    root: Annotated[Path, typer.Argument(metavar="[RUNS_DIR]",
+                                         help="Directory to list.")] = Path("runs"),
+    status: Annotated[str | None, typer.Option(
+        help="Only runs with this status (completed, running, interrupted, failed, dead).")
+    ] = None,
+) -> None:
+    """List runs with status, task, learner and result.
+
+    A run still marked running whose process is gone or whose heartbeat is stale is
+    shown as dead?.
+    """
+    from dftseq.record.catalog import find_runs
+
+    with guard():
+        entries = [e for e in find_runs(root) if status is None or e.status == status]
+        if not entries:
+            print_note(f"no runs under {root}" + (f" with status {status}" if status else ""))
+            return
+        out().print(tables.runs_table([{"name": e.name, "status": e.status,
+                                        "manifest": e.manifest} for e in entries]))
+
+
+# --------------------------------------------------------------------------- schema
+@app.command(epilog="Examples\n\n  dftseq schema > dftseq.schema.json\n\n"
+             "  # then, first line of a task file:\n"
+             "  # yaml-language-server: $schema=./dftseq.schema.json")
+def schema() -> None:
+    """Print the JSON Schema of task specs (for editor completion and checking)."""
+    from dftseq.spec import json_schema
+
+    with guard():
+        typer.echo(json.dumps(json_schema(), indent=2))
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
+
+
+__all__ = ["EXIT_BAD_INPUT", "app", "main"]
+
+
+if __name__ == "__main__":
+    main()

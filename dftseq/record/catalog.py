@@ -1,0 +1,52 @@
+"""Find run directories under a root (``dftseq ls``): runs, runs inside comparison and
+sweep directories, each with its manifest and effective status."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from dftseq.errors import UserError
+from dftseq.record.manifest import FILENAME, effective_status, read_manifest
+
+MAX_DEPTH = 3
+_SKIP = {"figures", "__pycache__"}
+
+
+@dataclass(frozen=True)
+class RunEntry:
+    path: Path
+    name: str  # relative to the root
+    manifest: dict[str, Any]
+    status: str
+
+
+def find_runs(root: Path) -> list[RunEntry]:
+    """Every run directory up to ``MAX_DEPTH`` levels below ``root``, sorted by path."""
+    root = Path(root)
+    if not root.is_dir():
+        raise UserError(f"{root}: no such directory", hint="run `dftseq train` first, or "
+                        "pass the directory that holds your runs")
+    entries: list[RunEntry] = []
+    _walk(root, root, 0, entries)
+    return sorted(entries, key=lambda e: e.name)
+
+
+def _walk(root: Path, here: Path, depth: int, out: list[RunEntry]) -> None:
+    if (here / FILENAME).is_file() and here != root:
+        try:
+            data = read_manifest(here)
+        except UserError:
+            return
+        out.append(RunEntry(here, str(here.relative_to(root)), data, effective_status(data)))
+        return
+    if depth >= MAX_DEPTH:
+        return
+    try:
+        children = sorted(p for p in here.iterdir() if p.is_dir())
+    except OSError:
+        return
+    for child in children:
+        if child.name not in _SKIP and not child.name.startswith("."):
+            _walk(root, child, depth + 1, out)
