@@ -53,7 +53,7 @@ def _rotl(x: np.uint64, k: np.uint64, kk: np.uint64) -> np.uint64:
     return (x << k) | (x >> kk)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def next_u64(s: np.ndarray) -> np.uint64:
     """Advance state ``s`` in place and return the next 64-bit output."""
     s0 = s[0]
@@ -75,13 +75,13 @@ def next_u64(s: np.ndarray) -> np.uint64:
     return result
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def uniform(s: np.ndarray) -> float:
     """A double uniform in [0, 1) from the top 53 bits of the next output."""
     return float(next_u64(s) >> _U11) * _TWO_M53
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def below(s: np.ndarray, n: int) -> int:
     """An integer uniform in ``0 .. n-1``, as ``int(uniform * n)`` (one draw)."""
     return int(uniform(s) * n)

@@ -130,7 +130,7 @@ def new_memory(params: LearnerParams, n_behaviours: int) -> dict[str, np.ndarray
 
 
 # ---- choice ----------------------------------------------------------------------------
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def greedy(values: np.ndarray, base: int, n: int, ties: int, rng: np.ndarray) -> int:
     """Index of the largest of ``values[base:base+n]``; exact ties by ``ties`` (may draw)."""
     best = values[base]
@@ -155,7 +155,7 @@ def greedy(values: np.ndarray, base: int, n: int, ties: int, rng: np.ndarray) ->
     return first  # unreachable
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def select(
     p: np.ndarray, values: np.ndarray, fvars: np.ndarray, K: int, n_choices: int, s: int,
     rng: np.ndarray,
@@ -166,7 +166,7 @@ def select(
     return greedy(values, s * K, n_choices, int(p[P_TIES]), rng)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def row_max(values: np.ndarray, base: int, n: int) -> float:
     """max(values[base:base+n])."""
     m = values[base]
@@ -177,7 +177,7 @@ def row_max(values: np.ndarray, base: int, n: int) -> float:
 
 
 # ---- traces ----------------------------------------------------------------------------
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _credit(
     p: np.ndarray, traces: np.ndarray, active: np.ndarray, ivars: np.ndarray, K: int, i: int
 ) -> None:
@@ -197,7 +197,7 @@ def _credit(
         traces[i] = 1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _apply(
     p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
     ivars: np.ndarray, delta: float, clear: bool,
@@ -229,7 +229,7 @@ def _apply(
     ivars[IV_NACTIVE] = m
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def clear_traces(traces: np.ndarray, active: np.ndarray, ivars: np.ndarray) -> None:
     """E ← 0 (used at episode ends)."""
     for j in range(ivars[IV_NACTIVE]):
@@ -238,7 +238,7 @@ def clear_traces(traces: np.ndarray, active: np.ndarray, ivars: np.ndarray) -> N
 
 
 # ---- the learners ----------------------------------------------------------------------
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _update_pending(
     p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
     ivars: np.ndarray, fvars: np.ndarray, K: int, bootstrap_value: float, cut: bool,
@@ -251,7 +251,7 @@ def _update_pending(
     ivars[IV_HAS_PEND] = 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _finish(
     p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
     ivars: np.ndarray, fvars: np.ndarray, K: int, s: int, k: int, r: float,
@@ -270,7 +270,7 @@ def _finish(
     fvars[FV_PEND_R] = r
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _tmax(
     p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
     ivars: np.ndarray, K: int, n_choices: int, s: int, s_next: int, r: float,
@@ -284,7 +284,7 @@ def _tmax(
     _apply(p, values, traces, active, ivars, delta, terminal or truncated)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def update(
     p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
     ivars: np.ndarray, fvars: np.ndarray, K: int, n_choices: int,
@@ -319,14 +319,14 @@ def update(
         _finish(p, values, traces, active, ivars, fvars, K, s, b, r, terminal, truncated)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def decay_epsilon(p: np.ndarray, fvars: np.ndarray) -> None:
     """ε ← max(ε·decay, ε_min), once per behavioural transition."""
     e = fvars[FV_EPS] * p[P_DECAY]
     fvars[FV_EPS] = e if e > p[P_EPS_MIN] else p[P_EPS_MIN]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def observe(
     p: np.ndarray, values: np.ndarray, traces: np.ndarray, active: np.ndarray,
     ivars: np.ndarray, fvars: np.ndarray, K: int, n_choices: int,

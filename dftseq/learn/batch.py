@@ -1,0 +1,126 @@
+"""The batched kernel: many independent trials of learner + abstract world, compiled.
+
+``advance_batch`` runs ``prange`` over trials; each trial owns its random state and its
+arrays (rows of the stacked arrays below), so a trial's result depends only on its own
+seed, never on the batch it is in or on thread scheduling. Per transition and trial:
+
+1. ``rules.select`` an ε-greedy behaviour b in the current stable state s;
+2. ``dynamics.attempt`` it in the world (hidden progress, failure model, duration);
+3. ``rules.observe`` the transition (update + ε decay);
+4. update the counters; on completion of the sequence, start the next episode in F.
+
+Stacked per-trial arrays (leading axis = trials in the batch):
+``rng (n, 4) uint64``, ``values``/``traces (n, S*K) float64``, ``active (n, S*K) int64``,
+``ivars (n, rules.N_IVARS) int64``, ``fvars (n, rules.N_FVARS) float64``,
+``wvars (n, N_WVARS) int64`` (world state and counters, ``W_*`` below) and
+``creward (n,) float64`` (cumulative reward).
+
+Checkpoints: with ``every > 0`` the metrics are written every ``every`` transitions into
+the ``rec_*`` arrays (checkpoint axis second). Event log: with a log capacity > 0 each
+transition is written to ``log_int (n, cap, 6)`` = (transition, time step at its end,
+state, behaviour, next state, outcome) and ``log_reward (n, cap)``; the caller drains it.
+"""
+
+from __future__ import annotations
+
+import numba
+from numba import prange
+
+from dftseq.learn import rules
+from dftseq.learn.metrics import trial_margins
+from dftseq.worlds.abstract.dynamics import SUCCESS, attempt
+
+W_STATE = 0  # current stable state
+W_PROGRESS = 1  # hidden progress along the sequence
+W_TRANSITIONS = 2  # behavioural transitions done
+W_TIME = 3  # cumulative world time steps
+W_EPISODES = 4  # sequences completed
+W_DISC_TRANSITION = 5  # transition count at the first completion (-1 = not yet)
+W_DISC_TIME = 6  # cumulative time steps at the first completion (-1 = not yet)
+N_WVARS = 7
+
+LOG_FIELDS = ("transition", "time_step", "state", "behaviour", "next_state", "outcome")
+
+
+@numba.njit(cache=True, _nrt=False)
+def _advance_trial(
+    p, fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, fail_ends, dec, corr,
+    rng, values, traces, active, ivars, fvars, w, creward, t, n_steps, every,
+    rec_corr, rec_margin, rec_reward, rec_eps, rec_episodes, rec_time, rec_values,
+    log_int, log_reward, log_n,
+):
+    """Advance trial ``t`` by ``n_steps`` transitions (arguments as in ``advance_batch``)."""
+    B = fail_prob.shape[1]
+    K = values.shape[0] // (B + 1)
+    cap = log_int.shape[1]
+    s = w[W_STATE]
+    progress = w[W_PROGRESS]
+    n_done = w[W_TRANSITIONS]
+    time = w[W_TIME]
+    cum_r = creward[t]
+    until_record = every
+    c = 0
+    for _ in range(n_steps):
+        b = rules.select(p, values, fvars, K, B, s, rng)
+        s2, progress, r, dur, outcome, terminal = attempt(
+            fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, rng, s, progress, b
+        )
+        truncated = fail_ends and outcome != SUCCESS
+        rules.observe(p, values, traces, active, ivars, fvars, K, B, s, b, s2, r, terminal,
+                      truncated)
+        n_done += 1
+        time += dur
+        cum_r += r
+        if terminal:
+            w[W_EPISODES] += 1
+            if w[W_DISC_TRANSITION] < 0:
+                w[W_DISC_TRANSITION] = n_done
+                w[W_DISC_TIME] = time
+        if cap > 0 and log_n[t] < cap:
+            j = log_n[t]
+            log_int[t, j, 0] = n_done
+            log_int[t, j, 1] = time
+            log_int[t, j, 2] = s
+            log_int[t, j, 3] = b
+            log_int[t, j, 4] = s2
+            log_int[t, j, 5] = outcome
+            log_reward[t, j] = r
+            log_n[t] = j + 1
+        s = B if terminal else s2  # the next episode starts in F
+        until_record -= 1
+        if until_record == 0:
+            until_record = every
+            rec_corr[t, c] = trial_margins(values, K, B, dec, corr, rec_margin[t, c])
+            rec_reward[t, c] = cum_r
+            rec_eps[t, c] = fvars[rules.FV_EPS]
+            rec_episodes[t, c] = w[W_EPISODES]
+            rec_time[t, c] = time
+            for i in range(values.shape[0]):
+                rec_values[t, c, i] = values[i]
+            c += 1
+    w[W_STATE] = s
+    w[W_PROGRESS] = progress
+    w[W_TRANSITIONS] = n_done
+    w[W_TIME] = time
+    creward[t] = cum_r
+
+
+@numba.njit(parallel=True, cache=True)
+def advance_batch(
+    p, fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, fail_ends, dec, corr,
+    rng, values, traces, active, ivars, fvars, wvars, creward, n_steps, every,
+    rec_corr, rec_margin, rec_reward, rec_eps, rec_episodes, rec_time, rec_values,
+    log_int, log_reward, log_n,
+):
+    """Advance every trial of the batch by ``n_steps`` behavioural transitions, in parallel.
+
+    ``p``: ``rules.params_vector``; world arrays: ``dynamics.world_arrays`` plus
+    ``fail_ends`` (bool); ``dec``/``corr``: decision states and their correct behaviours.
+    """
+    for t in prange(rng.shape[0]):
+        _advance_trial(
+            p, fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, fail_ends, dec, corr,
+            rng[t], values[t], traces[t], active[t], ivars[t], fvars[t], wvars[t], creward, t,
+            n_steps, every, rec_corr, rec_margin, rec_reward, rec_eps, rec_episodes, rec_time,
+            rec_values, log_int, log_reward, log_n,
+        )

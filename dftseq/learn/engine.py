@@ -1,0 +1,286 @@
+"""Running many trials: :class:`TrialBatch` (the Runner protocol) and :func:`run_trials`.
+
+Trial ``i`` (a global index) draws from xoshiro256** seeded by
+``SeedSequence(root_seed, spawn_key=(i,))``; nothing else is random, so results are
+bit-for-bit identical for any batching of the trial ids and across save/restore.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from dftseq.learn import batch as kernel
+from dftseq.learn import rules
+from dftseq.learn.metrics import (
+    Checkpoint,
+    TrialSummary,
+    convergence_transition,
+    policy_metrics,
+)
+from dftseq.learn.params import LearnerParams
+from dftseq.learn.rng import seed_states
+from dftseq.worlds.abstract.dynamics import world_arrays
+from dftseq.worlds.abstract.model import WorldModel
+
+_STATE_KEYS = ("rng", "values", "traces", "active", "ivars", "fvars", "wvars", "creward")
+_LOG_CHUNK = 4096  # transitions per kernel call while the event log is on
+
+
+@dataclass(frozen=True)
+class Results:
+    """Checkpoint curves of a set of trials (leading axis = trials, then checkpoints)."""
+
+    trial_ids: np.ndarray  # (T,)
+    transitions: np.ndarray  # (C,) transition count at each checkpoint
+    policy_correctness: np.ndarray  # (T, C)
+    margins: np.ndarray  # (T, C, D)
+    cumulative_reward: np.ndarray  # (T, C)
+    epsilon: np.ndarray  # (T, C)
+    episodes: np.ndarray  # (T, C)
+    time_steps: np.ndarray  # (T, C)
+    values: np.ndarray  # (T, C, S, K)
+    discovery_transition: np.ndarray  # (T,) −1 = never
+    discovery_time_step: np.ndarray  # (T,)
+
+    @property
+    def convergence_transition(self) -> np.ndarray:
+        """(T,) first checkpoint after which the greedy policy stays correct (−1 = not)."""
+        return convergence_transition(self.policy_correctness, self.transitions)
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        d["convergence_transition"] = self.convergence_transition
+        return d
+
+
+class TrialBatch:
+    """A batch of independent trials of one learner on one abstract world.
+
+    Implements the Runner protocol of docs/architecture.md.
+    """
+
+    def __init__(
+        self, world: WorldModel, params: LearnerParams, root_seed: int,
+        trial_ids: Sequence[int] | np.ndarray, log_events: bool = False,
+    ) -> None:
+        self.world = world
+        self.params = params
+        self.root_seed = int(root_seed)
+        self.trial_ids = np.asarray(trial_ids, dtype=np.int64).copy()
+        if self.trial_ids.ndim != 1 or self.trial_ids.size == 0:
+            raise ValueError("trial_ids must be a non-empty 1-D sequence")
+        self.n_trials = int(self.trial_ids.size)
+        self.n_behaviours = world.n_behaviours
+        self.n_states = world.n_states
+        self.n_columns = rules.value_columns(params.kind, world.n_behaviours)
+        self._p = rules.params_vector(params)
+        self._world = world_arrays(world)
+        self._fail_ends = bool(world.failure_ends_episode)
+        self._dec = np.ascontiguousarray(world.decision_states, dtype=np.int64)
+        self._corr = np.ascontiguousarray(world.correct_choice, dtype=np.int64)
+        self._init_state()
+        self.log_events = log_events
+        self._events: list[dict[str, np.ndarray]] = []
+
+    def _init_state(self) -> None:
+        n, size = self.n_trials, self.n_states * self.n_columns
+        mem = rules.new_memory(self.params, self.n_behaviours)
+        self.rng = seed_states(self.root_seed, self.trial_ids)
+        self.values = np.tile(mem["values"], (n, 1))
+        self.traces = np.zeros((n, size), dtype=np.float64)
+        self.active = np.zeros((n, size), dtype=np.int64)
+        self.ivars = np.tile(mem["ivars"], (n, 1))
+        self.fvars = np.tile(mem["fvars"], (n, 1))
+        self.wvars = np.zeros((n, kernel.N_WVARS), dtype=np.int64)
+        self.wvars[:, kernel.W_STATE] = self.world.failure_state
+        self.wvars[:, kernel.W_DISC_TRANSITION] = -1
+        self.wvars[:, kernel.W_DISC_TIME] = -1
+        self.creward = np.zeros(n, dtype=np.float64)
+
+    @property
+    def transitions_done(self) -> int:
+        return int(self.wvars[0, kernel.W_TRANSITIONS])
+
+    # ---- running ---------------------------------------------------------------------
+    def _run(self, n: int, every: int, rec: tuple, log: tuple) -> None:
+        kernel.advance_batch(
+            self._p, *self._world, self._fail_ends, self._dec, self._corr,
+            self.rng, self.values, self.traces, self.active, self.ivars, self.fvars,
+            self.wvars, self.creward, n, every, *rec, *log,
+        )
+
+    def _empty_rec(self, c: int) -> tuple:
+        n, d = self.n_trials, self._dec.size
+        return (
+            np.zeros((n, c)), np.zeros((n, c, d)), np.zeros((n, c)), np.zeros((n, c)),
+            np.zeros((n, c), dtype=np.int64), np.zeros((n, c), dtype=np.int64),
+            np.zeros((n, c, self.n_states * self.n_columns)),
+        )
+
+    def _no_log(self) -> tuple:
+        n = self.n_trials
+        return (np.zeros((n, 0, 6), dtype=np.int64), np.zeros((n, 0)),
+                np.zeros(n, dtype=np.int64))
+
+    def advance(self, n: int) -> None:
+        """Run every trial ``n`` more behavioural transitions."""
+        self.advance_recording(n, 0)
+
+    def advance_recording(self, n: int, every: int) -> Results:
+        """Advance by ``n`` transitions, recording metrics every ``every`` (0 = never).
+
+        Returns the checkpoints recorded during this call (transitions ``every``,
+        ``2·every``, … after the current count).
+        """
+        if n < 0 or every < 0:
+            raise ValueError("n and every must be >= 0")
+        start = self.transitions_done
+        c = n // every if every > 0 else 0
+        rec = self._empty_rec(c)
+        if not self.log_events:
+            self._run(n, every, rec, self._no_log())
+        else:
+            self._run_logged(n, every, c, rec)
+        return self._results(rec, start + every * np.arange(1, c + 1, dtype=np.int64))
+
+    def _run_logged(self, n: int, every: int, c: int, rec: tuple) -> None:
+        """Run in chunks aligned to checkpoints so that the log never overflows."""
+        chunk = _LOG_CHUNK if every <= 0 else max(every, (_LOG_CHUNK // every) * every)
+        done = 0
+        while done < n:
+            m = min(chunk, n - done)
+            c0 = done // every if every > 0 else 0
+            cm = m // every if every > 0 else 0
+            part = self._empty_rec(cm)
+            log = (np.zeros((self.n_trials, m, 6), dtype=np.int64),
+                   np.zeros((self.n_trials, m)), np.zeros(self.n_trials, dtype=np.int64))
+            self._run(m, every, part, log)
+            for full, piece in zip(rec, part, strict=True):
+                full[:, c0 : c0 + cm] = piece
+            self._drain(log)
+            done += m
+
+    def _drain(self, log: tuple) -> None:
+        ints, rewards, counts = log
+        mask = np.arange(ints.shape[1])[None, :] < counts[:, None]
+        trial = np.broadcast_to(self.trial_ids[:, None], mask.shape)[mask]
+        ev = {"trial": trial}
+        for j, name in enumerate(kernel.LOG_FIELDS):
+            ev[name] = ints[:, :, j][mask]
+        ev["reward"] = rewards[mask]
+        self._events.append(ev)
+
+    def events(self) -> dict[str, np.ndarray]:
+        """Events logged since the last call (columns: trial, transition, time_step,
+        state, behaviour, next_state, outcome, reward), ordered by trial then transition."""
+        names = ("trial", *kernel.LOG_FIELDS, "reward")
+        if not self._events:
+            out = {k: np.zeros(0, dtype=np.int64) for k in names}
+            out["reward"] = np.zeros(0)
+            return out
+        evs, self._events = self._events, []
+        cat = {k: np.concatenate([e[k] for e in evs]) for k in names}
+        order = np.lexsort((cat["transition"], cat["trial"]))
+        return {k: v[order] for k, v in cat.items()}
+
+    def _results(self, rec: tuple, transitions: np.ndarray) -> Results:
+        corr, margin, reward, eps, episodes, time, values = rec
+        n, c = corr.shape
+        s = self.summary()
+        return Results(
+            trial_ids=self.trial_ids.copy(), transitions=transitions,
+            policy_correctness=corr, margins=margin, cumulative_reward=reward, epsilon=eps,
+            episodes=episodes, time_steps=time,
+            values=values.reshape(n, c, self.n_states, self.n_columns),
+            discovery_transition=s.discovery_transition,
+            discovery_time_step=s.discovery_time_step,
+        )
+
+    # ---- metrics ---------------------------------------------------------------------
+    def value_tables(self) -> np.ndarray:
+        """Copy of the current tables (T, S, K)."""
+        return self.values.reshape(self.n_trials, self.n_states, self.n_columns).copy()
+
+    def snapshot(self) -> Checkpoint:
+        values = self.value_tables()
+        correctness, margins = policy_metrics(values, self.n_behaviours, self._dec, self._corr)
+        return Checkpoint(
+            transition=self.transitions_done,
+            policy_correctness=correctness,
+            margins=margins,
+            cumulative_reward=self.creward.copy(),
+            epsilon=self.fvars[:, rules.FV_EPS].copy(),
+            episodes=self.wvars[:, kernel.W_EPISODES].copy(),
+            time_steps=self.wvars[:, kernel.W_TIME].copy(),
+            values=values,
+        )
+
+    def summary(self) -> TrialSummary:
+        return TrialSummary(
+            discovery_transition=self.wvars[:, kernel.W_DISC_TRANSITION].copy(),
+            discovery_time_step=self.wvars[:, kernel.W_DISC_TIME].copy(),
+        )
+
+    # ---- persistence -----------------------------------------------------------------
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Everything needed to resume exactly (copies): rng, tables, traces with their
+        active lists, ε and the pending transition, world state and counters."""
+        d = {k: getattr(self, k).copy() for k in _STATE_KEYS}
+        d["trial_ids"] = self.trial_ids.copy()
+        d["root_seed"] = np.asarray(self.root_seed, dtype=np.int64)
+        return d
+
+    def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
+        ids = np.asarray(d["trial_ids"], dtype=np.int64)
+        if not np.array_equal(ids, self.trial_ids):
+            raise ValueError("state_dict belongs to other trial ids")
+        if int(np.asarray(d["root_seed"])) != self.root_seed:
+            raise ValueError("state_dict belongs to another root seed")
+        for k in _STATE_KEYS:
+            cur = getattr(self, k)
+            src = np.asarray(d[k])
+            if src.shape != cur.shape:
+                raise ValueError(f"state_dict[{k!r}] has shape {src.shape}, expected {cur.shape}")
+            cur[...] = src.astype(cur.dtype, copy=False)
+
+
+def run_trials(
+    world: WorldModel, params: LearnerParams, root_seed: int, trials: int | Sequence[int],
+    transitions: int, checkpoint_every: int,
+) -> Results:
+    """Run ``trials`` (a count, meaning ids 0..n-1, or explicit global ids) for
+    ``transitions`` transitions, with metrics every ``checkpoint_every`` transitions
+    (plus one at the end if ``transitions`` is not a multiple)."""
+    ids = np.arange(trials) if isinstance(trials, int | np.integer) else np.asarray(trials)
+    if checkpoint_every <= 0:
+        raise ValueError("checkpoint_every must be positive")
+    runner = TrialBatch(world, params, root_seed, ids)
+    res = runner.advance_recording(transitions, checkpoint_every)
+    rest = transitions % checkpoint_every
+    if rest == 0:
+        return res
+    runner.advance(rest)
+    snap = runner.snapshot()
+    return _append(res, snap, runner.summary())
+
+
+def _append(res: Results, snap: Checkpoint, summ: TrialSummary) -> Results:
+    def cat(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.concatenate([a, b[:, None]], axis=1)
+
+    return Results(
+        trial_ids=res.trial_ids,
+        transitions=np.append(res.transitions, snap.transition),
+        policy_correctness=cat(res.policy_correctness, snap.policy_correctness),
+        margins=cat(res.margins, snap.margins),
+        cumulative_reward=cat(res.cumulative_reward, snap.cumulative_reward),
+        epsilon=cat(res.epsilon, snap.epsilon),
+        episodes=cat(res.episodes, snap.episodes),
+        time_steps=cat(res.time_steps, snap.time_steps),
+        values=cat(res.values, snap.values),
+        discovery_transition=summ.discovery_transition,
+        discovery_time_step=summ.discovery_time_step,
+    )
