@@ -9,6 +9,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
+from dftseq.cli.console import EXIT_INTERRUPTED, State, guard
 from dftseq.errors import UserError
 
 SWEEP_HELP = """Run a parameter grid: every combination of the --grid values is one cell, a
@@ -41,14 +42,6 @@ Examples:
 """
 
 
-def _fail(err: UserError) -> typer.Exit:
-    console = Console(stderr=True, highlight=False)
-    console.print(f"[bold red]error:[/] {err}", markup=True)
-    if err.hint:
-        console.print(f"[bold]hint:[/] {err.hint}", markup=True)
-    return typer.Exit(2)
-
-
 def sweep(
     task: Path | None = typer.Argument(None, help="Task YAML (not needed with --resume)."),
     grid: list[str] = typer.Option([], "--grid", "-g", metavar="KEY=V1,V2,...",
@@ -66,30 +59,27 @@ def sweep(
                                           help="Finish an existing sweep directory."),
 ) -> None:
     from dftseq.sweep.display import SweepDisplay, results_table
-    from dftseq.sweep.runner import open_sweep, plan_sweep, run_sweep
+    from dftseq.sweep.runner import open_sweep, plan_sweep
 
-    err = Console(stderr=True)
-    plan = None
-    try:
+    with guard():
         if resume is not None:
             if task is not None or grid or set_:
                 raise UserError("--resume takes the sweep as it is: give no TASK, --grid or --set")
             plan = open_sweep(resume)
         else:
             if task is None:
-                raise UserError("missing TASK.yaml", hint="dftseq sweep TASK.yaml --grid KEY=V1,V2")
+                raise UserError("missing TASK.yaml",
+                                hint="dftseq sweep TASK.yaml --grid KEY=V1,V2")
             plan = plan_sweep(task, grid, set_, trials, seed, sweeps_dir, name)
-        display = SweepDisplay(err, plan.grid_keys, enabled=err.is_terminal)
-        try:
-            outcome = run_sweep(plan, workers, scheduler, display.on_result, display.on_plan)
-        finally:
-            display.close()
-    except UserError as exc:
-        raise _fail(exc) from None
-    except KeyboardInterrupt:
-        where = f"`dftseq sweep --resume {plan.path}`" if plan else "the same command"
-        err.print(f"interrupted: to finish the sweep, run {where}")
-        raise typer.Exit(130) from None
+    err = Console(stderr=True, highlight=False)
+    display = SweepDisplay(err, plan.grid_keys, enabled=err.is_terminal and not State.quiet)
+    try:
+        with guard():
+            outcome = _run(plan, workers, scheduler, display)
+    except typer.Exit as exc:
+        if exc.exit_code == EXIT_INTERRUPTED:
+            err.print(f"to finish the sweep: dftseq sweep --resume {plan.path}")
+        raise
     out = Console(highlight=False, width=max(Console().width, 140))
     title = (f"{plan.config['task']['name']}: {len(outcome.results)} cells, "
              f"{len(outcome.ran)} run now, {len(outcome.reused)} reused, "
@@ -102,6 +92,15 @@ def sweep(
         raise typer.Exit(1)
 
 
+def _run(plan, workers, scheduler, display):  # noqa: ANN001, ANN202 - thin glue
+    from dftseq.sweep.runner import run_sweep
+
+    try:
+        return run_sweep(plan, workers, scheduler, display.on_result, display.on_plan)
+    finally:
+        display.close()
+
+
 def reproduce(
     quick: bool = typer.Option(False, "--quick", help="Fewer trials and shorter runs (< 1 min)."),
     out: Path | None = typer.Option(None, help="Output directory [a new runs/ directory]."),
@@ -110,15 +109,10 @@ def reproduce(
 ) -> None:
     from dftseq.analysis.report import reproduce as run_report
 
-    err = Console(stderr=True)
-    try:
+    err = Console(stderr=True, highlight=False)
+    with guard():
         path = run_report(out=out, quick=quick, runs_dir=runs_dir, seed=seed,
-                          log=lambda msg: err.print(msg, highlight=False))
-    except UserError as exc:
-        raise _fail(exc) from None
-    except KeyboardInterrupt:
-        err.print("interrupted")
-        raise typer.Exit(130) from None
+                          log=None if State.quiet else err.print)
     typer.echo(str(path))
 
 

@@ -1,0 +1,349 @@
+"""The paper's claims (Sec. IV), each checked against the measured outcomes.
+
+Every check states its criterion, the measured figure with a 95 % interval, and a
+verdict: ``held``, ``partly held`` or ``not held``. Rates get Wilson intervals, means
+bootstrap intervals, comparisons the probability of improvement with a Mann–Whitney U
+test (two-sided) or Fisher's exact test for rates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import stats as sps
+
+from dftseq.analysis.report_experiments import Outcome
+from dftseq.analysis.stats import bootstrap_mean_ci, mann_whitney, probability_of_improvement
+from dftseq.sweep.summary import wilson
+
+HELD, PARTLY, NOT_HELD = "held", "partly held", "not held"
+ALPHA = 0.05
+BOOT_SEED = 70  # bootstrap of the "70 times longer" ratio
+
+
+@dataclass
+class Claim:
+    """One claim of the paper and what was measured for it."""
+
+    key: str
+    section: str
+    paper: str  # the claim, quoted or closely paraphrased
+    criterion: str
+    measured: str
+    verdict: str
+    ties: str = "random"
+    conditions: list[str] = field(default_factory=list)
+    numbers: dict[str, Any] = field(default_factory=dict)
+
+
+# ------------------------------------------------------------------------------ formatting
+def rate(mask: np.ndarray) -> tuple[float, tuple[float, float], str]:
+    """A proportion, its Wilson interval and a text like ``35 % [18, 57] (7/20)``."""
+    k, n = int(np.sum(mask)), int(np.size(mask))
+    lo, hi = wilson(k, n)
+    return k / n, (lo, hi), f"{100 * k / n:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] ({k}/{n})"
+
+
+def mean_ci(x: np.ndarray, digits: int = 3) -> tuple[float, tuple[float, float], str]:
+    m = float(np.mean(x))
+    lo, hi = bootstrap_mean_ci(x)
+    return m, (lo, hi), f"{m:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def median_of(x: np.ndarray) -> str:
+    x = np.asarray(x)
+    x = x[x >= 0]
+    return f"{np.median(x):,.0f}" if x.size else "never"
+
+
+def _p(p: float) -> str:
+    return "p = n/a" if not np.isfinite(p) else (f"p = {p:.2g}" if p >= 1e-4 else "p < 1e-4")
+
+
+def compare(x: np.ndarray, y: np.ndarray) -> tuple[float, float, str]:
+    """P(X > Y) and the Mann–Whitney p-value, as numbers and text."""
+    poi = probability_of_improvement(x, y)
+    p = mann_whitney(x, y).p
+    return poi, p, f"P(improvement) {poi:.2f}, Mann–Whitney {_p(p)}"
+
+
+def fisher_greater(a: np.ndarray, b: np.ndarray) -> float:
+    """One-sided Fisher exact p that rate(a) > rate(b)."""
+    table = [[int(a.sum()), int(a.size - a.sum())], [int(b.sum()), int(b.size - b.sum())]]
+    return float(sps.fisher_exact(table, alternative="greater").pvalue)
+
+
+# ------------------------------------------------------------------------------ Fig. 3
+def _fig3(out: dict[str, Outcome], ties: str) -> dict[tuple[bool, float], Outcome]:
+    return {(sh, d): out[f"fig3_{'sh' if sh else 'nosh'}_{d}_{ties}"]
+            for sh in (True, False) for d in (0.999, 0.996)}
+
+
+def fig3_shaping_faster(out: dict[str, Outcome], ties: str) -> Claim:
+    f = _fig3(out, ties)
+    parts, ok = [], []
+    for d in (0.999, 0.996):
+        a, b = f[(True, d)].auc(), f[(False, d)].auc()
+        poi, p, text = compare(a, b)
+        ok.append(poi > 0.5 and p < ALPHA)
+        parts.append(f"decay {d}: mean correctness over the run {mean_ci(a)[2]} with shaping vs "
+                     f"{mean_ci(b)[2]} without; {text}")
+    verdict = HELD if all(ok) else (PARTLY if any(ok) else NOT_HELD)
+    return Claim("fig3_shaping_faster", "IV-A, Fig. 3",
+                 "On average, the two variants with shaping learn much faster.",
+                 "for each decay, the per-trial area under the policy-correctness curve is "
+                 f"higher with shaping (P(improvement) > 0.5, Mann–Whitney p < {ALPHA})",
+                 "; ".join(parts), verdict, ties, [o.condition.name for o in f.values()])
+
+
+def fig3_fast_decay_fails(out: dict[str, Outcome], ties: str) -> Claim:
+    f = _fig3(out, ties)
+    parts, more, sig = [], [], []
+    for sh in (True, False):
+        fast, slow = ~f[(sh, 0.996)].learned, ~f[(sh, 0.999)].learned
+        p = fisher_greater(fast, slow)
+        more.append(fast.mean() > slow.mean())
+        sig.append(p < ALPHA)
+        parts.append(f"{'shaping' if sh else 'no shaping'}: failed runs {rate(fast)[2]} at decay "
+                     f"0.996 vs {rate(slow)[2]} at 0.999 (Fisher one-sided {_p(p)})")
+    verdict = HELD if all(more) and any(sig) else (PARTLY if any(more) else NOT_HELD)
+    return Claim("fig3_fast_decay_fails", "IV-A, Fig. 3",
+                 "The variants with a faster decreasing exploration factor are more prone to "
+                 "catastrophic failure runs, where the agent never learns the rewarding "
+                 "sequence.",
+                 "failed run = greedy policy not fully correct at the end (5,000 transitions); "
+                 "the failure rate is higher at decay 0.996 than at 0.999 with and without "
+                 f"shaping, significantly (Fisher p < {ALPHA}) for at least one",
+                 "; ".join(parts), verdict, ties, [o.condition.name for o in f.values()])
+
+
+def fig3_quick_shaping_faster(out: dict[str, Outcome], ties: str) -> Claim:
+    f = _fig3(out, ties)
+    fast, slow = f[(True, 0.996)].first_solve, f[(True, 0.999)].first_solve
+    a, b = fast[fast >= 0], slow[slow >= 0]
+    poi, p, text = compare(-a.astype(float), -b.astype(float))
+    faster = a.size > 0 and b.size > 0 and np.median(a) < np.median(b)
+    verdict = HELD if faster and p < ALPHA else (PARTLY if faster else NOT_HELD)
+    return Claim("fig3_quick_shaping_faster", "IV-A, Fig. 3",
+                 "If one can tolerate a chance of failure, the variant with shaping and quicker "
+                 "exploration decrease can learn a bit faster than the other shaping variant.",
+                 "among the trials that learn, the median transition of the first fully "
+                 "correct policy is lower at decay 0.996 than at 0.999 (with shaping)",
+                 f"median first fully correct policy {median_of(fast)} (decay 0.996) vs "
+                 f"{median_of(slow)} (0.999) transitions; faster at 0.996: {text}",
+                 verdict, ties, [f[(True, 0.996)].condition.name, f[(True, 0.999)].condition.name])
+
+
+def fig3_noshaping_fast_fails_half(out: dict[str, Outcome], ties: str) -> Claim:
+    o = _fig3(out, ties)[(False, 0.996)]
+    value, (lo, hi), text = rate(~o.learned)
+    verdict = HELD if lo > 0.5 else (PARTLY if value > 0.5 else NOT_HELD)
+    return Claim("fig3_noshaping_fast_fails_half", "IV-A, Fig. 3",
+                 "The variant without shaping and fast exploration decrease fails in more than "
+                 "half of the trials.",
+                 "failure rate (policy not fully correct after 5,000 transitions) above 50 % "
+                 "(held: whole 95 % interval above; partly: estimate above)",
+                 f"failed {text}", verdict, ties, [o.condition.name],
+                 {"failure_rate": value, "ci": [lo, hi]})
+
+
+# -------------------------------------------------------------------------- 7 behaviours
+def pp_solved_12000(out: dict[str, Outcome]) -> Claim:
+    parts, ok = [], []
+    for kind in ("tlearn", "sarsa"):
+        o = out[f"pp_{kind}_trace"]
+        fs = o.first_solve
+        solved = fs >= 0
+        med = float(np.median(np.where(solved, fs, np.inf)))
+        ok.append(med <= 15_000 and solved.mean() >= 0.9)
+        parts.append(f"{kind}: median first fully correct policy {median_of(fs)} transitions "
+                     f"(IQR {_iqr(fs)}), solved within 20,000 in {rate(solved)[2]}, sequence "
+                     f"first completed after a median {median_of(o.results.discovery_transition)}"
+                     f"; still fully correct at 20,000 in {rate(o.learned)[2]}")
+    return Claim("pp_solved_12000", "IV-B",
+                 "With shaping and the eligibility trace, SARSA and T-learning solve the "
+                 "7-behaviour problem within about 12,000 behaviour transitions.",
+                 "for both learners the median transition of the first fully correct greedy "
+                 "policy is at most ~12,000 (we accept up to 15,000) and at least 90 % of the "
+                 "trials get there within 20,000",
+                 "; ".join(parts), HELD if all(ok) else (PARTLY if any(ok) else NOT_HELD),
+                 conditions=["pp_tlearn_trace", "pp_sarsa_trace"])
+
+
+def _iqr(x: np.ndarray) -> str:
+    x = np.asarray(x)
+    x = x[x >= 0]
+    if not x.size:
+        return "–"
+    q1, q3 = np.percentile(x, [25, 75])
+    return f"{q1:,.0f}–{q3:,.0f}"
+
+
+def pp_noshaping_not_found(out: dict[str, Outcome], ties: str) -> Claim:
+    names = [f"pp_noshaping_{k}_{t}_{ties}" for k, t in
+             (("tlearn", "trace"), ("sarsa", "trace"), ("tlearn", "notrace"))]
+    parts, ok = [], []
+    for n in names:
+        o = out[n]
+        value, (lo, hi), text = rate(o.learned)
+        ok.append(value <= 0.1)
+        parts.append(f"{o.condition.label}: policy learned {text}, sequence completed at least "
+                     f"once {rate(o.discovered)[2]}")
+    return Claim("pp_noshaping_not_found", "IV-B",
+                 "When shaping was disabled, either with or without the eligibility trace, the "
+                 "agent could not find the rewarding sequence after 150,000 transitions.",
+                 "in every no-shaping condition at most 10 % of the trials end with a fully "
+                 "correct policy after 150,000 transitions",
+                 "; ".join(parts), HELD if all(ok) else (PARTLY if any(ok) else NOT_HELD),
+                 ties, names)
+
+
+def exposure_mean(times: np.ndarray, horizon: int) -> float:
+    """Mean time to an event under a constant hazard, from right-censored times.
+
+    ``times`` holds the event transition per trial (−1 = not by ``horizon``); the
+    maximum-likelihood rate is events / total exposure, the mean its inverse (inf if
+    no event). Before the first completion every value is 0, so with random tie-breaking
+    a trial's choices are uniform and the hazard is indeed constant.
+    """
+    t = np.asarray(times, dtype=np.float64)
+    events = int(np.sum(t >= 0))
+    exposure = float(np.sum(np.where(t >= 0, t, horizon)))
+    return exposure / events if events else float("inf")
+
+
+def pp_seventy_times(out: dict[str, Outcome], ties: str) -> Claim:
+    long, base = out[f"pp_noshaping_long_{ties}"], out["pp_tlearn_trace"]
+    horizon = long.condition.transitions
+    d_long = long.results.discovery_transition
+    d_base = base.results.discovery_transition
+    m_long = exposure_mean(d_long, horizon)
+    m_base = exposure_mean(d_base, base.condition.transitions)
+    ratio = m_long / m_base
+    lo, hi = _ratio_ci(d_long, horizon, d_base, base.condition.transitions)
+    if np.isfinite(ratio):
+        measured = (f"mean transitions to the first completion of the sequence: "
+                    f"{m_long:,.0f} without shaping (constant-hazard fit to "
+                    f"{long.condition.trials} trials of {horizon:,} transitions, "
+                    f"{rate(long.discovered)[2]} completed) vs "
+                    f"{m_base:,.0f} with shaping; ratio {ratio:.0f} [{lo:.0f}, {hi:.0f}] "
+                    f"({m_long / 12_000:.0f} times the paper's 12,000)")
+    else:
+        measured = (f"no trial without shaping completed the sequence in {horizon:,} transitions "
+                    f"({long.condition.trials} trials): more than {horizon / m_base:.0f} times "
+                    f"the {m_base:,.0f} transitions with shaping")
+    verdict = HELD if lo <= 140 and hi >= 35 else (
+        PARTLY if np.isfinite(ratio) and ratio > 10 else NOT_HELD)
+    return Claim("pp_seventy_times", "IV-B",
+                 "Without shaping, finding the sequence would take roughly 70 times longer "
+                 "(than the ~12,000 transitions with shaping and memory).",
+                 "the ratio of mean transitions to the first completion (no shaping / shaping, "
+                 "T(λ) with trace) has a 95 % bootstrap interval that meets 35–140 (a factor "
+                 "of 2 around 70); partly: the ratio exceeds 10",
+                 measured, verdict, ties, [long.condition.name, base.condition.name],
+                 {"ratio": ratio, "ci": [lo, hi], "mean_no_shaping": m_long,
+                  "mean_shaping": m_base})
+
+
+def _ratio_ci(a: np.ndarray, ha: int, b: np.ndarray, hb: int, n: int = 2000
+              ) -> tuple[float, float]:
+    rng = np.random.default_rng(np.random.SeedSequence(BOOT_SEED))
+    ratios = np.empty(n)
+    for i in range(n):
+        ra = a[rng.integers(0, a.size, a.size)]
+        rb = b[rng.integers(0, b.size, b.size)]
+        ratios[i] = exposure_mean(ra, ha) / exposure_mean(rb, hb)
+    ratios = np.sort(ratios)  # inf (no event in a resample) sorts last: an open upper end
+    return float(ratios[int(0.025 * n)]), float(ratios[int(0.975 * n) - 1])
+
+
+def pp_notrace(out: dict[str, Outcome]) -> Claim:
+    parts, found, robust = [], [], []
+    for kind in ("tlearn", "sarsa"):
+        nt, tr = out[f"pp_{kind}_notrace"], out[f"pp_{kind}_trace"]
+        fs = nt.first_solve
+        found.append(np.mean(fs >= 0) >= 0.5)
+        poi, p, text = compare(tr.min_margin(), nt.min_margin())
+        robust.append(poi > 0.5 and p < ALPHA)
+        parts.append(
+            f"{kind}: without trace the policy is first fully correct after a median "
+            f"{median_of(fs)} transitions ({rate(fs >= 0)[2]} within 20,000), fully correct at "
+            f"20,000 in {rate(nt.learned)[2]} (with trace {rate(tr.learned)[2]}); robustness "
+            f"margin at 20,000 (smallest correct-minus-best-wrong value over decision states) "
+            f"{mean_ci(nt.min_margin())[2]} without vs {mean_ci(tr.min_margin())[2]} with "
+            f"trace, trace larger: {text}; policy corrupted (fully correct → not) "
+            f"{nt.corruptions().mean():.1f} vs {tr.corruptions().mean():.1f} times per trial")
+    verdict = HELD if all(found) and all(robust) else (
+        PARTLY if any(found) or any(robust) else NOT_HELD)
+    return Claim("pp_notrace", "IV-B",
+                 "With shaping but without the eligibility trace the agent finds the sequence "
+                 "(within about 20,000 transitions), but the values are less robust: correct "
+                 "transitions differ less from the others and the sequence is more easily "
+                 "corrupted during exploration.",
+                 "without trace at least half of the trials reach a fully correct policy within "
+                 "20,000 transitions, and the robustness margin at 20,000 is larger with trace "
+                 f"(P(improvement) > 0.5, Mann–Whitney p < {ALPHA}) for both learners",
+                 "; ".join(parts), verdict,
+                 conditions=[f"pp_{k}_{t}" for k in ("tlearn", "sarsa")
+                             for t in ("trace", "notrace")])
+
+
+def high_failure(out: dict[str, Outcome]) -> Claim:
+    t, s = out["hf_tlearn"], out["hf_sarsa"]
+    p = fisher_greater(t.learned, s.learned)
+    t_ok, s_fail = t.learned.mean() >= 0.8, s.learned.mean() <= 0.2
+    verdict = HELD if t_ok and s_fail else (PARTLY if t_ok and p < ALPHA else NOT_HELD)
+    return Claim("high_failure", "IV-B",
+                 "In the high-failure environment (70 % failure at orient→reach and "
+                 "reach→grab, decay 0.99999) T-learning with shaping and trace finds the correct "
+                 "sequence within 150,000 transitions; SARSA under the same conditions does not.",
+                 "T(λ) ends with a fully correct policy in at least 80 % of the trials and "
+                 "SARSA(λ) in at most 20 %; partly: T(λ) is at least 80 % and significantly more "
+                 f"often correct than SARSA(λ) (Fisher p < {ALPHA})",
+                 f"policy fully correct after 150,000: T(λ) {rate(t.learned)[2]}, SARSA(λ) "
+                 f"{rate(s.learned)[2]} (Fisher one-sided {_p(p)}); sequence completed at least "
+                 f"once: T(λ) {rate(t.discovered)[2]}, SARSA(λ) {rate(s.discovered)[2]}; final "
+                 f"policy correctness T(λ) {mean_ci(t.final_pc)[2]}, SARSA(λ) "
+                 f"{mean_ci(s.final_pc)[2]}",
+                 verdict, conditions=["hf_tlearn", "hf_sarsa"])
+
+
+def fig4_shaping_only(out: dict[str, Outcome]) -> Claim:
+    at = 20_000
+    cells = {"(b) SARSA(λ), shaping + trace": out["pp_sarsa_trace"],
+             "(c) T(λ), shaping + trace": out["pp_tlearn_trace"],
+             "(d) SARSA(λ), no shaping": out["pp_noshaping_sarsa_trace_random"]}
+    parts, frac = [], {}
+    for label, o in cells.items():
+        ok = o.results.policy_correctness[:, o.at(at)] >= 1.0
+        frac[label] = ok.mean()
+        parts.append(f"{label}: fully correct at 20,000 in {rate(ok)[2]}")
+    hf = out["hf_tlearn"]
+    ok_f = hf.results.policy_correctness[:, hf.at(at)] >= 1.0
+    parts.append(f"(f) T(λ), high failure: {rate(ok_f)[2]} at 20,000, "
+                 f"{rate(hf.learned)[2]} at 150,000")
+    b, c, d = frac.values()
+    verdict = HELD if min(b, c) >= 0.5 and d <= 0.1 else (PARTLY if min(b, c) > d else NOT_HELD)
+    return Claim("fig4_shaping_only", "IV-B, Fig. 4",
+                 "Only the variants with shaping succeed in learning the correct sequence of "
+                 "seven EBs after 20,000 transitions (including, at high failure, T-learning).",
+                 "at 20,000 transitions at least half of the shaping trials (b, c) have a fully "
+                 "correct policy and at most 10 % of the no-shaping ones (d); (f) is reported",
+                 "; ".join(parts), verdict,
+                 conditions=[o.condition.name for o in cells.values()] + ["hf_tlearn"])
+
+
+def all_claims(out: dict[str, Outcome]) -> list[Claim]:
+    """Every claim; the tie-sensitive ones once per ``learner.ties`` setting."""
+    claims = []
+    for ties in ("random", "first"):
+        claims += [fig3_shaping_faster(out, ties), fig3_fast_decay_fails(out, ties),
+                   fig3_quick_shaping_faster(out, ties),
+                   fig3_noshaping_fast_fails_half(out, ties)]
+    claims.append(pp_solved_12000(out))
+    for ties in ("random", "first"):
+        claims += [pp_noshaping_not_found(out, ties), pp_seventy_times(out, ties)]
+    claims += [pp_notrace(out), high_failure(out), fig4_shaping_only(out)]
+    return claims

@@ -1,0 +1,192 @@
+"""The paper's experiments (Sec. IV) as named conditions on the shipped tasks, run with
+the batched engine (:func:`dftseq.learn.engine.run_trials`) for speed.
+
+Each condition is a task file plus ``--set`` overrides, so every figure of the report can
+be rerun alone with ``dftseq train TASK --set ...`` and the same seed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from dftseq.learn.engine import Results
+from dftseq.learn.metrics import first_correct_transition, robustness
+
+TASKS = Path(__file__).resolve().parents[2] / "tasks"
+FOUR, PICK, HIGH = "four_behaviors.yaml", "pick_place.yaml", "pick_place_high_failure.yaml"
+TIES = ("random", "first")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One experimental condition: a shipped task plus overrides, for some trials."""
+
+    name: str
+    task: str
+    overrides: tuple[str, ...]
+    trials: int
+    transitions: int
+    checkpoint_every: int
+    label: str = ""
+
+    def command(self, seed: int) -> str:
+        sets = " ".join(f"--set {o}" for o in self.all_overrides(seed))
+        return f"dftseq train tasks/{self.task} {sets}"
+
+    def all_overrides(self, seed: int) -> list[str]:
+        return [*self.overrides, f"run.trials={self.trials}",
+                f"run.transitions={self.transitions}",
+                f"run.checkpoint_every={self.checkpoint_every}", f"run.seed={seed}"]
+
+
+@dataclass
+class Outcome:
+    """A condition's results plus the derived per-trial measures the claims use."""
+
+    condition: Condition
+    results: Results
+    names: dict[str, list[str]]
+    wall_s: float
+    first_solve: np.ndarray = field(init=False)  # (T,) first fully correct checkpoint, −1
+    convergence: np.ndarray = field(init=False)  # (T,) stays correct from here, −1
+
+    def __post_init__(self) -> None:
+        r = self.results
+        self.first_solve = first_correct_transition(r.policy_correctness, r.transitions)
+        self.convergence = r.convergence_transition
+
+    @property
+    def final_pc(self) -> np.ndarray:
+        return self.results.policy_correctness[:, -1]
+
+    @property
+    def learned(self) -> np.ndarray:
+        """(T,) bool: the greedy policy is fully correct at the end of the run."""
+        return self.final_pc >= 1.0
+
+    @property
+    def discovered(self) -> np.ndarray:
+        return self.results.discovery_transition >= 0
+
+    def at(self, transition: int) -> int:
+        """Index of the checkpoint at ``transition`` (the last one at or before it)."""
+        idx = np.searchsorted(self.results.transitions, transition, side="right") - 1
+        return int(max(idx, 0))
+
+    def auc(self) -> np.ndarray:
+        """(T,) mean policy correctness over all checkpoints (area under the curve)."""
+        return self.results.policy_correctness.mean(axis=1)
+
+    def min_margin(self, transition: int | None = None) -> np.ndarray:
+        """(T,) robustness: smallest margin over decision states at a checkpoint."""
+        c = -1 if transition is None else self.at(transition)
+        return robustness(self.results.margins[:, c])
+
+    def corruptions(self) -> np.ndarray:
+        """(T,) times the greedy policy went from fully correct back to incorrect."""
+        ok = self.results.policy_correctness >= 1.0
+        return np.sum(ok[:, :-1] & ~ok[:, 1:], axis=1)
+
+    def mean_values(self, transition: int | None = None) -> np.ndarray:
+        """Mean value table over trials (S, K) at a checkpoint (default: the last)."""
+        c = -1 if transition is None else self.at(transition)
+        return self.results.values[:, c].mean(axis=0)
+
+
+@dataclass(frozen=True)
+class Scale:
+    """How big the runs are: the full report or ``--quick``."""
+
+    trials: int
+    fig3_trials: int
+    long_trials: int
+    long_transitions: int
+
+    @staticmethod
+    def of(quick: bool) -> Scale:
+        if quick:
+            return Scale(trials=20, fig3_trials=40, long_trials=20, long_transitions=600_000)
+        return Scale(trials=100, fig3_trials=100, long_trials=100, long_transitions=2_000_000)
+
+
+def fig3_conditions(scale: Scale) -> list[Condition]:
+    """Sec. IV-A / Fig. 3: shaping x decay {0.999, 0.996} x tie-breaking."""
+    out = []
+    for ties in TIES:
+        for shaping in (True, False):
+            for decay in (0.999, 0.996):
+                sh = "shaping" if shaping else "no shaping"
+                out.append(Condition(
+                    name=f"fig3_{'sh' if shaping else 'nosh'}_{decay}_{ties}", task=FOUR,
+                    overrides=(f"reward.shaping.enabled={'true' if shaping else 'false'}",
+                               f"exploration.decay={decay}", f"learner.ties={ties}"),
+                    trials=scale.fig3_trials, transitions=5000, checkpoint_every=50,
+                    label=f"{sh}, decay {decay}"))
+    return out
+
+
+def pick_place_conditions(scale: Scale) -> list[Condition]:
+    """Sec. IV-B: shaping with and without trace (20,000), no shaping (150,000 and a long
+    run for the "70 times longer" estimate), high failure (150,000)."""
+    n = scale.trials
+    out = []
+    for kind in ("tlearn", "sarsa"):
+        out.append(Condition(f"pp_{kind}_trace", PICK, (f"learner.kind={kind}",), n, 20_000, 200,
+                             f"{kind}, shaping + trace"))
+        out.append(Condition(f"pp_{kind}_notrace", PICK, (f"learner.kind={kind}",
+                                                          "learner.lambda=0"),
+                             n, 20_000, 200, f"{kind}, shaping, no trace"))
+    for ties in TIES:
+        for kind, lam in (("tlearn", "0.95"), ("sarsa", "0.95"), ("tlearn", "0")):
+            trace = "trace" if lam != "0" else "no trace"
+            out.append(Condition(
+                f"pp_noshaping_{kind}_{'trace' if lam != '0' else 'notrace'}_{ties}", PICK,
+                (f"learner.kind={kind}", f"learner.lambda={lam}",
+                 "reward.shaping.enabled=false", f"learner.ties={ties}"),
+                n, 150_000, 1000, f"{kind}, no shaping, {trace}, ties {ties}"))
+    for ties in TIES:
+        out.append(Condition(f"pp_noshaping_long_{ties}", PICK,
+                             ("learner.kind=tlearn", "reward.shaping.enabled=false",
+                              f"learner.ties={ties}"),
+                             scale.long_trials, scale.long_transitions, 5000,
+                             f"tlearn, no shaping, trace, ties {ties} (long run)"))
+    for kind in ("tlearn", "sarsa"):
+        out.append(Condition(f"hf_{kind}", HIGH, (f"learner.kind={kind}",), n, 150_000, 1000,
+                             f"{kind}, high failure"))
+    return out
+
+
+def all_conditions(quick: bool) -> list[Condition]:
+    scale = Scale.of(quick)
+    return [*fig3_conditions(scale), *pick_place_conditions(scale)]
+
+
+def run_condition(cond: Condition, seed: int) -> Outcome:
+    """Run one condition with the batched engine (same streams as ``dftseq train``)."""
+    from dftseq.build import learner_params, names, world_model
+    from dftseq.learn.engine import run_trials
+    from dftseq.spec import load_task
+
+    spec = load_task(TASKS / cond.task, cond.all_overrides(seed)).spec
+    t0 = time.perf_counter()
+    res = run_trials(world_model(spec), learner_params(spec), spec.run.seed, spec.run.trials,
+                     spec.run.transitions, spec.run.checkpoint_every)
+    return Outcome(cond, res, names(spec), time.perf_counter() - t0)
+
+
+def run_all(conditions: list[Condition], seed: int,
+            log: Callable[[str], None] | None = None) -> dict[str, Outcome]:
+    """Run every condition in order; ``log`` gets one line per finished condition."""
+    out = {}
+    for i, cond in enumerate(conditions, 1):
+        o = run_condition(cond, seed)
+        out[cond.name] = o
+        if log is not None:
+            log(f"[{i}/{len(conditions)}] {cond.name}: {cond.trials} trials x "
+                f"{cond.transitions:,} transitions in {o.wall_s:.1f} s")
+    return out
