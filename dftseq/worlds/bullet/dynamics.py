@@ -51,7 +51,7 @@ def approach_command(pose: np.ndarray, point: np.ndarray, goal: np.ndarray, v_ma
     delta = float(wrap(np.arctan2(d[1], d[0]) - pose[2] - alpha))
     omega = heading_attractor(delta, heading_gain)
     err = float(np.hypot(*d) - np.hypot(*point))
-    v = v_max * np.tanh(err / speed_distance) * max(np.cos(delta), 0.0) ** 4
+    v = v_max * np.tanh(err / speed_distance) * max(np.cos(delta), 0.0) ** 2
     return float(v * np.cos(alpha)), float(v * np.sin(alpha)), omega
 
 

@@ -17,7 +17,7 @@ import numpy as np
 from dftseq.errors import UserError
 from dftseq.spec.model import TaskSpec
 from dftseq.worlds.bullet import sensors
-from dftseq.worlds.bullet.architecture import HOLD_TICKS, Architecture
+from dftseq.worlds.bullet.architecture import MAX_RELAX_TICKS, Architecture
 from dftseq.worlds.bullet.behaviours import NEEDS_TARGET, controllers
 from dftseq.worlds.bullet.perception import colour_input, horizontal_fov, hue_histogram
 from dftseq.worlds.bullet.robot import YouBot
@@ -46,7 +46,8 @@ TickObserver = Callable[["BulletWorld"], None]
 class BulletWorld:
     """Physics, scene, robot, sensors and the EB architecture of one trial."""
 
-    def __init__(self, spec: TaskSpec, seed: np.random.SeedSequence) -> None:
+    def __init__(self, spec: TaskSpec, world_seed: np.random.SeedSequence,
+                 noise_seed: np.random.SeedSequence) -> None:
         unknown = [b for b in spec.behaviours if b not in KNOWN]
         if unknown:
             raise UserError(f"world bullet has no behaviour {unknown[0]!r}",
@@ -54,7 +55,6 @@ class BulletWorld:
         cfg = self.cfg = spec.bullet
         self.behaviours = tuple(spec.behaviours)
         self.timeout = int(spec.failure.timeout)
-        world_seed, arch_seed = seed.spawn(2)
         self.rng = np.random.default_rng(world_seed)
         self.sim = Sim(cfg.physics_hz, cfg.solver_iterations)
         self.scene = Scene(self.sim, cfg)
@@ -63,7 +63,8 @@ class BulletWorld:
         cam = cfg.camera
         self.hfov = horizontal_fov(cam.fov, cam.width, cam.height)
         self.arch = Architecture(self.behaviours, NEEDS_TARGET & set(self.behaviours), cam.width,
-                                 hue_of(cfg.target_colour), cfg.perception, arch_seed)
+                                 hue_of(cfg.target_colour), cfg.perception, self.timeout,
+                                 noise_seed)
         self.controllers = controllers()
         self.tick_dt = cfg.substeps / cfg.physics_hz
         self.ticks = 0  # world time steps since creation
@@ -74,7 +75,6 @@ class BulletWorld:
     # ----- episode ------------------------------------------------------------------------
     def reset(self) -> None:
         """Robot pose, arm, gripper and every scene body back to a (jittered) start layout."""
-        self.arch.stop()
         self.arch.forget()
         lay = self.scene.reset(self.rng)
         self.bot.reset(tuple(lay.robot), np.array(self.cfg.motion.rest_arm))
@@ -99,17 +99,12 @@ class BulletWorld:
             self.sense()
             signal = ctrl.tick(self)
             self.bot.apply()
-            event = self.arch.step(signal, self.timeout)
+            event = self.arch.step(signal)
             self._physics()
             n += 1
             if event is not None:
                 break
-        if event.success:
-            self.arch.hold()
-            for _ in range(HOLD_TICKS):
-                self.idle_tick()
-            n += HOLD_TICKS
-        self.arch.stop()
+        n += self._relax()
         self.active = None
         self.bot.drive(0.0, 0.0, 0.0)
         result = Attempt(behaviour, event.success, event.precondition, n)
@@ -120,11 +115,22 @@ class BulletWorld:
             result.deposited = self.scene.target_in_container()
         return result
 
+    def _relax(self) -> int:
+        """Go off; idle ticks until the EB's CoS/CoD is below threshold again (its memory
+        latches meanwhile). Returns the ticks spent."""
+        self.arch.release()
+        n = 0
+        while not self.arch.settled() and n < MAX_RELAX_TICKS:
+            self.idle_tick()
+            n += 1
+        self.arch.finish()
+        return n
+
     def idle_tick(self) -> None:
-        """A tick with no EB active (the motors hold, the fields relax)."""
+        """A tick without motor commands from an EB (the motors hold, the fields evolve)."""
         self.sense()
         self.bot.apply()
-        self.arch.step(0.0, self.timeout)
+        self.arch.step(0.0)
         self._physics()
 
     def _physics(self) -> None:

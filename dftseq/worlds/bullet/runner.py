@@ -1,0 +1,224 @@
+"""Learning in physics: the Runner protocol over youBot worlds (docs/architecture.md).
+
+Per transition and trial: the learner (:class:`dftseq.learn.agent.Learner`, the single
+implementation of the update rules) chooses behaviour b in stable state s; the physics world runs
+EB b until its CoS or CoD; the hidden sequence progress gives the shaping reward (as in the
+abstract world), and the final reward comes when open gripper leaves the target inside the
+container (the episode ends, the scene is reset). After a failure the scene is reset too.
+
+Random streams of global trial i (root seed r), as for the neural agent: learner
+``SeedSequence(r, spawn_key=(i,))``, world layout and search direction ``(i, 1)``, node noise
+``(i, 2)``. ``state_dict`` holds the learners and counters; physics is not serialised, so a
+resumed trial restarts from a reset scene in the failure state (not bit-identical to an
+uninterrupted run).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from dftseq import build
+from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
+from dftseq.errors import UserError
+from dftseq.learn.agent import Learner
+from dftseq.learn.metrics import Checkpoint, TrialSummary, policy_metrics
+from dftseq.spec.model import TaskSpec
+from dftseq.worlds.abstract.dynamics import PRECONDITION, SUCCESS, TIMER, next_progress
+from dftseq.worlds.bullet.world import Attempt, BulletWorld
+
+C_STATE, C_PROGRESS, C_TRANSITIONS, C_TICKS, C_EPISODES, C_DISC_TR, C_DISC_T = range(7)
+N_COUNTERS = 7
+
+
+def trial_seeds(root: int, trial: int) -> tuple[np.random.SeedSequence, ...]:
+    """Learner, world and noise seed sequences of global trial ``trial``."""
+    return tuple(np.random.SeedSequence(root, spawn_key=k) for k in ((trial,), (trial, 1),
+                                                                      (trial, 2)))
+
+
+def outcome_of(a: Attempt) -> int:
+    return SUCCESS if a.success else (PRECONDITION if a.precondition else TIMER)
+
+
+class EpisodeLogic:
+    """Hidden progress, shaping and final reward of one trial (the abstract world's rules)."""
+
+    def __init__(self, spec: TaskSpec) -> None:
+        self.sequence = np.array([spec.behaviours.index(n) for n in spec.sequence],
+                                 dtype=np.int64)
+        self.step_reward = build.step_rewards(spec)
+        self.failure = len(spec.behaviours)
+        self.ends_on_failure = spec.failure.ends_episode
+
+    def outcome(self, b: int, a: Attempt, progress: int) -> tuple[int, int, float, bool]:
+        """(next state, next progress, reward, terminal) after attempt ``a`` of ``b``."""
+        if not a.success:
+            return self.failure, 0, 0.0, False
+        if a.deposited:  # the world's verdict: the target is in the container
+            return b, 0, float(self.step_reward[-1]), True
+        new = int(next_progress(self.sequence, progress, b))
+        if new == self.sequence.size:  # sequence done but the object is not in the container
+            return b, 0, 0.0, False
+        reward = float(self.step_reward[new - 1]) if new > 0 else 0.0
+        return b, new, reward, False
+
+
+class BulletRunner:
+    """Independent learning trials in the pybullet youBot world (one physics client each)."""
+
+    def __init__(self, spec: TaskSpec, trial_ids: np.ndarray,
+                 init_values: np.ndarray | None = None) -> None:
+        self.spec = spec
+        self.trial_ids = np.asarray(trial_ids, dtype=np.int64)
+        self.n_trials = int(self.trial_ids.size)
+        self.root_seed = int(spec.run.seed)
+        self.params = build.learner_params(spec)
+        self.n_behaviours = len(spec.behaviours)
+        self.logic = EpisodeLogic(spec)
+        names = build.names(spec)
+        self._dec = np.array([spec.states.index(s) for s in names["decision_states"]])
+        self._corr = np.array([spec.behaviours.index(b) for b in spec.sequence])
+        self.learners: list[Learner] = []
+        self.worlds: list[BulletWorld] = []
+        for t in self.trial_ids:
+            ls, ws, ns = trial_seeds(self.root_seed, int(t))
+            self.learners.append(Learner(self.params, self.n_behaviours, ls))
+            self.worlds.append(BulletWorld(spec, ws, ns))
+        self.counters = np.zeros((self.n_trials, N_COUNTERS), dtype=np.int64)
+        self.counters[:, C_STATE] = self.n_behaviours
+        self.counters[:, C_DISC_TR] = -1
+        self.counters[:, C_DISC_T] = -1
+        self.creward = np.zeros(self.n_trials)
+        self._timeline: list[tuple[int, ...]] = []
+        if init_values is None and spec.bullet.init_values:
+            init_values = load_values(spec.bullet.init_values)
+        if init_values is not None:
+            self.set_values(init_values)
+
+    # ---- protocol --------------------------------------------------------------------
+    @property
+    def transitions_done(self) -> int:
+        return int(self.counters[0, C_TRANSITIONS]) if self.n_trials else 0
+
+    def advance(self, n: int) -> None:
+        """Run every trial ``n`` more behavioural transitions."""
+        if n < 0:
+            raise ValueError("n must be >= 0")
+        for t in range(self.n_trials):
+            for _ in range(n):
+                self._transition(t)
+
+    def _transition(self, t: int) -> None:
+        c, world, learner = self.counters[t], self.worlds[t], self.learners[t]
+        s = int(c[C_STATE])
+        b = learner.select(s)
+        start = world.ticks
+        a = world.attempt(b)
+        s2, prog, r, terminal = self.logic.outcome(b, a, int(c[C_PROGRESS]))
+        truncated = self.logic.ends_on_failure and not a.success
+        learner.observe(s, b, s2, r, terminal, truncated)
+        c[C_TRANSITIONS] += 1
+        c[C_TICKS] = world.ticks
+        self.creward[t] += r
+        if terminal:
+            c[C_EPISODES] += 1
+            if c[C_DISC_TR] < 0:
+                c[C_DISC_TR] = c[C_TRANSITIONS]
+                c[C_DISC_T] = world.ticks
+        if terminal or not a.success:
+            world.reset()
+        c[C_STATE] = self.n_behaviours if terminal else s2
+        c[C_PROGRESS] = prog
+        self._timeline.append((int(self.trial_ids[t]), int(c[C_TRANSITIONS]), s, b, start,
+                               world.ticks, outcome_of(a)))
+
+    def value_tables(self) -> np.ndarray:
+        return np.stack([np.array(lr.values) for lr in self.learners])
+
+    def snapshot(self) -> Checkpoint:
+        values = self.value_tables()
+        correctness, margins = policy_metrics(values, self.n_behaviours, self._dec, self._corr)
+        return Checkpoint(
+            transition=self.transitions_done, policy_correctness=correctness, margins=margins,
+            cumulative_reward=self.creward.copy(),
+            epsilon=np.array([lr.epsilon for lr in self.learners]),
+            episodes=self.counters[:, C_EPISODES].copy(),
+            time_steps=self.counters[:, C_TICKS].copy(), values=values)
+
+    def summary(self) -> TrialSummary:
+        return TrialSummary(discovery_transition=self.counters[:, C_DISC_TR].copy(),
+                            discovery_time_step=self.counters[:, C_DISC_T].copy())
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        d: dict[str, np.ndarray] = {"trial_ids": self.trial_ids.copy(),
+                                    "root_seed": np.asarray(self.root_seed, dtype=np.int64),
+                                    "counters": self.counters.copy(),
+                                    "creward": self.creward.copy()}
+        mems = [lr.state_dict() for lr in self.learners]
+        for key in mems[0]:
+            d[f"learner.{key}"] = np.stack([m[key] for m in mems])
+        return d
+
+    def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
+        if not np.array_equal(np.asarray(d["trial_ids"]), self.trial_ids):
+            raise ValueError("state_dict belongs to other trial ids")
+        if int(np.asarray(d["root_seed"])) != self.root_seed:
+            raise ValueError("state_dict belongs to another root seed")
+        self.counters[...] = d["counters"]
+        self.creward[...] = d["creward"]
+        for t, lr in enumerate(self.learners):
+            lr.load_state_dict({k[8:]: np.asarray(v)[t] for k, v in d.items()
+                                if k.startswith("learner.")})
+            self.worlds[t].reset()
+        self.counters[:, C_STATE] = self.n_behaviours  # physics restarts from a reset scene
+        self.counters[:, C_PROGRESS] = 0
+
+    # ---- extras ----------------------------------------------------------------------
+    def set_values(self, values: np.ndarray) -> None:
+        """Start every learner from ``values`` (S, K) or (T, S, K), e.g. from an abstract run."""
+        v = np.asarray(values, dtype=np.float64)
+        shape = (self.n_behaviours + 1, self.learners[0].n_columns)
+        if v.shape[-2:] != shape:
+            raise UserError(f"initial values have shape {v.shape}, this task needs {shape}",
+                            hint="use values of a run with the same behaviours and learner kind")
+        for t, lr in enumerate(self.learners):
+            d = lr.state_dict()
+            d["values"] = (v[t] if v.ndim == 3 else v).ravel().copy()
+            lr.load_state_dict(d)
+
+    def drain_field_log(self) -> FieldLog | None:
+        """The EB timeline since the last call (node activations are logged only by demo)."""
+        if not self._timeline:
+            return None
+        rows, self._timeline = self._timeline, []
+        arr = np.array(rows, dtype=np.int64)
+        return FieldLog(time=np.zeros(0, dtype=np.int64), trial=np.zeros(0, dtype=np.int64),
+                        nodes={}, timeline={k: arr[:, i] for i, k in enumerate(TIMELINE_COLUMNS)},
+                        behaviours=tuple(self.spec.behaviours), states=tuple(self.spec.states))
+
+    def close(self) -> None:
+        for w in self.worlds:
+            w.close()
+
+
+def load_values(path: str | Path) -> np.ndarray:
+    """Value tables from a ``.npy`` file or the last checkpoint of a run directory."""
+    p = Path(path)
+    if p.suffix == ".npy":
+        if not p.is_file():
+            raise UserError(f"no values file {p}")
+        return np.load(p)
+    from dftseq.record.reader import read_run
+
+    values = read_run(p).final_values()
+    if values is None:
+        raise UserError(f"run {p} has no value tables", hint="train with log.values: true")
+    return np.asarray(values)
+
+
+def make_bullet_runner(spec: TaskSpec, trial_ids: np.ndarray,
+                       init_values: np.ndarray | None = None) -> BulletRunner:
+    """The Runner for ``world: bullet`` (called by :func:`dftseq.build.make_runner`)."""
+    return BulletRunner(spec, trial_ids, init_values)
