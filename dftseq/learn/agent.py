@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dftseq.learn import batch as _batch  # noqa: F401  (refreshes stale jit caches)
 from dftseq.learn import rules
 from dftseq.learn.params import LearnerParams
 from dftseq.learn.rng import seed_from_sequence

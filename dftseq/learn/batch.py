@@ -124,3 +124,18 @@ def advance_batch(
             n_steps, every, rec_corr, rec_margin, rec_reward, rec_eps, rec_episodes, rec_time,
             rec_values, log_int, log_reward, log_n,
         )
+
+
+def _refresh_caches() -> None:
+    """Flush the compiled caches if any inlined source changed (see ``_jitcache``)."""
+    import sys
+
+    from dftseq.learn import _jitcache, metrics, params, rng
+    from dftseq.worlds.abstract import dynamics, model
+
+    _jitcache.refresh_if_sources_changed(
+        [rng, rules, metrics, params, dynamics, model, sys.modules[__name__]]
+    )
+
+
+_refresh_caches()

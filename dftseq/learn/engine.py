@@ -258,8 +258,8 @@ def run_trials(
     if checkpoint_every <= 0:
         raise ValueError("checkpoint_every must be positive")
     runner = TrialBatch(world, params, root_seed, ids)
-    res = runner.advance_recording(transitions, checkpoint_every)
     rest = transitions % checkpoint_every
+    res = runner.advance_recording(transitions - rest, checkpoint_every)
     if rest == 0:
         return res
     runner.advance(rest)
