@@ -2,7 +2,7 @@
 # (Sec. IV-B, "Further RL experiments"): seven elementary behaviours that must be chained
 # in the right order to get the big reward. Parameters as in the paper: gamma 0.5,
 # lambda 0.95, alpha 0.05, epsilon0 0.999, decay 0.9999, shaping 1, final reward 100;
-# feasible transitions fail with 5-10 %, impossible ones always (paper: "about 12,000
+# feasible transitions fail with 5-10 %, impossible ones always (the timer CoD fires) (paper: "about 12,000
 # transitions" to find the sequence with shaping and trace).
 #
 # Variants used in the paper (no separate file needed):
@@ -29,10 +29,12 @@ sequence: [visual_search, approach_target, orient_arm, reach, close_gripper, app
 failure:
   default: 1.0        # impossible transitions: the timer CoD fires
   timeout: 200        # time steps (paper: "timer-based CoD's, set to 200 time steps")
-  anywhere:           # physically possible from any state (a reliable but wrong option)
+  anywhere:           # possible from any state: searching again is the reliable wrong option
     visual_search: 0.05
-    approach_deposit: 0.10
-    open_gripper: 0.05
+  # Approach deposit and open gripper are physically possible from anywhere too. Adding
+  #   --set failure.anywhere.approach_deposit=0.1 --set failure.anywhere.open_gripper=0.05
+  # makes the start state aliased (going to the deposit first looks as good as searching,
+  # since the hidden progress is not observed): see docs/learning.md for what that costs.
   from:               # the feasible transitions of the rewarding sequence
     failure: {visual_search: 0.05}
     visual_search: {approach_target: 0.05}

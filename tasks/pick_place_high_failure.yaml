@@ -2,8 +2,8 @@
 # tasks/pick_place.yaml, but orient_arm -> reach and reach -> close_gripper fail 70 % of
 # the time, and exploration is extended (decay 0.99999) over 150,000 transitions.
 # Paper: T-learning with shaping and trace finds the sequence; SARSA does not.
-# The reliable-but-wrong options (visual search, approach deposit, open gripper from any
-# state) are what separates the learners: SARSA devalues the failure-prone correct
+# The reliable-but-wrong option (visual search again, possible from any state) is what
+# separates the learners: SARSA devalues the failure-prone correct
 # behaviour itself, T-learning credits the failure to T(s, failure).
 #
 #   dftseq compare sarsa tlearn        # uses this task by default
@@ -21,9 +21,7 @@ failure:
   default: 1.0
   timeout: 200
   anywhere:
-    visual_search: 0.05
-    approach_deposit: 0.10
-    open_gripper: 0.05
+    visual_search: 0.05   # the reliable but wrong option (searching again)
   from:
     failure: {visual_search: 0.05}
     visual_search: {approach_target: 0.05}

@@ -11,7 +11,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from pydantic import BaseModel
-from pydantic_core import PydanticUndefined
+from pydantic_core import PydanticUndefined, to_jsonable_python
 
 from dftseq.spec.model import TaskSpec
 
@@ -85,7 +85,8 @@ def _default(field: Any) -> str:
         return "**required**"
     if isinstance(value, BaseModel):
         return "(section)"
-    return f"`{json.dumps(value)}`"
+    text = json.dumps(to_jsonable_python(value))
+    return f"`{text}`" if len(text) <= 60 else "(see the shipped tasks)"
 
 
 def rows(model: type[BaseModel] = TaskSpec, prefix: str = "") -> Iterator[str]:
