@@ -69,7 +69,13 @@ class Comparison:
     pairs: list[PairStats]
 
     def to_json(self) -> dict[str, Any]:
-        return {"rows": [asdict(r) for r in self.rows], "pairs": [asdict(p) for p in self.pairs]}
+        """Rows and pairs as JSON-ready dicts (undefined statistics become ``null``)."""
+        return {"rows": [_nan_to_none(asdict(r)) for r in self.rows],
+                "pairs": [_nan_to_none(asdict(p)) for p in self.pairs]}
+
+
+def _nan_to_none(d: dict[str, Any]) -> dict[str, Any]:
+    return {k: None if isinstance(v, float) and v != v else v for k, v in d.items()}
 
 
 def _final_pc(run: RunRecord) -> np.ndarray:

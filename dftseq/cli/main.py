@@ -275,6 +275,20 @@ def schema() -> None:
         typer.echo(json.dumps(json_schema(), indent=2))
 
 
+def _register_extensions() -> None:
+    """Commands of other layers: ``sweep`` and ``reproduce`` (dftseq.sweep.cli)."""
+    try:
+        from dftseq.sweep.cli import register
+    except ModuleNotFoundError as exc:  # only when that layer is absent
+        if exc.name and exc.name.startswith("dftseq.sweep"):
+            return
+        raise
+    register(app)
+
+
+_register_extensions()
+
+
 def main() -> None:
     """Console-script entry point."""
     app()
