@@ -7,7 +7,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dftseq.dft.kernel import Kernel, LateralConvolution
+from dftseq.dft.kernels import euler_into, sigmoid_into
 from dftseq.dft.sigmoid import Sigmoid, sigmoid
+
+_EMPTY = np.zeros(1)
 
 
 @dataclass
@@ -49,7 +52,21 @@ class Field:
 
     def compute_output(self) -> np.ndarray:
         s = self.sigmoid
-        return sigmoid(self.u, s.code, s.beta, s.theta)
+        if not self.u.flags.c_contiguous:
+            return sigmoid(self.u, s.code, s.beta, s.theta)
+        out = np.empty_like(self.u)
+        sigmoid_into(self.u.reshape(-1), s.code, s.beta, s.theta, out.reshape(-1))
+        return out
+
+    def integrate(self, inp: np.ndarray, dt: float, xi: np.ndarray | None) -> None:
+        """Euler(-Maruyama) update with total input ``inp`` (S + lateral + couplings)."""
+        inp = np.ascontiguousarray(np.broadcast_to(inp, self.shape), dtype=np.float64)
+        if not self.u.flags.c_contiguous or not self.u.flags.writeable:
+            self.u = np.ascontiguousarray(self.u, dtype=np.float64).copy()
+        noise = np.sqrt(dt) / self.tau * self.noise if xi is not None else 0.0
+        flat_xi = xi.reshape(-1) if xi is not None else _EMPTY
+        euler_into(self.u.reshape(-1), float(self.h), dt / self.tau, inp.reshape(-1),
+                   float(noise), flat_xi)
 
     def interaction(self) -> np.ndarray | float:
         """Lateral interaction term from the current ``output``."""

@@ -132,11 +132,11 @@ class LateralConvolution:
         if self._has_local:
             spec = sfft.rfftn(f, s=self._fft_shape, workers=1)
             spec *= self._spectrum
-            out = sfft.irfftn(spec, s=self._fft_shape, workers=1)
+            out = sfft.irfftn(spec, s=self._fft_shape, workers=1, overwrite_x=True)
             if self._fft_shape != self.shape:
                 out = out[tuple(slice(0, n) for n in self.shape)]
         else:
             out = np.zeros(self.shape)
         if g != 0.0:
-            out = out + g * f.sum()
+            out += g * f.sum()
         return out

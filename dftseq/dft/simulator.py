@@ -161,7 +161,7 @@ class Simulator:
             self.set_input(name, fn(self.time))
         # phase 2: inputs from those outputs, then integrate everything
         node_in = nodes.W @ nodes.output + nodes.stimulus if len(nodes) else np.zeros(0)
-        field_in = {n: f.stimulus + f.interaction() for n, f in self.fields.items()}
+        field_in = {n: self._field_input(f) for n, f in self.fields.items()}
         for c in self._couplings:
             x = c.weight * c.op(self._out(c.source))
             if c.target in self._node_index:
@@ -169,32 +169,40 @@ class Simulator:
             else:
                 field_in[c.target] = field_in[c.target] + x
         k = self.dt
+        xi_nodes, xi_fields = self._draw_noise()
         if len(nodes):
             nodes.u = nodes.u + k / nodes.tau * (-nodes.u + nodes.h + node_in)
+            if xi_nodes is not None:
+                nodes.u += np.sqrt(k) / nodes.tau * nodes.noise * xi_nodes
         for n, f in self.fields.items():
-            f.u = f.u + (k / f.tau) * (f.h - f.u + field_in[n])
-        self._add_noise()
+            f.integrate(field_in[n], k, xi_fields.get(n))
         self.time += k
         self.steps += 1
+
+    @staticmethod
+    def _field_input(f: Field) -> np.ndarray:
+        lat = f.interaction()
+        if isinstance(lat, np.ndarray):
+            lat += f.stimulus
+            return lat
+        return f.stimulus + lat
 
     def _out(self, name: str) -> np.ndarray:
         if name in self._node_index:
             return self.nodes.output[self._node_index[name].index]
         return self.fields[name].output
 
-    def _add_noise(self) -> None:
-        """Noise for the node vector (one draw, in sorted name order), then each field by name."""
-        sq = np.sqrt(self.dt)
+    def _draw_noise(self) -> tuple[np.ndarray | None, dict[str, np.ndarray]]:
+        """Standard normals: the node vector first (sorted by name), then fields by name."""
         nodes = self.nodes
+        xi_nodes = None
         if len(nodes) and np.any(nodes.noise > 0):
             order = np.argsort(np.asarray(nodes.names))
-            xi = np.empty(len(nodes))
-            xi[order] = self.rng.standard_normal(len(nodes))
-            nodes.u += sq / nodes.tau * nodes.noise * xi
-        for name in sorted(self.fields):
-            f = self.fields[name]
-            if f.noise > 0:
-                f.u += (sq / f.tau * f.noise) * self.rng.standard_normal(f.shape)
+            xi_nodes = np.empty(len(nodes))
+            xi_nodes[order] = self.rng.standard_normal(len(nodes))
+        xi_fields = {name: self.rng.standard_normal(self.fields[name].shape)
+                     for name in sorted(self.fields) if self.fields[name].noise > 0}
+        return xi_nodes, xi_fields
 
     def run(self, n_steps: int) -> None:
         for _ in range(int(n_steps)):
