@@ -30,7 +30,7 @@ RUNNING, COMPLETED, INTERRUPTED, FAILED, DEAD = (
     "failed",
     "dead",
 )
-HEARTBEAT_EVERY_S = 10.0
+HEARTBEAT_EVERY_S = 1.0  # also how often progress and result reach the manifest
 STALE_AFTER_S = 60.0
 
 

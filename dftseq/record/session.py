@@ -243,7 +243,7 @@ class _Drive:
         self.result = result_summary(curve[:, -1], trial_fields["discovery_transition"], conv,
                                      int(self.runner.transitions_done), len(self.x))
         self._save_resume()
-        self.manifest.heartbeat(force=True, result=self.result, progress=self._progress_fields())
+        self.manifest.heartbeat(result=self.result, progress=self._progress_fields())
 
     def _drain_logs(self) -> None:
         drain_events = getattr(self.runner, "drain_events", None)

@@ -66,6 +66,18 @@ class RunWriter:
         self.f = file
         self.n_checkpoints = int(file.attrs["n_checkpoints"])
         self.n_trials = int(file["trials/index"].shape[0])
+        self._appendable: dict[str, h5py.Dataset] = {}
+        file.visititems(self._register)
+        self._rows = [(file["checkpoints/transition"], 0, "transition")]
+        self._rows += [(file[f"curves/{c.name}"], 1, c.name) for c in S.CURVES]
+        self._rows.append((file["curves/margins"], 1, "margins"))
+        if "values" in file:
+            self._rows.append((file["values"], 1, "values"))
+        self._trials = {name: file[f"trials/{name}"] for name in S.TRIAL_FIELDS}
+
+    def _register(self, name: str, obj: Any) -> None:
+        if isinstance(obj, h5py.Dataset) and obj.maxshape and None in obj.maxshape:
+            self._appendable[name] = obj
 
     # ----------------------------------------------------------------- creation
     @classmethod
@@ -159,14 +171,16 @@ class RunWriter:
         """Open an existing file for appending, cut back to ``lengths`` (a resume point)."""
         f = h5py.File(path, "r+")
         try:
-            for name, length in lengths.items():
+            # datasets created after the resume point (e.g. a first field log) go back to 0
+            for name in cls(f).lengths():
                 if name == "n_checkpoints":
                     continue
                 ds = f[name]
                 axis = _append_axis(ds)
+                length = int(lengths.get(name, 0))
                 if ds.shape[axis] != length:
                     shape = list(ds.shape)
-                    shape[axis] = int(length)
+                    shape[axis] = length
                     ds.resize(tuple(shape))
             f.attrs["n_checkpoints"] = int(lengths["n_checkpoints"])
             f.flush()
@@ -179,14 +193,10 @@ class RunWriter:
     def append_checkpoint(self, cp: CheckpointLike, trial_fields: Mapping[str, np.ndarray]) -> None:
         """Append one checkpoint's rows, rewrite the per-trial summaries, then flush."""
         c = self.n_checkpoints
-        self._grow(self.f["checkpoints/transition"], 0, c, np.int64(cp.transition))
-        for curve in S.CURVES:
-            self._grow(self.f[f"curves/{curve.name}"], 1, c, getattr(cp, curve.name))
-        self._grow(self.f["curves/margins"], 1, c, cp.margins)
-        if "values" in self.f:
-            self._grow(self.f["values"], 1, c, cp.values)
+        for ds, axis, attr in self._rows:
+            self._grow(ds, axis, c, getattr(cp, attr))
         for name, values in trial_fields.items():
-            self.f[f"trials/{name}"][...] = np.asarray(values, dtype=np.int64)
+            self._trials[name][...] = np.asarray(values, dtype=np.int64)
         self.n_checkpoints = c + 1
         self.f.attrs["n_checkpoints"] = self.n_checkpoints
         self.f.flush()
@@ -226,7 +236,8 @@ class RunWriter:
                              _fill(data.dtype.str))
             for key, value in (attrs or {}).items():
                 ds.attrs[key] = value
-        ds = self.f[path]
+            self._appendable[path] = ds
+        ds = self._appendable[path]
         start = ds.shape[0]
         ds.resize((start + len(data), *ds.shape[1:]))
         ds[start:] = data
@@ -241,12 +252,8 @@ class RunWriter:
     def lengths(self) -> dict[str, int]:
         """Length of every appendable dataset along its growing axis (a resume point)."""
         out: dict[str, int] = {"n_checkpoints": self.n_checkpoints}
-
-        def visit(name: str, obj: Any) -> None:
-            if isinstance(obj, h5py.Dataset) and obj.maxshape and None in obj.maxshape:
-                out[name] = int(obj.shape[_append_axis(obj)])
-
-        self.f.visititems(visit)
+        for name, ds in self._appendable.items():
+            out[name] = int(ds.shape[_append_axis(ds)])
         return out
 
     def flush(self) -> None:
