@@ -55,3 +55,13 @@ def test_seeded_reset_is_reproducible() -> None:
 
     assert rollout(4) == rollout(4)
     assert np.any(np.array(rollout(4)) != np.array(rollout(5)))
+
+
+def test_from_task_file() -> None:
+    from pathlib import Path
+
+    task = Path(__file__).resolve().parents[1] / "tasks" / "pick_place.yaml"
+    env = gym.make(gym_env.ENV_ID, task=str(task))
+    assert env.unwrapped.world.behaviours[0] == "visual_search"
+    obs, _ = env.reset(seed=0)
+    assert obs == env.unwrapped.world.failure_state

@@ -28,6 +28,7 @@ from dftseq.worlds.abstract.examples import chain_world, pick_place
 N = 400
 WORLDS = {
     "pick_place": pick_place(),
+    "pick_place_deposit_anywhere": pick_place(deposit_anywhere=True),
     "chain3": chain_world(3, p_fail=0.2),
     "chain3_fail_ends": dataclasses.replace(chain_world(3, p_fail=0.2), failure_ends_episode=True),
 }

@@ -69,7 +69,8 @@ def test_restart_with_first_item_and_wrong_success_resets() -> None:
     vs, ad = PICK_PLACE.index("visual_search"), PICK_PLACE.index("approach_deposit")
     ok = [attempt(vs, 1, vs, rng) for _ in range(50)]
     assert all(o[1] == 1 and o[2] == 0.0 for o in ok if o[4] == dyn.SUCCESS)  # restart at 1
-    ok = [attempt(2, 2, ad, rng) for _ in range(50)]  # wrong but possible: progress lost
+    arr = dyn.world_arrays(pick_place(deposit_anywhere=True))
+    ok = [dyn.attempt(*arr, rng, 2, 2, ad) for _ in range(50)]  # possible but wrong
     assert all(o[1] == 0 and o[2] == 0.0 and o[0] == ad for o in ok if o[4] == dyn.SUCCESS)
 
 

@@ -41,8 +41,18 @@ def chain_world(
     )
 
 
-def pick_place(high_failure: bool = False, shaping: bool = True) -> WorldModel:
-    """The 7-behaviour pick-and-place simulator (paper §IV.B; tasks/pick_place*.yaml)."""
+def pick_place(
+    high_failure: bool = False, shaping: bool = True, deposit_anywhere: bool = False
+) -> WorldModel:
+    """The 7-behaviour pick-and-place simulator (paper §IV.B; tasks/pick_place*.yaml).
+
+    Visual search is possible from every state (5 % failure), approach target needs the
+    target found first (precondition), the correct transitions fail 5-10 % (70 % at
+    orient→reach and reach→grab with ``high_failure``), everything else fails by the timer.
+    ``deposit_anywhere`` also makes approach deposit (10 %) and open gripper (5 %) possible
+    from every state (``--set failure.anywhere.approach_deposit=0.1
+    --set failure.anywhere.open_gripper=0.05`` on the shipped tasks).
+    """
     b = {name: i for i, name in enumerate(PICK_PLACE)}
     n = len(PICK_PLACE)
     f = n
@@ -50,8 +60,9 @@ def pick_place(high_failure: bool = False, shaping: bool = True) -> WorldModel:
     kind = np.full((n + 1, n), TIMER, dtype=np.int8)
     # possible from any state
     fail[:, b["visual_search"]] = 0.05
-    fail[:, b["approach_deposit"]] = 0.10
-    fail[:, b["open_gripper"]] = 0.05
+    if deposit_anywhere:
+        fail[:, b["approach_deposit"]] = 0.10
+        fail[:, b["open_gripper"]] = 0.05
     # the correct transitions
     fail[f, b["visual_search"]] = 0.05
     fail[b["visual_search"], b["approach_target"]] = 0.05

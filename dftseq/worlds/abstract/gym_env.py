@@ -36,12 +36,14 @@ ENV_ID = "dftseq/BehaviourSequence-v0"
 
 def from_task(path: str) -> WorldModel:
     """The WorldModel of a task file (needs the spec layer, ``dftseq.spec``)."""
-    try:
-        from dftseq.spec import build, load_task  # type: ignore[attr-defined]
-    except ImportError as exc:  # pragma: no cover - depends on the spec layer's progress
-        raise UserError(f"cannot load task {path!r}: the spec layer is unavailable ({exc})") \
-            from exc
-    return build.world_model(load_task(path).spec)
+    from dftseq.build import world_model
+    from dftseq.spec import load_task
+
+    spec = load_task(path).spec
+    if spec.world != "abstract":
+        raise UserError(f"{path}: world is {spec.world!r}; the Gymnasium adapter needs "
+                        "world: abstract")
+    return world_model(spec)
 
 
 class BehaviourSequenceEnv(gym.Env):
