@@ -56,6 +56,9 @@ class Camera(_Strict):
     pitch: float = Field(-0.08, ge=-0.6, le=0.3, description="Camera pitch (negative = down).")
     min_saturation: float = Field(0.4, ge=0.0, le=1.0, description="Pixels below are colourless.")
     min_value: float = Field(0.3, ge=0.0, le=1.0, description="Darker pixels are ignored.")
+    idle_every: int = Field(
+        4, ge=1, le=30, description="Frame every N ticks while no vision EB (visual search, "
+        "approach target) is active; every tick while one is.")
 
 
 class Perception(_Strict):
@@ -77,8 +80,8 @@ class Perception(_Strict):
 class Motion(_Strict):
     """Gains and limits of the motor dynamics."""
 
-    v_max: Positive = Field(0.4, description="Base speed limit, m/s.")
-    omega_max: Positive = Field(1.2, description="Base turn-rate limit, rad/s.")
+    v_max: Positive = Field(0.5, description="Base speed limit, m/s.")
+    omega_max: Positive = Field(1.5, description="Base turn-rate limit, rad/s.")
     search_omega: Positive = Field(1.2, description="Turn rate of the default search movement.")
     heading_gain: Positive = Field(3.0, description="Heading attractor strength, 1/s.")
     speed_distance: Positive = Field(0.15, description="Distance scale of the speed dynamics.")

@@ -111,6 +111,14 @@ class Architecture:
                 self.sim.set_input(eb.memory, eb.params.memory_bias)
         self.active = None
 
+    def remember_target(self) -> None:
+        """Switch visual search's CoS memory on (staging: as if the search had succeeded)."""
+        search = self.system.eb(SEARCH)
+        if search.memory is not None:
+            i = self.sim.element(search.memory).index
+            self.sim.nodes.u[i] = 3.0
+            self.sim.nodes.output = self.sim.nodes.compute_output()
+
     def set_percept(self, colour_input: np.ndarray) -> None:
         """The perceptual field's input: colour-histogram input plus the target-hue ridge."""
         self.sim.set_input(PERCEPT, colour_input + self.ridge)

@@ -28,13 +28,18 @@ def rgb_to_hsv(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def hue_histogram(rgb: np.ndarray, hue_bins: int, min_saturation: float,
                   min_value: float) -> np.ndarray:
-    """Counts (hue_bins, width): coloured pixels per hue bin and image column."""
-    hue, sat, val = rgb_to_hsv(rgb)
-    ok = (sat >= min_saturation) & (val >= min_value)
+    """Counts (hue_bins, width): coloured pixels per hue bin and image column.
+
+    Saturation and value are tested on the integer image first, so the hue is computed only
+    for the few coloured pixels.
+    """
+    mx = rgb.max(axis=-1).astype(np.int16)
+    mn = rgb.min(axis=-1).astype(np.int16)
+    ok = ((mx - mn) >= min_saturation * mx) & (mx >= min_value * 255.0) & (mx > mn)
     width = rgb.shape[1]
     rows, cols = np.nonzero(ok)
-    bins = np.minimum((hue[rows, cols] * hue_bins + 0.5).astype(np.int64) % hue_bins,
-                      hue_bins - 1)
+    hue = rgb_to_hsv(rgb[rows, cols][None])[0][0]
+    bins = np.minimum((hue * hue_bins + 0.5).astype(np.int64) % hue_bins, hue_bins - 1)
     counts = np.bincount(bins * width + cols, minlength=hue_bins * width)
     return counts.reshape(hue_bins, width).astype(np.float64)
 

@@ -27,6 +27,7 @@ from dftseq.worlds.bullet.sim import Sim
 KNOWN = ("visual_search", "approach_target", "orient_arm", "reach", "close_gripper",
          "approach_deposit", "open_gripper")
 SETTLE_STEPS = 24  # physics steps after a reset before the first tick
+VISION = {"visual_search", "approach_target"}  # EBs driven by the perceptual field
 
 
 @dataclass
@@ -81,7 +82,7 @@ class BulletWorld:
         self.sim.step(SETTLE_STEPS)
         self.target_estimate: np.ndarray | None = None
         self.active: str | None = None
-        self.sense()
+        self.sense(frame=True)
 
     def close(self) -> None:
         self.sim.close()
@@ -140,18 +141,23 @@ class BulletWorld:
             obs(self)
 
     # ----- sensing ------------------------------------------------------------------------
-    def sense(self) -> None:
-        """Odometry, joints, grip force, camera -> perceptual-field input, target localisation."""
+    def sense(self, frame: bool = False) -> None:
+        """Odometry, joints, grip force, camera -> perceptual-field input, target localisation.
+
+        The camera renders every tick while a vision EB is active (or if ``frame``), else every
+        ``camera.idle_every`` ticks."""
         cfg = self.cfg
         self.pose = self.bot.pose()
         self.arm_q = self.bot.arm_q()
         self.grip_forces = self.bot.grip_forces()
         cam = cfg.camera
-        rgb, _ = sensors.camera_image(self.sim, self.bot, cam)
-        self.rgb = rgb
-        counts = hue_histogram(rgb, cfg.perception.hue_bins, cam.min_saturation, cam.min_value)
-        self.arch.set_percept(colour_input(counts, cfg.perception.input_gain,
-                                           cfg.perception.saturation_count))
+        if frame or self.active in VISION or self.ticks % cam.idle_every == 0:
+            rgb, _ = sensors.camera_image(self.sim, self.bot, cam)
+            self.rgb = rgb
+            counts = hue_histogram(rgb, cfg.perception.hue_bins, cam.min_saturation,
+                                   cam.min_value)
+            self.arch.set_percept(colour_input(counts, cfg.perception.input_gain,
+                                               cfg.perception.saturation_count))
         self.profile = self.arch.column_profile()
         if self.profile.max() > 0.5:
             # the RGB-D camera localises the object its perceptual peak stands for (idealised)

@@ -1,0 +1,123 @@
+"""Failures in physics (unmet precondition, timer CoD) reset the scene; the Runner protocol."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dftseq.spec.model import TaskSpec
+from dftseq.worlds.bullet.runner import BulletRunner, EpisodeLogic
+from dftseq.worlds.bullet.world import KNOWN, Attempt
+
+SEQ = list(KNOWN)
+F = len(SEQ)
+
+
+def spec(**kw) -> TaskSpec:
+    base = dict(name="t", world="bullet", behaviours=SEQ, sequence=SEQ,
+                run={"trials": 1, "transitions": 10, "seed": 3})
+    base.update(kw)
+    return TaskSpec(**base)
+
+
+class Forced:
+    """Stands in for the learner's choice only (the update still goes to the real Learner)."""
+
+    def __init__(self, learner, choices):
+        self.learner, self.choices = learner, list(choices)
+
+    def __getattr__(self, name):
+        return getattr(self.learner, name)
+
+    def select(self, state):
+        return self.choices.pop(0)
+
+
+def displace(runner: BulletRunner) -> None:
+    """Move robot and target away from the reset layout, so a reset is visible."""
+    w = runner.worlds[0]
+    w.bot.reset((1.5, -0.5, 2.0), np.zeros(4))
+    w.sim.set_base_pose(w.scene.target, (2.0, 2.0, 0.02))
+    w.sim.step(2)
+
+
+def assert_reset(runner: BulletRunner) -> None:
+    w = runner.worlds[0]
+    lay = w.scene.layout
+    assert np.allclose(w.bot.pose()[:2], lay.robot[:2], atol=1e-3)
+    tgt = w.scene.target_position()
+    assert np.allclose(tgt[:2], lay.blocks[w.scene.target_index], atol=2e-3)
+    assert not w.arch.found
+
+
+@pytest.fixture
+def runner():
+    r = BulletRunner(spec(), np.array([0]))
+    yield r
+    r.close()
+
+
+def test_precondition_failure_reaches_failure_state_and_resets(runner):
+    runner.learners[0] = Forced(runner.learners[0], [SEQ.index("approach_target")])
+    displace(runner)
+    runner.advance(1)
+    row = runner._timeline[-1]
+    assert row[-1] == 2  # precondition outcome
+    assert row[5] - row[4] < 20  # at once, not after the timer
+    assert runner.counters[0, 0] == F
+    assert_reset(runner)
+
+
+def test_timer_cod_reaches_failure_state_and_resets(runner):
+    runner.learners[0] = Forced(runner.learners[0], [SEQ.index("close_gripper")])
+    runner.advance(1)  # nothing between the fingers: the force never rises
+    row = runner._timeline[-1]
+    assert row[-1] == 1  # timer outcome
+    assert row[5] - row[4] >= runner.spec.failure.timeout
+    assert runner.counters[0, 0] == F
+    assert_reset(runner)
+
+
+def test_episode_logic_rewards_and_deposit():
+    s = spec()
+    logic = EpisodeLogic(s)
+    ok = Attempt(0, True, False, 10)
+    assert logic.outcome(0, ok, 0) == (0, 1, 0.0, False)  # first step: no shaping reward
+    assert logic.outcome(1, Attempt(1, True, False, 10), 1) == (1, 2, 1.0, False)
+    assert logic.outcome(3, Attempt(3, False, False, 200), 3) == (F, 0, 0.0, False)
+    done = Attempt(6, True, False, 10, deposited=True)
+    assert logic.outcome(6, done, 6) == (6, 0, 100.0, True)
+    not_in = Attempt(6, True, False, 10, deposited=False)
+    assert logic.outcome(6, not_in, 6) == (6, 0, 0.0, False)  # no object, no final reward
+
+
+def test_protocol_snapshot_state_dict_and_init_values():
+    r = BulletRunner(spec(), np.array([0]))
+    try:
+        r.advance(3)
+        cp = r.snapshot()
+        assert cp.transition == 3 == r.transitions_done
+        assert cp.values.shape == (1, F + 1, F + 1)
+        assert cp.time_steps[0] > 0 and cp.epsilon[0] < 1.0
+        d = r.state_dict()
+        init = np.zeros((F + 1, F + 1))
+        init[F, 0] = 5.0
+        r.set_values(init)
+        assert r.learners[0].values[F, 0] == 5.0
+        r.load_state_dict(d)
+        assert np.array_equal(r.value_tables(), cp.values)
+        assert r.transitions_done == 3 and r.counters[0, 0] == F
+        log = r.drain_field_log()
+        assert log.timeline["behaviour"].size == 3 and r.drain_field_log() is None
+    finally:
+        r.close()
+
+
+def test_same_seed_same_transitions():
+    rows = []
+    for _ in range(2):
+        r = BulletRunner(spec(), np.array([0]))
+        r.advance(4)
+        rows.append(list(r._timeline))
+        r.close()
+    assert rows[0] == rows[1]
