@@ -42,8 +42,8 @@ def test_coupled_nodes_fixed_point_is_linear_solution_when_subthreshold():
 
 def _noisy_variance(dt: float) -> float:
     sim = Simulator(dt=dt, seed=7)
-    sim.add_node("a", tau=10.0, h=0.0, sigmoid=Sigmoid(beta=1e-9), noise=2.0)
-    n = int(40000 / dt)
+    sim.add_node("a", tau=5.0, h=0.0, sigmoid=Sigmoid(beta=1e-9), noise=2.0)
+    n = int(12000 / dt)
     xs = np.empty(n)
     for k in range(n):
         sim.step()
@@ -52,10 +52,11 @@ def _noisy_variance(dt: float) -> float:
 
 
 def test_noise_scales_with_sqrt_dt_so_stationary_variance_is_dt_independent():
-    # tau du = -u dt + q dW -> Var = q^2 / (2 tau) = 0.2, whatever dt
+    # tau du = -u dt + q dW -> Var = q^2 / (2 tau) = 0.4; Euler-Maruyama gives
+    # q^2 / (2 tau - dt), which tends to it as dt -> 0 (without sqrt(dt) it would scale with dt)
     v1, v2 = _noisy_variance(1.0), _noisy_variance(0.25)
-    assert v1 == pytest.approx(0.2, rel=0.15)
-    assert v2 == pytest.approx(0.2, rel=0.15)
+    assert v1 == pytest.approx(4.0 / 9.0, rel=0.1)
+    assert v2 == pytest.approx(4.0 / 9.75, rel=0.1)
 
 
 def test_build_order_does_not_change_result():
