@@ -137,7 +137,7 @@ def fig3_quick_shaping_faster(out: dict[str, Outcome], ties: str) -> Claim:
 
 
 def fig3_noshaping_fast_fails_half(out: dict[str, Outcome], ties: str) -> Claim:
-    o = _fig3(out, ties)[(False, 0.996)]
+    o = out[f"fig3_nosh_0.996_{ties}"]
     value, (lo, hi), text = rate(~o.learned)
     verdict = HELD if lo > 0.5 else (PARTLY if value > 0.5 else NOT_HELD)
     return Claim("fig3_noshaping_fast_fails_half", "IV-A, Fig. 3",

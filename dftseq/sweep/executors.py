@@ -51,7 +51,7 @@ def local_executor(workers: int | None = None) -> Iterator[Executor]:
 
 
 @contextmanager
-def dask_executor(scheduler: str) -> Iterator[Executor]:
+def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Executor]:
     """The executor of a Dask distributed cluster at ``scheduler`` (``tcp://host:8786``)."""
     try:
         from distributed import Client
@@ -61,7 +61,7 @@ def dask_executor(scheduler: str) -> Iterator[Executor]:
             hint="pip install 'dftseq[dask]'",
         ) from None
     try:
-        client = Client(scheduler, timeout="10s")
+        client = Client(scheduler, timeout=timeout)
     except (OSError, TimeoutError) as exc:
         raise UserError(
             f"cannot reach the Dask scheduler at {scheduler} ({exc})",
