@@ -42,6 +42,10 @@ N_WVARS = 7
 LOG_FIELDS = ("transition", "time_step", "state", "behaviour", "next_state", "outcome")
 
 
+# Speed notes. The rules, the RNG and the world are inlined here (``inline="always"``) and
+# this function is compiled without numba's reference-counting runtime (``_nrt=False``):
+# with NRT on, every inlined call increfs/decrefs its array arguments through the runtime,
+# which costs ~20 ns per call and halved the throughput. Nothing here allocates.
 @numba.njit(cache=True, _nrt=False)
 def _advance_trial(
     p, fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, fail_ends, dec, corr,

@@ -59,7 +59,6 @@ import numpy as np
 from dftseq.learn.params import (
     ACCUMULATING,
     BOOTSTRAP_MAX,
-    QLAMBDA,
     REPLACING_CLEAR,
     SARSA,
     TIES_FIRST,
@@ -297,26 +296,21 @@ def update(
     ``failure_ends_episode``). Does not touch ε (see :func:`observe`).
     """
     kind = int(p[P_KIND])
-    if kind == TLEARN:
-        if int(p[P_BOOTSTRAP]) == BOOTSTRAP_MAX:
-            _tmax(p, values, traces, active, ivars, K, n_choices, s, s_next, r, terminal,
-                  truncated)
-            return
-        if ivars[IV_HAS_PEND] == 1:  # eq. (2) for (s-, s) with s'' = s_next
-            _update_pending(p, values, traces, active, ivars, fvars, K,
-                            values[s * K + s_next], False)
-        _finish(p, values, traces, active, ivars, fvars, K, s, s_next, r, terminal, truncated)
-    elif kind == SARSA:
-        if ivars[IV_HAS_PEND] == 1:  # δ = r + γQ(s, b) − Q(s-, b-)
-            _update_pending(p, values, traces, active, ivars, fvars, K, values[s * K + b],
-                            False)
-        _finish(p, values, traces, active, ivars, fvars, K, s, b, r, terminal, truncated)
-    elif kind == QLAMBDA:
-        if ivars[IV_HAS_PEND] == 1:  # δ = r + γ max Q(s, ·) − Q(s-, b-); cut if b exploratory
-            m = row_max(values, s * K, n_choices)
-            _update_pending(p, values, traces, active, ivars, fvars, K, m,
-                            values[s * K + b] != m)
-        _finish(p, values, traces, active, ivars, fvars, K, s, b, r, terminal, truncated)
+    if kind == TLEARN and int(p[P_BOOTSTRAP]) == BOOTSTRAP_MAX:
+        _tmax(p, values, traces, active, ivars, K, n_choices, s, s_next, r, terminal, truncated)
+        return
+    if ivars[IV_HAS_PEND] == 1:
+        cut = False
+        if kind == TLEARN:  # eq. (2) for (s-, s) with s'' = s_next: r + γ T(s, s'')
+            boot = values[s * K + s_next]
+        elif kind == SARSA:  # r + γ Q(s, b)
+            boot = values[s * K + b]
+        else:  # Watkins: r + γ max Q(s, ·); cut the traces if b is not greedy
+            boot = row_max(values, s * K, n_choices)
+            cut = values[s * K + b] != boot
+        _update_pending(p, values, traces, active, ivars, fvars, K, boot, cut)
+    column = s_next if kind == TLEARN else b
+    _finish(p, values, traces, active, ivars, fvars, K, s, column, r, terminal, truncated)
 
 
 @numba.njit(cache=True, inline="always")
