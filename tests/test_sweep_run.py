@@ -151,3 +151,41 @@ def test_cli_sweep_then_resume_and_plot(tmp_path):
                                                "sweep_kind.png", "sweep_kind.svg"]
     assert all(p.stat().st_size > 1000 for p in figures)
     assert plot_sweep(path)[0].read_bytes() == figures[0].read_bytes()  # byte-stable
+
+
+@pytest.mark.slow
+def test_killed_sweep_reruns_only_the_unfinished_cells(tmp_path):
+    """SIGKILL a real `dftseq sweep` process group halfway, then resume it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    args = [sys.executable, "-m", "dftseq.cli.main", "sweep", str(TASK),
+            "--grid", "learner.alpha=0.05,0.1,0.2", "--grid", "learner.kind=tlearn,sarsa",
+            "--trials", "20", "--set", "run.transitions=8000", "--set",
+            "run.checkpoint_every=100", "--workers", "1", "--sweeps-dir", str(tmp_path)]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            sweeps = list(tmp_path.glob("*/" + layout.RESULTS_FILE))
+            if sweeps and sum(c.get("status") == "completed"
+                              for c in layout.read_results(sweeps[0].parent)) >= 2:
+                break
+            time.sleep(0.05)
+        assert proc.poll() is None, "the sweep finished before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    path = sweeps[0].parent
+    plan = open_sweep(path)
+    done = set(layout.done_cells(path, {j.key for j in plan.jobs}))
+    assert 2 <= len(done) < 6
+    again = run_sweep(plan, workers=2)
+    assert sorted(again.ran) == sorted(j.index for j in plan.jobs if j.key not in done)
+    assert not again.failed and len(again.results) == 6
+    assert not (path / layout.LOCK_FILE).exists()
+    assert len(list((path / layout.RUNS).iterdir())) == 6

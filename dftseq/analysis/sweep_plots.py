@@ -86,8 +86,7 @@ def sweep_figure(results: list[dict[str, Any]], grid: dict[str, list[str]], key:
             ax.set_ylim(-0.03, 1.03)
             ax.set_ylabel(name)
             ax.set_xlabel(key)
-            if not numeric:
-                ax.set_xticks(x, texts)
+            ax.set_xticks(x, texts, rotation=30 if max(map(len, texts)) > 5 else 0)
         if others:
             axes[-1].legend(loc="best", frameon=False, fontsize=7)
         fig.suptitle(title)
