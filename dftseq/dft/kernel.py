@@ -130,10 +130,11 @@ class LateralConvolution:
     def apply(self, f: np.ndarray) -> np.ndarray:
         g = self.kernel.global_inhibition
         if self._has_local:
-            spec = sfft.rfftn(f, s=self._fft_shape, workers=1)
+            padded = self._fft_shape != self.shape
+            spec = sfft.rfftn(f, s=self._fft_shape if padded else None, workers=1)
             spec *= self._spectrum
             out = sfft.irfftn(spec, s=self._fft_shape, workers=1, overwrite_x=True)
-            if self._fft_shape != self.shape:
+            if padded:
                 out = out[tuple(slice(0, n) for n in self.shape)]
         else:
             out = np.zeros(self.shape)

@@ -4,7 +4,8 @@ Each :meth:`Simulator.step` first computes the output sigma(u) of every element 
 node vector), evaluates the input callbacks, and only then integrates every element with those
 outputs: u += dt/tau (-u + h + S + lateral + couplings) + sqrt(dt)/tau q xi (Euler-Maruyama),
 so the result never depends on the order elements or couplings were added. Noise comes from one
-seeded ``np.random.Generator`` per simulator, drawn in the sorted order of element names.
+seeded ``np.random.Generator`` (SFC64, the fastest numpy bit generator for normals) per
+simulator, drawn in the sorted order of element names.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ class Simulator:
         self.dt = float(dt)
         self.time = 0.0
         self.steps = 0
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.Generator(np.random.SFC64(seed))
         self.nodes = NodeGroup()
         self.fields: dict[str, Field] = {}
         self._node_index: dict[str, Node] = {}
