@@ -44,6 +44,7 @@ def save(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
             meta = {"Software": None} if fmt == "png" else {"Date": None}
             fig.savefig(path, format=fmt, dpi=DPI, metadata=meta, bbox_inches=None)
             paths.append(path)
+            fig.set_layout_engine("none")  # the layout is done: keep it for the next format
     return paths
 
 

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich.table import Table
 
-from dftseq.analysis.compare import Comparison
+if TYPE_CHECKING:  # keep matplotlib/scipy out of `dftseq train`'s start-up
+    from dftseq.analysis.compare import Comparison
 
 STATUS_STYLE = {"completed": "green", "running": "yellow", "interrupted": "magenta",
                 "failed": "red", "dead": "red"}

@@ -242,7 +242,7 @@ class _Drive:
         self.writer.append_checkpoint(cp, trial_fields)
         self.result = result_summary(curve[:, -1], trial_fields["discovery_transition"], conv,
                                      int(self.runner.transitions_done), len(self.x))
-        self._save_resume()
+        self._save_resume(drain=False)  # append_checkpoint has just flushed
         self.manifest.heartbeat(result=self.result, progress=self._progress_fields())
 
     def _drain_logs(self) -> None:
@@ -261,9 +261,11 @@ class _Drive:
 
                 write_field_log(self.writer, log)
 
-    def _save_resume(self) -> None:
-        self._drain_logs()
-        self.writer.flush()
+    def _save_resume(self, drain: bool = True) -> None:
+        """Save the resume point (after making data.h5 consistent with it)."""
+        if drain:
+            self._drain_logs()
+            self.writer.flush()
         save_resume(self.manifest.path.parent, self.runner.state_dict(), self.writer.lengths())
 
     def _progress_fields(self) -> dict[str, int]:
