@@ -214,3 +214,10 @@ def test_select_explores_uniformly_and_exploits() -> None:
                       np.random.SeedSequence(2))
     counts = np.bincount([explore.select(0) for _ in range(4000)], minlength=4)
     assert counts.min() > 850
+
+
+def test_bad_parameter_codes_rejected() -> None:
+    for bad in (dict(kind=7), dict(trace=9), dict(ties=4), dict(bootstrap=3), dict(alpha=1.5),
+                dict(decay=-0.1), dict(trace_cutoff=-1.0)):
+        with pytest.raises(ValueError):
+            rules.params_vector(LearnerParams(**bad))

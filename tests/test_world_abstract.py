@@ -80,3 +80,15 @@ def test_pick_place_model() -> None:
     hf = pick_place(high_failure=True)
     assert hf.fail_prob[2, 3] == 0.7 and hf.fail_prob[3, 4] == 0.7
     assert list(pick_place(shaping=False).step_reward) == [0] * 6 + [100]
+
+
+def test_inconsistent_world_rejected() -> None:
+    import dataclasses
+
+    import pytest
+
+    for bad in (dict(fail_prob=W.fail_prob[:, :3]), dict(sequence=np.array([0, 9])),
+                dict(step_reward=np.zeros(3)), dict(timeout=0),
+                dict(duration_hi=np.full(7, 5, dtype=np.int64))):
+        with pytest.raises(ValueError, match="invalid WorldModel"):
+            dyn.world_arrays(dataclasses.replace(W, **bad))

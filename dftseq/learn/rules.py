@@ -59,9 +59,13 @@ import numpy as np
 from dftseq.learn.params import (
     ACCUMULATING,
     BOOTSTRAP_MAX,
+    BOOTSTRAP_REALISED,
+    QLAMBDA,
+    REPLACING,
     REPLACING_CLEAR,
     SARSA,
     TIES_FIRST,
+    TIES_RANDOM,
     TLEARN,
     LearnerParams,
 )
@@ -93,8 +97,27 @@ FV_PEND_R = 1  # reward of the pending transition
 N_FVARS = 2
 
 
+def check_params(params: LearnerParams) -> None:
+    """Raise ValueError for codes or values the compiled rules do not handle."""
+    if params.kind not in (TLEARN, SARSA, QLAMBDA):
+        raise ValueError(f"unknown learner kind code {params.kind}")
+    if params.trace not in (REPLACING, ACCUMULATING, REPLACING_CLEAR):
+        raise ValueError(f"unknown trace code {params.trace}")
+    if params.ties not in (TIES_RANDOM, TIES_FIRST):
+        raise ValueError(f"unknown ties code {params.ties}")
+    if params.bootstrap not in (BOOTSTRAP_REALISED, BOOTSTRAP_MAX):
+        raise ValueError(f"unknown bootstrap code {params.bootstrap}")
+    for name in ("alpha", "gamma", "lam", "epsilon0", "decay", "epsilon_min"):
+        value = getattr(params, name)
+        if not 0.0 <= value <= 1.0:
+            raise ValueError(f"{name} = {value} outside [0, 1]")
+    if params.trace_cutoff < 0.0:
+        raise ValueError(f"trace_cutoff = {params.trace_cutoff} must be >= 0")
+
+
 def params_vector(params: LearnerParams) -> np.ndarray:
     """The float64 parameter vector the compiled rules read (codes stored as floats)."""
+    check_params(params)
     p = np.zeros(N_PARAMS, dtype=np.float64)
     p[P_KIND] = params.kind
     p[P_ALPHA] = params.alpha

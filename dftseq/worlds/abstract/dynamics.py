@@ -61,8 +61,31 @@ def attempt(
     return behaviour, new, reward, duration, SUCCESS, False
 
 
+def check_world(world: model.WorldModel) -> None:
+    """Raise ValueError if the arrays are inconsistent (shapes, ranges, indices)."""
+    b, s = world.n_behaviours, world.n_states
+    seq = np.asarray(world.sequence)
+    checks = [
+        (b >= 1, "at least one behaviour"),
+        (np.shape(world.fail_prob) == (s, b), f"fail_prob of shape ({s}, {b})"),
+        (np.shape(world.fail_kind) == (s, b), f"fail_kind of shape ({s}, {b})"),
+        (np.all((world.fail_prob >= 0) & (world.fail_prob <= 1)), "fail_prob in [0, 1]"),
+        (seq.ndim == 1 and seq.size >= 1, "a non-empty sequence"),
+        (np.all((seq >= 0) & (seq < b)), "sequence items that are behaviour indices"),
+        (np.shape(world.step_reward) == seq.shape, "one step_reward per sequence item"),
+        (np.shape(world.duration_lo) == (b,) == np.shape(world.duration_hi), "(B,) durations"),
+        (np.all(world.duration_lo >= 0) and np.all(world.duration_hi >= world.duration_lo),
+         "0 <= duration_lo <= duration_hi"),
+        (world.timeout >= 1, "timeout >= 1"),
+    ]
+    for ok, expected in checks:
+        if not ok:
+            raise ValueError(f"invalid WorldModel: expected {expected}")
+
+
 def world_arrays(world: model.WorldModel) -> tuple:
     """The WorldModel's arrays in the order :func:`attempt` takes them (contiguous, typed)."""
+    check_world(world)
     return (
         np.ascontiguousarray(world.fail_prob, dtype=np.float64),
         np.ascontiguousarray(world.fail_kind, dtype=np.int8),
