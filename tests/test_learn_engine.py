@@ -118,3 +118,18 @@ def test_learns_pick_place() -> None:
     assert np.median(res.discovery_transition) < 12000
     assert np.mean(res.policy_correctness[:, -1]) > 0.9
     assert res.policy_correctness[:, 0].max() < 1.0  # not solved at the start
+
+
+def test_event_order_independent_of_advance_chunks() -> None:
+    def table(chunks: list[int]) -> dict:
+        batch = TrialBatch(WORLD, LearnerParams(), 9, [3, 0, 5], log_events=True)
+        parts = []
+        for n in chunks:
+            batch.advance(n)
+            parts.append(batch.events())
+        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+    a, b = table([3000]), table([1, 999, 1234, 766])
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    assert list(a["trial"][:3]) == [3, 0, 5] and list(a["transition"][:4]) == [1, 1, 1, 2]

@@ -167,7 +167,8 @@ class TrialBatch:
         ints, rewards, counts = log
         mask = np.arange(ints.shape[1])[None, :] < counts[:, None]
         trial = np.broadcast_to(self.trial_ids[:, None], mask.shape)[mask]
-        ev = {"trial": trial}
+        position = np.broadcast_to(np.arange(self.n_trials)[:, None], mask.shape)[mask]
+        ev = {"trial": trial, "_position": position}
         for j, name in enumerate(kernel.LOG_FIELDS):
             ev[name] = ints[:, :, j][mask]
         ev["reward"] = rewards[mask]
@@ -175,15 +176,20 @@ class TrialBatch:
 
     def events(self) -> dict[str, np.ndarray]:
         """Events logged since the last call (columns: trial, transition, time_step,
-        state, behaviour, next_state, outcome, reward), ordered by trial then transition."""
+        state, behaviour, next_state, outcome, reward).
+
+        Ordered by transition, then by the trial's position in the batch: since all trials
+        advance in lock step, concatenating the results of successive calls gives the same
+        table however the run was split into ``advance`` calls.
+        """
         names = ("trial", *kernel.LOG_FIELDS, "reward")
         if not self._events:
             out = {k: np.zeros(0, dtype=np.int64) for k in names}
             out["reward"] = np.zeros(0)
             return out
         evs, self._events = self._events, []
-        cat = {k: np.concatenate([e[k] for e in evs]) for k in names}
-        order = np.lexsort((cat["transition"], cat["trial"]))
+        cat = {k: np.concatenate([e[k] for e in evs]) for k in (*names, "_position")}
+        order = np.lexsort((cat.pop("_position"), cat["transition"]))
         return {k: v[order] for k, v in cat.items()}
 
     def _results(self, rec: tuple, transitions: np.ndarray) -> Results:
