@@ -133,3 +133,20 @@ def test_event_order_independent_of_advance_chunks() -> None:
     for k in a:
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
     assert list(a["trial"][:3]) == [3, 0, 5] and list(a["transition"][:4]) == [1, 1, 1, 2]
+
+
+def test_high_failure_separates_tlearn_from_sarsa() -> None:
+    """Paper §IV-B: with 70 % failure at orient→reach and reach→grab T(λ) learns, SARSA(λ)
+    often settles on the reliable wrong option (searching again)."""
+    world = pick_place(high_failure=True)
+    final = {}
+    for kind in (TLEARN, SARSA):
+        res = run_trials(world, LearnerParams(kind=kind, decay=0.99999), 0, 24, 150_000, 5000)
+        final[kind] = np.mean(res.policy_correctness[:, -1] >= 1.0)
+    assert final[TLEARN] >= 0.9
+    assert final[TLEARN] - final[SARSA] >= 0.3
+
+
+def test_without_shaping_the_sequence_is_rarely_found() -> None:
+    res = run_trials(pick_place(shaping=False), LearnerParams(), 0, 24, 150_000, 5000)
+    assert np.mean(res.discovery_transition > 0) <= 0.35
