@@ -1,7 +1,8 @@
 """Resume points: ``resume.npz``, the runner's full state plus the HDF5 lengths.
 
 Written atomically (temporary file + ``os.replace``) right after each checkpoint is
-flushed to ``data.h5``, and once more when a run is interrupted. On resume the writer
+flushed to ``data.h5``; an interrupted or killed run resumes from its last checkpoint.
+On resume the writer
 cuts ``data.h5`` back to the recorded lengths (dropping anything written after the
 resume point) and the runner continues from exactly the saved random-generator
 states, values, traces, epsilon and world state.

@@ -4,7 +4,8 @@
 claims a fresh run directory, records the spec and manifest, then drives the runner
 checkpoint by checkpoint into ``data.h5``, saving a resume point after each one.
 SIGINT/SIGTERM (or ``stop_event``) stop it within about a second with status
-``interrupted``; :func:`resume` continues such a run to exactly the result an
+``interrupted``, keeping everything up to the last checkpoint; :func:`resume` continues
+such a run (or a killed one) from that checkpoint to exactly the result an
 uninterrupted run gives. Importable without typer or rich.
 """
 
@@ -196,7 +197,9 @@ class _Drive:
         except Exception as exc:  # recorded, not swallowed: the caller reports it
             return self._end(M.FAILED, _error(exc))
         if not finished:
-            self._save_resume()
+            # The resume point stays at the last checkpoint: the partial interval since
+            # then is dropped (and recomputed on resume), so logs drained per interval
+            # come out exactly as in an uninterrupted run.
             return self._end(M.INTERRUPTED)
         return self._end(M.COMPLETED)
 
@@ -242,7 +245,7 @@ class _Drive:
         self.writer.append_checkpoint(cp, trial_fields)
         self.result = result_summary(curve[:, -1], trial_fields["discovery_transition"], conv,
                                      int(self.runner.transitions_done), len(self.x))
-        self._save_resume(drain=False)  # append_checkpoint has just flushed
+        self._save_resume()
         self.manifest.heartbeat(result=self.result, progress=self._progress_fields())
 
     def _drain_logs(self) -> None:
@@ -261,16 +264,15 @@ class _Drive:
 
                 write_field_log(self.writer, log)
 
-    def _save_resume(self, drain: bool = True) -> None:
-        """Save the resume point (after making data.h5 consistent with it)."""
-        if drain:
-            self._drain_logs()
-            self.writer.flush()
+    def _save_resume(self) -> None:
+        """Save the resume point: the runner now, and data.h5 as just flushed."""
         save_resume(self.manifest.path.parent, self.runner.state_dict(), self.writer.lengths())
 
-    def _progress_fields(self) -> dict[str, int]:
-        return {"transitions_done": int(self.runner.transitions_done),
-                "checkpoints": self.writer.n_checkpoints}
+    def _progress_fields(self, final: bool = False) -> dict[str, int]:
+        done = int(self.runner.transitions_done)
+        if final and self.x:  # an interrupted run resumes from its last checkpoint
+            done = self.x[-1]
+        return {"transitions_done": done, "checkpoints": self.writer.n_checkpoints}
 
     def _report(self, at_checkpoint: bool) -> None:
         if self.progress is None:
@@ -284,7 +286,7 @@ class _Drive:
             self.writer.close()
         finally:
             self.manifest.finish(status, error=error, result=self.result,
-                                 progress=self._progress_fields())
+                                 progress=self._progress_fields(final=True))
         return RunOutcome(self.manifest.path.parent, status, self.result, error)
 
 
