@@ -60,28 +60,33 @@ def _task(name: str, sets: list[str]) -> tuple[WorldModel, LearnerParams, int]:
 def speed() -> dict:
     world, _, _ = _task("pick_place", [])
     out: dict = {"bench": "learn", "trials": ARGS.trials, "threads": _threads()}
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for kind in ("tlearn", "sarsa"):
         run_trials(world, LearnerParams(kind=KINDS[kind]), 0, 2, 400, 200)
     out["jit_first_call_s"] = round(time.perf_counter() - t0, 2)
+    out["jit_first_call_cpu_s"] = round(time.process_time() - c0, 2)
     out["jit_cache"] = "cold" if ARGS.cold else "default"
     n = 20_000
     for kind in ("tlearn", "sarsa"):
         p = LearnerParams(kind=KINDS[kind])
-        times = []
+        times, cpu = [], []
         for r in range(ARGS.repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             run_trials(world, p, ARGS.seed + r, ARGS.trials, n, 200)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
         total = ARGS.trials * n
         out[f"{kind}_Mtps_best"] = round(total / min(times) / 1e6, 2)
         out[f"{kind}_Mtps_median"] = round(total / float(np.median(times)) / 1e6, 2)
+        # CPU time per transition: what the cores would give without other load
+        out[f"{kind}_cpu_ns_per_transition"] = round(float(np.median(cpu)) / total * 1e9, 1)
     for kind in ("tlearn", "sarsa"):
         t0 = time.perf_counter()  # end to end: load and validate the task, build, run, metrics
         hf, params, n = _task("pick_place_high_failure", [f"learner.kind={kind}"])
         res = run_trials(hf, params, ARGS.seed, ARGS.trials, n, 1000)
         _ = res.convergence_transition
         out[f"high_failure_{kind}_s"] = round(time.perf_counter() - t0, 2)
+    out["load_average_1min"] = round(os.getloadavg()[0], 2)  # other jobs on the machine
     out["target_Mtps"] = 20.0
     out["target_high_failure_s"] = 5.0
     return out
