@@ -98,7 +98,7 @@ def test_column_bearing_is_zero_at_the_centre_and_positive_left():
 def test_calibrated_task_is_a_valid_abstract_task(tmp_path):
     from dftseq.spec import load_task
     from dftseq.spec.model import TaskSpec
-    from dftseq.worlds.bullet.calibrate import Tally, abstract_task_yaml
+    from dftseq.worlds.bullet.calibration import Tally, abstract_task_yaml
     from dftseq.worlds.bullet.world import KNOWN
 
     seq = list(KNOWN)

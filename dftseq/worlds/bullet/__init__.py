@@ -3,7 +3,8 @@
 The only package that imports pybullet. Public entry points (imported lazily, so importing
 ``dftseq.worlds.bullet`` is cheap): :func:`make_bullet_runner` (the Runner for ``world: bullet``),
 :func:`demo` (replay a learned policy into a GIF, timeline and field log) and :func:`calibrate`
-(measure the behaviours' success rates in physics and write an abstract task).
+(measure the behaviours' success rates in physics and write an abstract task). The functions
+live in ``replay.py`` and ``calibration.py`` so that their names never clash with a submodule.
 """
 
 from __future__ import annotations
@@ -14,8 +15,8 @@ _EXPORTS = {
     "make_bullet_runner": "dftseq.worlds.bullet.runner",
     "BulletRunner": "dftseq.worlds.bullet.runner",
     "BulletWorld": "dftseq.worlds.bullet.world",
-    "demo": "dftseq.worlds.bullet.demo",
-    "calibrate": "dftseq.worlds.bullet.calibrate",
+    "demo": "dftseq.worlds.bullet.replay",
+    "calibrate": "dftseq.worlds.bullet.calibration",
 }
 
 __all__ = sorted(_EXPORTS)

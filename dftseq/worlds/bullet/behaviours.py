@@ -145,7 +145,7 @@ class OpenGripper:
     def tick(self, w: BulletWorld) -> float:
         w.bot.drive(0.0, 0.0, 0.0)
         w.bot.finger_cmd = FINGER_OPEN
-        return 1.0 if w.bot.finger_q().min() >= FINGER_OPEN - 0.0005 else 0.0
+        return 1.0 if w.finger_q.min() >= FINGER_OPEN - 0.0005 else 0.0
 
 
 def controllers() -> dict[str, Controller]:

@@ -42,6 +42,7 @@ class YouBot:
         self.base = [self.joint[n] for n in BASE_JOINTS]
         self.arm = [self.joint[n] for n in ARM_JOINTS]
         self.fingers = [self.joint[n] for n in FINGERS]
+        self._movable = self.base + self.arm + self.fingers
         lim = [c.getJointInfo(self.uid, j)[8:10] for j in self.arm]
         self.arm_lower = np.array([a for a, _ in lim])
         self.arm_upper = np.array([b for _, b in lim])
@@ -53,6 +54,7 @@ class YouBot:
         self.finger_speed = float(finger_speed)
         self.q_cmd = np.zeros(4)
         self.finger_cmd = FINGER_OPEN
+        self._sent: tuple | None = None  # last motor command sent (skip resending it)
         gear = c.createConstraint(self.uid, self.fingers[0], self.uid, self.fingers[1],
                                   pb.JOINT_GEAR, [0, 1, 0], [0, 0, 0], [0, 0, 0])
         c.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50)
@@ -69,6 +71,7 @@ class YouBot:
         for j in self.fingers:
             c.resetJointState(self.uid, j, FINGER_OPEN, 0.0)
         self.finger_cmd = FINGER_OPEN
+        self._sent = None
         self.drive(0.0, 0.0, 0.0)
         self.apply()
 
@@ -84,9 +87,13 @@ class YouBot:
             forces=[500.0, 500.0, 200.0])
 
     def apply(self) -> None:
-        """Send the commanded arm posture and finger target to the motors."""
+        """Send the commanded arm posture and finger target to the motors (if changed)."""
         c = self.sim.client
         self.q_cmd = np.clip(self.q_cmd, self.arm_lower, self.arm_upper)
+        key = (*self.q_cmd.tolist(), self.finger_cmd)
+        if key == self._sent:
+            return
+        self._sent = key
         for j, q, f in zip(self.arm, self.q_cmd, ARM_EFFORT, strict=True):
             c.setJointMotorControl2(self.uid, j, pb.POSITION_CONTROL, targetPosition=float(q),
                                     force=float(f), positionGain=0.3, maxVelocity=ARM_VELOCITY)
@@ -96,6 +103,11 @@ class YouBot:
                                     force=self.finger_force, maxVelocity=self.finger_speed)
 
     # ----- state --------------------------------------------------------------------------
+    def joint_positions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Base pose, arm joints 1-4 and finger openings from one joint-state query."""
+        q = np.array([s[0] for s in self.sim.client.getJointStates(self.uid, self._movable)])
+        return q[:3], q[3:7], q[7:]
+
     def pose(self) -> np.ndarray:
         """Base (x, y, yaw) from the virtual joints (odometry)."""
         states = self.sim.client.getJointStates(self.uid, self.base)

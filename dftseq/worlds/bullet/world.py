@@ -147,8 +147,7 @@ class BulletWorld:
         The camera renders every tick while a vision EB is active (or if ``frame``), else every
         ``camera.idle_every`` ticks."""
         cfg = self.cfg
-        self.pose = self.bot.pose()
-        self.arm_q = self.bot.arm_q()
+        self.pose, self.arm_q, self.finger_q = self.bot.joint_positions()
         self.grip_forces = self.bot.grip_forces()
         cam = cfg.camera
         if frame or self.active in VISION or self.ticks % cam.idle_every == 0:

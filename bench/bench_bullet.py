@@ -1,0 +1,72 @@
+"""Speed of the pybullet youBot world; prints ONE JSON line.
+
+* ``rtf_*``: real-time factor (simulated s / wall s) of the full loop - physics at 240 Hz, the
+  behaviour/DFT tick at 30 Hz (perceptual field + all EB nodes), IR, joints, grip force - while
+  the seven EBs execute the correct sequence. ``camera_every_tick`` renders the 80x60 camera and
+  its hue histogram at every tick; ``default`` renders every tick only while a vision EB (visual
+  search, approach target) is active. ``cpu`` variants divide by process CPU time (the machine
+  is shared, so wall time includes other people's load). Target: >= 10x.
+* ``episode_wall_s``: wall time of one scripted pick-and-place episode (the correct sequence
+  executed once by the EBs, default settings). Target: < 10 s.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import numpy as np
+
+from dftseq.spec.model import TaskSpec
+from dftseq.worlds.bullet.runner import trial_seeds
+from dftseq.worlds.bullet.world import KNOWN, BulletWorld
+
+SEQ = list(KNOWN)
+
+
+def episode(idle_every: int, seed: int) -> dict[str, float]:
+    spec = TaskSpec(name="bench", world="bullet", behaviours=SEQ, sequence=SEQ,
+                    bullet={"camera": {"idle_every": idle_every}})
+    _, ws, ns = trial_seeds(seed, 0)
+    world = BulletWorld(spec, ws, ns)
+    t0, c0, k0 = time.perf_counter(), time.process_time(), world.ticks
+    ok = True
+    for b in range(len(SEQ)):
+        a = world.attempt(b)
+        ok = ok and a.success
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    sim_s = (world.ticks - k0) * world.tick_dt
+    world.close()
+    return {"wall": wall, "cpu": cpu, "sim": sim_s, "deposited": bool(ok and a.deposited)}
+
+
+def main() -> None:
+    seeds = range(3)
+    full = [episode(1, s) for s in seeds]
+    default = [episode(4, s) for s in seeds]
+
+    def rtf(runs: list[dict], key: str) -> float:
+        return round(sum(r["sim"] for r in runs) / sum(r[key] for r in runs), 2)
+
+    out = {
+        "bench": "bullet",
+        "physics_hz": 240, "tick_hz": 30, "camera": "80x60 tiny renderer",
+        "rtf_camera_every_tick_wall": rtf(full, "wall"),
+        "rtf_camera_every_tick_cpu": rtf(full, "cpu"),
+        "rtf_default_wall": rtf(default, "wall"),
+        "rtf_default_cpu": rtf(default, "cpu"),
+        "rtf_target": 10.0,
+        "episode_wall_s": round(float(np.median([r["wall"] for r in default])), 3),
+        "episode_cpu_s": round(float(np.median([r["cpu"] for r in default])), 3),
+        "episode_sim_s": round(float(np.median([r["sim"] for r in default])), 2),
+        "episode_target_s": 10.0,
+        "episodes_deposited": sum(r["deposited"] for r in full + default),
+        "episodes": len(full) + len(default),
+        "load_average_1min": round(os.getloadavg()[0], 2),
+    }
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,65 @@
+"""The correct sequence executed by the EBs deposits the target; the demo replays a policy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dftseq.spec.model import TaskSpec
+from dftseq.worlds.bullet.runner import trial_seeds
+from dftseq.worlds.bullet.world import KNOWN, BulletWorld
+
+SEQ = list(KNOWN)
+ROOT_TASK = "tasks/pick_place_bullet.yaml"
+
+
+def correct_values(n: int = len(SEQ)) -> np.ndarray:
+    """A T table whose greedy choice follows the sequence from the failure state."""
+    v = np.zeros((n + 1, n + 1))
+    v[n, 0] = 1.0
+    for k in range(n - 1):
+        v[k, k + 1] = 1.0
+    return v
+
+
+@pytest.mark.slow
+def test_correct_sequence_deposits_in_at_least_9_of_10_random_layouts():
+    spec = TaskSpec(name="t", world="bullet", behaviours=SEQ, sequence=SEQ,
+                    bullet={"randomise": True})
+    deposited, layouts = 0, []
+    for seed in range(10):
+        _, ws, ns = trial_seeds(100 + seed, 0)
+        w = BulletWorld(spec, ws, ns)
+        layouts.append(w.scene.layout.blocks[w.scene.target_index].copy())
+        for b in range(len(SEQ)):
+            a = w.attempt(b)
+            if not a.success:
+                break
+        deposited += int(a.success and a.deposited and w.scene.target_in_container())
+        w.close()
+    assert np.ptp(np.array(layouts), axis=0).min() > 0.05  # the layouts really differ
+    assert deposited >= 9
+
+
+@pytest.mark.slow
+def test_demo_replays_the_learned_policy(tmp_path):
+    import h5py
+
+    from dftseq.record import session
+    from dftseq.spec import load_task
+    from dftseq.worlds.bullet import demo
+    from dftseq.worlds.bullet.runner import BulletRunner
+
+    loaded = load_task(ROOT_TASK, ["run.transitions=1", "run.checkpoint_every=1",
+                                   "exploration.epsilon0=0.0"])
+    outcome = session.train(
+        loaded, tmp_path, handle_signals=False,
+        runner_factory=lambda spec, ids: BulletRunner(spec, ids, init_values=correct_values()))
+    gif = demo(outcome.path)
+    assert gif.is_file() and gif.stat().st_size > 10_000
+    assert (outcome.path / "demo_timeline.png").is_file()
+    with h5py.File(outcome.path / "data.h5", "r") as f:
+        g = f["fields/demo"]
+        assert g["fields/percept"].shape[1:] == (24, 80)
+        assert g["timeline/behaviour"][()].tolist()[-len(SEQ):] == list(range(len(SEQ)))
+        assert g["timeline/outcome"][()][-1] == 0
