@@ -25,17 +25,6 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _one_thread_per_worker() -> None:
-    """Worker initializer: cells run side by side, so each uses one compiled-loop thread."""
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-    try:
-        import numba
-
-        numba.set_num_threads(1)
-    except (ImportError, ValueError):
-        pass
-
-
 @contextmanager
 def local_executor(workers: int | None = None) -> Iterator[Executor]:
     """A process pool of ``workers`` processes (default: all cores)."""
@@ -43,7 +32,7 @@ def local_executor(workers: int | None = None) -> Iterator[Executor]:
     if n < 1:
         raise UserError(f"--workers must be at least 1, got {n}")
     ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_one_thread_per_worker)
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx)
     try:
         yield pool
     finally:

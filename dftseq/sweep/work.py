@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import time
 import traceback
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,8 +42,32 @@ def train_command(task_path: str, overrides: list[str] | tuple[str, ...]) -> lis
     return cmd
 
 
+@contextmanager
+def one_thread() -> Iterator[None]:
+    """Compiled loops of this thread use one core: cells run side by side, one per core
+    (a local worker process or a Dask worker thread). Numba's setting is per thread."""
+    try:
+        import numba
+
+        previous = numba.get_num_threads()
+        numba.set_num_threads(1)
+    except (ImportError, ValueError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        numba.set_num_threads(previous)
+
+
 def run_cell(job: CellJob) -> dict[str, Any]:
-    """Run one cell; never raises for a failing cell (the failure is the result)."""
+    """Run one cell on one core; never raises for a failing cell (the failure is the
+    result)."""
+    with one_thread():
+        return _run_cell(job)
+
+
+def _run_cell(job: CellJob) -> dict[str, Any]:
     t0 = time.perf_counter()
     base = {"index": job.index, "label": job.label, "key": job.key, "values": dict(job.values)}
     try:
