@@ -150,3 +150,13 @@ def test_high_failure_separates_tlearn_from_sarsa() -> None:
 def test_without_shaping_the_sequence_is_rarely_found() -> None:
     res = run_trials(pick_place(shaping=False), LearnerParams(), 0, 24, 150_000, 5000)
     assert np.mean(res.discovery_transition > 0) <= 0.35
+
+
+def test_logged_run_checkpoints_match_unlogged() -> None:
+    """Logging splits the run into chunks that do not align with checkpoints."""
+    p = LearnerParams(kind=SARSA)
+    plain = TrialBatch(WORLD, p, 4, [0, 1]).advance_recording(9000, 3000)
+    logged_batch = TrialBatch(WORLD, p, 4, [0, 1], log_events=True)
+    logged = logged_batch.advance_recording(9000, 3000)  # 4096-transition log chunks
+    _equal(plain, logged)
+    assert len(logged_batch.events()["trial"]) == 18000

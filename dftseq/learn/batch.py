@@ -15,10 +15,11 @@ Stacked per-trial arrays (leading axis = trials in the batch):
 ``wvars (n, N_WVARS) int64`` (world state and counters, ``W_*`` below) and
 ``creward (n,) float64`` (cumulative reward).
 
-Checkpoints: with ``every > 0`` the metrics are written every ``every`` transitions into
-the ``rec_*`` arrays (checkpoint axis second). Event log: with a log capacity > 0 each
-transition is written to ``log_int (n, cap, 6)`` = (transition, time step at its end,
-state, behaviour, next state, outcome) and ``log_reward (n, cap)``; the caller drains it.
+Checkpoints: with ``first > 0`` the metrics are written after ``first`` transitions and
+then every ``every`` into the ``rec_*`` arrays (checkpoint axis second). Event log: with
+a log capacity > 0 each transition is written to ``log_int (n, cap, 6)`` = (transition,
+time step at its end, state, behaviour, next state, outcome) and ``log_reward (n, cap)``;
+the caller drains it.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ LOG_FIELDS = ("transition", "time_step", "state", "behaviour", "next_state", "ou
 @numba.njit(cache=True, _nrt=False)
 def _advance_trial(
     p, fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, fail_ends, dec, corr,
-    rng, values, traces, active, ivars, fvars, w, creward, t, n_steps, every,
+    rng, values, traces, active, ivars, fvars, w, creward, t, n_steps, every, first,
     rec_corr, rec_margin, rec_reward, rec_eps, rec_episodes, rec_time, rec_values,
     log_int, log_reward, log_n,
 ):
@@ -62,7 +63,7 @@ def _advance_trial(
     n_done = w[W_TRANSITIONS]
     time = w[W_TIME]
     cum_r = creward[t]
-    until_record = every
+    until_record = first  # transitions until the first checkpoint of this call (0: none)
     c = 0
     for _ in range(n_steps):
         b = rules.select(p, values, fvars, K, B, s, rng)
@@ -112,7 +113,7 @@ def _advance_trial(
 @numba.njit(parallel=True, cache=True)
 def advance_batch(
     p, fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, fail_ends, dec, corr,
-    rng, values, traces, active, ivars, fvars, wvars, creward, n_steps, every,
+    rng, values, traces, active, ivars, fvars, wvars, creward, n_steps, every, first,
     rec_corr, rec_margin, rec_reward, rec_eps, rec_episodes, rec_time, rec_values,
     log_int, log_reward, log_n,
 ):
@@ -125,8 +126,8 @@ def advance_batch(
         _advance_trial(
             p, fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, fail_ends, dec, corr,
             rng[t], values[t], traces[t], active[t], ivars[t], fvars[t], wvars[t], creward, t,
-            n_steps, every, rec_corr, rec_margin, rec_reward, rec_eps, rec_episodes, rec_time,
-            rec_values, log_int, log_reward, log_n,
+            n_steps, every, first, rec_corr, rec_margin, rec_reward, rec_eps, rec_episodes,
+            rec_time, rec_values, log_int, log_reward, log_n,
         )
 
 

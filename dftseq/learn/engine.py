@@ -105,11 +105,11 @@ class TrialBatch:
         return int(self.wvars[0, kernel.W_TRANSITIONS])
 
     # ---- running ---------------------------------------------------------------------
-    def _run(self, n: int, every: int, rec: tuple, log: tuple) -> None:
+    def _run(self, n: int, every: int, first: int, rec: tuple, log: tuple) -> None:
         kernel.advance_batch(
             self._p, *self._world, self._fail_ends, self._dec, self._corr,
             self.rng, self.values, self.traces, self.active, self.ivars, self.fvars,
-            self.wvars, self.creward, n, every, *rec, *log,
+            self.wvars, self.creward, n, every, first, *rec, *log,
         )
 
     def _empty_rec(self, c: int) -> tuple:
@@ -120,9 +120,9 @@ class TrialBatch:
             np.zeros((n, c, self.n_states * self.n_columns)),
         )
 
-    def _no_log(self) -> tuple:
+    def _empty_log(self, capacity: int) -> tuple:
         n = self.n_trials
-        return (np.zeros((n, 0, 6), dtype=np.int64), np.zeros((n, 0)),
+        return (np.zeros((n, capacity, 6), dtype=np.int64), np.zeros((n, capacity)),
                 np.zeros(n, dtype=np.int64))
 
     def advance(self, n: int) -> None:
@@ -140,28 +140,22 @@ class TrialBatch:
         start = self.transitions_done
         c = n // every if every > 0 else 0
         rec = self._empty_rec(c)
-        if not self.log_events:
-            self._run(n, every, rec, self._no_log())
-        else:
-            self._run_logged(n, every, c, rec)
-        return self._results(rec, start + every * np.arange(1, c + 1, dtype=np.int64))
-
-    def _run_logged(self, n: int, every: int, c: int, rec: tuple) -> None:
-        """Run in chunks aligned to checkpoints so that the log never overflows."""
-        chunk = _LOG_CHUNK if every <= 0 else max(every, (_LOG_CHUNK // every) * every)
         done = 0
-        while done < n:
-            m = min(chunk, n - done)
+        while done < n:  # without the event log: one call; with it: chunks of bounded size
+            m = n - done if not self.log_events else min(_LOG_CHUNK, n - done)
+            first = every - done % every if every > 0 else 0
             c0 = done // every if every > 0 else 0
-            cm = m // every if every > 0 else 0
-            part = self._empty_rec(cm)
-            log = (np.zeros((self.n_trials, m, 6), dtype=np.int64),
-                   np.zeros((self.n_trials, m)), np.zeros(self.n_trials, dtype=np.int64))
-            self._run(m, every, part, log)
-            for full, piece in zip(rec, part, strict=True):
-                full[:, c0 : c0 + cm] = piece
-            self._drain(log)
+            cm = (done + m) // every - c0 if every > 0 else 0
+            part = rec if m == n else self._empty_rec(cm)
+            log = self._empty_log(m if self.log_events else 0)
+            self._run(m, every, first, part, log)
+            if part is not rec:
+                for full, piece in zip(rec, part, strict=True):
+                    full[:, c0 : c0 + cm] = piece
+            if self.log_events:
+                self._drain(log)
             done += m
+        return self._results(rec, start + every * np.arange(1, c + 1, dtype=np.int64))
 
     def _drain(self, log: tuple) -> None:
         ints, rewards, counts = log
