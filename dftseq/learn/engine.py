@@ -91,7 +91,7 @@ class TrialBatch:
         self.rng = seed_states(self.root_seed, self.trial_ids)
         self.values = np.tile(mem["values"], (n, 1))
         self.traces = np.zeros((n, size), dtype=np.float64)
-        self.active = np.zeros((n, size), dtype=np.int64)
+        self.active = np.zeros((n, size), dtype=np.uint64)
         self.ivars = np.tile(mem["ivars"], (n, 1))
         self.fvars = np.tile(mem["fvars"], (n, 1))
         self.wvars = np.zeros((n, kernel.N_WVARS), dtype=np.int64)

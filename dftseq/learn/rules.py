@@ -145,7 +145,7 @@ def new_memory(params: LearnerParams, n_behaviours: int) -> dict[str, np.ndarray
     return {
         "values": np.full(size, params.initial_value, dtype=np.float64),
         "traces": np.zeros(size, dtype=np.float64),
-        "active": np.zeros(size, dtype=np.int64),
+        "active": np.zeros(size, dtype=np.uint64),
         "ivars": np.zeros(N_IVARS, dtype=np.int64),
         "fvars": fvars,
     }
