@@ -8,6 +8,7 @@ The last line ``train`` and ``compare`` print on stdout is the directory they wr
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -290,8 +291,27 @@ _register_extensions()
 
 
 def main() -> None:
-    """Console-script entry point."""
-    app()
+    """Console-script entry point.
+
+    Once the command has returned (every file closed, output flushed) the process ends
+    with ``os._exit``: numba's parallel thread pool otherwise takes about a second to
+    tear down, which would delay every command and the stop after Ctrl-C.
+    ``DFTSEQ_SLOW_EXIT=1`` keeps the normal interpreter shutdown.
+    """
+    try:
+        app()
+        code: int = 0
+    except SystemExit as exc:
+        if exc.code is None or isinstance(exc.code, int):
+            code = exc.code or 0
+        else:
+            print(exc.code, file=sys.stderr)
+            code = EXIT_FAILED
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if os.environ.get("DFTSEQ_SLOW_EXIT"):
+        sys.exit(code)
+    os._exit(code)
 
 
 __all__ = ["EXIT_BAD_INPUT", "app", "main"]

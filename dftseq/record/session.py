@@ -34,7 +34,7 @@ from dftseq.record.resume import load_resume, save_resume
 from dftseq.record.rundir import create_run_dir
 from dftseq.record.writer import RunWriter, json_attr
 
-TARGET_CALL_S = 0.2  # wall time per runner.advance call: bounds the reaction to a stop
+TARGET_CALL_S = 0.1  # wall time per runner.advance call: bounds the reaction to a stop
 
 
 class StopEvent(Protocol):
