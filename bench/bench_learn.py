@@ -35,7 +35,12 @@ def _args() -> argparse.Namespace:
 
 ARGS = _args()
 if ARGS.cold:  # must happen before numba is imported
-    os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="dftseq-numba-")
+    import atexit
+    import shutil
+
+    _cache_dir = tempfile.mkdtemp(prefix="dftseq-numba-")
+    os.environ["NUMBA_CACHE_DIR"] = _cache_dir
+    atexit.register(shutil.rmtree, _cache_dir, ignore_errors=True)
 
 import numpy as np  # noqa: E402
 
