@@ -104,3 +104,13 @@ def test_validate_schema_version():
 def test_every_command_has_help_with_examples(command):
     res = cli(command, "--help")
     assert res.exit_code == 0 and "Examples" in res.stdout
+
+
+def test_name_and_status_filter(tmp_path):
+    res = cli("train", TASKS / "pick_place.yaml", "--trials", "2", "--transitions", "200",
+              "--name", "my exp", "--runs-dir", tmp_path)
+    assert res.exit_code == 0, res.output
+    run = Path(last_line(res.stdout))
+    assert "_my-exp_tlearn_" in run.name and run.parent == tmp_path
+    assert run.name in cli("ls", tmp_path, "--status", "completed").stdout
+    assert run.name not in cli("ls", tmp_path, "--status", "failed").stdout

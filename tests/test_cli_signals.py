@@ -85,7 +85,7 @@ def test_signal_interrupts_then_resume_is_identical(tmp_path, reference, sig):
     stdout, stderr = proc.communicate(timeout=30)
     stopped_after = time.monotonic() - t0
     assert proc.returncode == 130, stderr
-    assert stopped_after < 2.0, stopped_after  # "within a second", plus process exit
+    assert stopped_after < 1.0, stopped_after  # "within a second", process exit included
     assert stdout.strip().splitlines()[-1] == str(run)
     assert "--resume" in stderr
     m = json.loads((run / "manifest.json").read_text())

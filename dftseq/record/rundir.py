@@ -38,8 +38,8 @@ def create_run_dir(runs_dir: Path, name: str, learner: str, now: datetime | None
         runs_dir.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError) as exc:
         raise UserError(f"runs directory {runs_dir} is not a directory") from exc
-    except PermissionError as exc:
-        raise UserError(f"cannot create runs directory {runs_dir}: permission denied") from exc
+    except OSError as exc:
+        raise UserError(f"cannot create runs directory {runs_dir}: {exc.strerror}") from exc
     stem = f"{utc_stamp(now)}_{safe_component(name)}_{safe_component(learner)}"
     for _ in range(_MAX_ATTEMPTS):
         path = runs_dir / f"{stem}_{secrets.token_hex(3)}"
@@ -47,5 +47,7 @@ def create_run_dir(runs_dir: Path, name: str, learner: str, now: datetime | None
             os.mkdir(path)
         except FileExistsError:
             continue
+        except OSError as exc:
+            raise UserError(f"cannot create run directory {path}: {exc.strerror}") from exc
         return path
     raise RuntimeError(f"could not create a unique run directory under {runs_dir}")
