@@ -92,3 +92,28 @@ def test_inconsistent_world_rejected() -> None:
                 dict(duration_hi=np.full(7, 5, dtype=np.int64))):
         with pytest.raises(ValueError, match="invalid WorldModel"):
             dyn.world_arrays(dataclasses.replace(W, **bad))
+
+
+def test_hand_built_worlds_equal_the_shipped_tasks() -> None:
+    """examples.pick_place() is documented as equal to the task files; keep them in sync."""
+    from pathlib import Path
+
+    from dftseq.build import world_model
+    from dftseq.spec import load_task
+
+    tasks = Path(__file__).resolve().parents[1] / "tasks"
+    deposit = ["failure.anywhere.approach_deposit=0.1", "failure.anywhere.open_gripper=0.05"]
+    cases = [
+        ("pick_place", [], pick_place()),
+        ("pick_place", deposit, pick_place(deposit_anywhere=True)),
+        ("pick_place", ["reward.shaping.enabled=false"], pick_place(shaping=False)),
+        ("pick_place_high_failure", [], pick_place(high_failure=True)),
+    ]
+    for task, sets, built in cases:
+        spec_world = world_model(load_task(tasks / f"{task}.yaml", sets).spec)
+        for name in ("sequence", "fail_prob", "fail_kind", "duration_lo", "duration_hi",
+                     "step_reward"):
+            np.testing.assert_array_equal(getattr(spec_world, name), getattr(built, name),
+                                          err_msg=f"{task} {sets}: {name}")
+        assert spec_world.timeout == built.timeout
+        assert spec_world.behaviours == built.behaviours
