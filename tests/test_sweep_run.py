@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import typer
 from typer.testing import CliRunner
 
 from dftseq.record.reader import read_run
@@ -53,6 +52,7 @@ def finished(tmp_path_factory):
     return plan, outcome, seen
 
 
+@pytest.mark.slow
 def test_all_cells_complete_with_summaries(finished):
     plan, outcome, seen = finished
     assert len(outcome.results) == 8 and not outcome.failed
@@ -71,6 +71,7 @@ def test_all_cells_complete_with_summaries(finished):
     assert [c["index"] for c in saved] == list(range(8))
 
 
+@pytest.mark.slow
 def test_cells_equal_standalone_train_runs(finished, tmp_path):
     plan, outcome, _ = finished
     for job in (plan.jobs[0], plan.jobs[7]):
@@ -81,6 +82,7 @@ def test_cells_equal_standalone_train_runs(finished, tmp_path):
         _assert_same(_arrays(single.path), _arrays(cell))
 
 
+@pytest.mark.slow
 def test_rerun_runs_only_missing_and_unfinished_cells(finished, tmp_path):
     plan, first, _ = finished
     copy = tmp_path / plan.path.name
@@ -126,12 +128,11 @@ def test_lock_refuses_a_second_driver(tmp_path):
     assert not (plan.path / layout.LOCK_FILE).exists()
 
 
+@pytest.mark.slow
 def test_cli_sweep_then_resume_and_plot(tmp_path):
     from dftseq.analysis.sweep_plots import plot_sweep
-    from dftseq.sweep.cli import register
+    from dftseq.cli.main import app
 
-    app = typer.Typer()
-    register(app)
     args = ["sweep", str(TASK), "--grid", "learner.kind=tlearn,sarsa", "--grid",
             "learner.alpha=0.05,0.1", "--trials", "2", "--set", "run.transitions=600",
             "--set", "run.checkpoint_every=200", "--sweeps-dir", str(tmp_path), "--workers", "2"]
@@ -146,7 +147,9 @@ def test_cli_sweep_then_resume_and_plot(tmp_path):
     assert "0 run now, 4 reused" in res.output
     res = runner.invoke(app, ["sweep", "--resume", str(tmp_path / "nope")])
     assert res.exit_code == 2
-    figures = plot_sweep(path)
+    res = runner.invoke(app, ["plot", str(path)])  # `dftseq plot` dispatches on sweep dirs
+    assert res.exit_code == 0, res.output
+    figures = [Path(line) for line in res.output.split() if line.endswith((".png", ".svg"))]
     assert sorted(p.name for p in figures) == ["sweep_alpha.png", "sweep_alpha.svg",
                                                "sweep_kind.png", "sweep_kind.svg"]
     assert all(p.stat().st_size > 1000 for p in figures)
