@@ -146,6 +146,8 @@ CONDITIONS = {
     "deposit_anywhere/high_failure": ("pick_place_high_failure", DEPOSIT_ANYWHERE, 1000),
     "chain_only/shaping": (None, [], 200),
 }
+# the other learners on the high-failure task (name suffix -> --set overrides)
+BASELINES = {"tmax": ["learner.bootstrap=max"], "qlambda": ["learner.kind=qlambda"]}
 
 
 def learning() -> dict:
@@ -160,6 +162,10 @@ def learning() -> dict:
                 world, params, n = _task(task, [*sets, f"learner.kind={kind}"])
             res = run_trials(world, params, ARGS.seed, ARGS.trials, n, every)
             out[f"{name}/{kind}"] = _summary(res)
+    for label, sets in BASELINES.items():
+        world, params, n = _task("pick_place_high_failure", sets)
+        res = run_trials(world, params, ARGS.seed, ARGS.trials, n, 1000)
+        out[f"high_failure/{label}"] = _summary(res)
     return out
 
 
