@@ -5,8 +5,10 @@
 # not found - or the 200-tick timer CoD when a behaviour cannot reach its goal). The final
 # reward comes only when open gripper leaves the yellow block inside the container.
 #
-# Exploration is faster than in the paper's numerical runs (epsilon decay 0.999 per
-# transition, alpha 0.3) so one trial learns in physics within minutes on 2 cores.
+# Learner settings for physics (not the paper's simulator values gamma 0.5, alpha 0.05,
+# decay 0.9999): alpha 0.3, gamma 0.2, lambda 0.95, epsilon from 1 x 0.999 per transition.
+# Picked on the calibrated abstract task (100 trials): 69 % fully correct by 2,000
+# transitions, 90 % by 3,000 (gamma 0.5: 43 % / 60 %; decay 0.9999: far slower).
 # Start from values learned on the calibrated abstract task to save most of that time:
 #   dftseq calibrate tasks/pick_place_bullet.yaml --attempts 4 --out tasks/pick_place_calibrated.yaml
 #   dftseq train tasks/pick_place_calibrated.yaml
@@ -39,7 +41,7 @@ reward:
 learner:
   kind: tlearn
   alpha: 0.3
-  gamma: 0.5
+  gamma: 0.2
   lambda: 0.95
 
 exploration:

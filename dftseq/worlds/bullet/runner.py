@@ -185,7 +185,7 @@ class BulletRunner:
                             hint="use values of a run with the same behaviours and learner kind")
         for t, lr in enumerate(self.learners):
             d = lr.state_dict()
-            d["values"] = (v[t] if v.ndim == 3 else v).ravel().copy()
+            d["values"] = (v[t % v.shape[0]] if v.ndim == 3 else v).ravel().copy()
             lr.load_state_dict(d)
 
     def drain_field_log(self) -> FieldLog | None:
