@@ -22,7 +22,8 @@ from dftseq.record.atomic import write_text_atomic
 
 REPORT, RESULTS, FIGURES = "report.md", "results.json", "figures"
 TIE_SENSITIVE = ("fig3_shaping_faster", "fig3_fast_decay_fails", "fig3_quick_shaping_faster",
-                 "fig3_noshaping_fast_fails_half", "pp_noshaping_not_found", "pp_seventy_times")
+                 "fig3_noshaping_fast_fails_half", "fig3_learning_rates", "pp_noshaping_not_found",
+                 "pp_seventy_times")
 MARK = {HELD: "✅ held", NOT_HELD: "❌ not held"}
 
 

@@ -149,6 +149,35 @@ def fig3_noshaping_fast_fails_half(out: dict[str, Outcome], ties: str) -> Claim:
                  {"failure_rate": value, "ci": [lo, hi]})
 
 
+def _solve_time(o: Outcome) -> np.ndarray:
+    """First fully correct checkpoint per trial, never = +inf (slowest)."""
+    fs = o.first_solve.astype(np.float64)
+    return np.where(fs >= 0, fs, np.inf)
+
+
+def fig3_learning_rates(out: dict[str, Outcome], ties: str) -> Claim:
+    from dftseq.analysis.report_experiments import ALPHAS
+
+    parts, ok, names = [], [], []
+    for alpha in sorted((0.1, *ALPHAS)):
+        pre = f"fig3_{{}}_0.999_{ties}" if alpha == 0.1 else f"alpha_{alpha}_{{}}_{ties}"
+        sh, no = out[pre.format("sh")], out[pre.format("nosh")]
+        names += [sh.condition.name, no.condition.name]
+        poi, p, text = compare(-_solve_time(sh), -_solve_time(no))
+        ok.append(poi > 0.5 and p < ALPHA)
+        parts.append(f"α {alpha}: median first fully correct policy {median_of(sh.first_solve)} "
+                     f"with vs {median_of(no.first_solve)} without shaping (learned "
+                     f"{rate(sh.learned)[2]} vs {rate(no.learned)[2]}), shaping faster: {text}")
+    verdict = HELD if all(ok) else (PARTLY if any(ok) else NOT_HELD)
+    return Claim("fig3_learning_rates", "IV-A",
+                 "We have also tested performance of the models at different learning rates. "
+                 "In all cases, the shaping variants find the correct sequence faster.",
+                 "for every α in {0.05, 0.1, 0.2, 0.5} (decay 0.999) the transition of the first "
+                 "fully correct policy (never = slowest) is smaller with shaping "
+                 f"(P(improvement) > 0.5, Mann–Whitney p < {ALPHA})",
+                 "; ".join(parts), verdict, ties, names)
+
+
 # -------------------------------------------------------------------------- 7 behaviours
 def pp_solved_12000(out: dict[str, Outcome]) -> Claim:
     parts, ok = [], []
@@ -341,7 +370,7 @@ def all_claims(out: dict[str, Outcome]) -> list[Claim]:
     for ties in ("random", "first"):
         claims += [fig3_shaping_faster(out, ties), fig3_fast_decay_fails(out, ties),
                    fig3_quick_shaping_faster(out, ties),
-                   fig3_noshaping_fast_fails_half(out, ties)]
+                   fig3_noshaping_fast_fails_half(out, ties), fig3_learning_rates(out, ties)]
     claims.append(pp_solved_12000(out))
     for ties in ("random", "first"):
         claims += [pp_noshaping_not_found(out, ties), pp_seventy_times(out, ties)]

@@ -130,6 +130,25 @@ def fig3_conditions(scale: Scale) -> list[Condition]:
     return out
 
 
+ALPHAS = (0.05, 0.2, 0.5)  # besides the paper's 0.1 (Fig. 3 conditions)
+
+
+def alpha_conditions(scale: Scale) -> list[Condition]:
+    """Sec. IV-A: "we have also tested ... different learning rates" (decay 0.999)."""
+    out = []
+    for ties in TIES:
+        for alpha in ALPHAS:
+            for shaping in (True, False):
+                out.append(Condition(
+                    name=f"alpha_{alpha}_{'sh' if shaping else 'nosh'}_{ties}", task=FOUR,
+                    overrides=(f"learner.alpha={alpha}",
+                               f"reward.shaping.enabled={'true' if shaping else 'false'}",
+                               f"learner.ties={ties}"),
+                    trials=scale.fig3_trials, transitions=5000, checkpoint_every=50,
+                    label=f"alpha {alpha}, {'shaping' if shaping else 'no shaping'}"))
+    return out
+
+
 def pick_place_conditions(scale: Scale) -> list[Condition]:
     """Sec. IV-B: shaping with and without trace (20,000), no shaping (150,000 and a long
     run for the "70 times longer" estimate), high failure (150,000)."""
@@ -163,7 +182,7 @@ def pick_place_conditions(scale: Scale) -> list[Condition]:
 
 def all_conditions(quick: bool) -> list[Condition]:
     scale = Scale.of(quick)
-    return [*fig3_conditions(scale), *pick_place_conditions(scale)]
+    return [*fig3_conditions(scale), *alpha_conditions(scale), *pick_place_conditions(scale)]
 
 
 def run_condition(cond: Condition, seed: int) -> Outcome:
