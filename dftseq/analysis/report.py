@@ -15,6 +15,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from dftseq.analysis import report_figures as RF
 from dftseq.analysis.report_claims import HELD, NOT_HELD, Claim, all_claims
 from dftseq.analysis.report_experiments import Outcome, all_conditions, run_all
@@ -146,7 +148,7 @@ def render(claims: list[Claim], out: dict[str, Outcome], figures: dict[str, Any]
                   f"- **Measured:** {c.measured}.",
                   f"- **Verdict:** {_verdict(c.verdict)}.",
                   f"- Conditions: {', '.join(f'`{n}`' for n in c.conditions)}.", ""]
-    lines += _figures_section(figures, base)
+    lines += _figures_section(figures, base, _fig3_notes(out))
     lines += ["## Conditions", "", "| condition | trials | transitions | wall s | learned | "
               "command |", "|---|---|---|---|---|---|"]
     for n, o in out.items():
@@ -174,11 +176,27 @@ def _ties_section(claims: list[Claim]) -> list[str]:
     return lines
 
 
-def _figures_section(figures: dict[str, Any], base: Path) -> list[str]:
+def _fig3_notes(out: dict[str, Outcome]) -> dict[str, str]:
+    """A note where the two no-shaping curves of Fig. 3 coincide exactly."""
+    notes = {}
+    for ties in ("random", "first"):
+        a, b = (out[f"fig3_nosh_{d}_{ties}"].results.policy_correctness for d in (0.999, 0.996))
+        if np.array_equal(a, b):
+            notes[ties] = (" Without shaping the two decays give identical curves (one hides "
+                           "the other): until the first completion every value is 0, so the "
+                           "greedy choice with random tie-breaking is as random as the "
+                           "exploratory one and draws the same random numbers; after it the "
+                           "decay changes the trajectories but, here, at no checkpoint which "
+                           "choice ranks first.")
+    return notes
+
+
+def _figures_section(figures: dict[str, Any], base: Path, notes: dict[str, str]) -> list[str]:
     lines = ["## Figures", ""]
     for ties, p in figures["fig3"].items():
         lines += [f"Fig. 3, ties {ties}: mean policy correctness over behavioural transitions "
-                  "(95 % bootstrap band).", "", f"![Fig. 3, ties {ties}]({_rel(p, base)})", ""]
+                  f"(95 % bootstrap band).{notes.get(ties, '')}", "",
+                  f"![Fig. 3, ties {ties}]({_rel(p, base)})", ""]
     for key, text in (("pick_place", "Seven behaviours with shaping, with and without trace."),
                       ("discovery", "Time to the first completion of the sequence with shaping "
                        "and without (long runs, both tie-breaking rules)."),

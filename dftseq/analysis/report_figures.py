@@ -52,6 +52,7 @@ def discovery(out: dict[str, Outcome], fig_dir: Path) -> Path:
             ax.step(x, y, where="post", color=PALETTE[i], linewidth=1.6,
                     label=f"{o.condition.label}, {o.condition.trials} trials")
         ax.set_xscale("log")
+        ax.set_xlim(left=100)
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel("behavioural transitions (log scale)")
         ax.set_ylabel("fraction of trials that completed the sequence")
