@@ -58,6 +58,7 @@ def test_demo_replays_the_learned_policy(tmp_path):
     gif = demo(outcome.path)
     assert gif.is_file() and gif.stat().st_size > 10_000
     assert (outcome.path / "demo_timeline.png").is_file()
+    assert (outcome.path / "demo_frame.png").is_file()
     with h5py.File(outcome.path / "data.h5", "r") as f:
         g = f["fields/demo"]
         assert g["fields/percept"].shape[1:] == (24, 80)

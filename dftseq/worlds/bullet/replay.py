@@ -2,7 +2,8 @@
 
 The greedy policy of a run's final values (trial 0) is executed in a fresh youBot world until
 the target is deposited (or ``max_transitions``). An overview camera films every few ticks into
-``demo.gif``; ``demo_timeline.png`` shows which EB was active when (the paper's Fig. 5, right),
+``demo.gif`` (its last frame also as ``demo_frame.png``); ``demo_timeline.png`` shows which
+EB was active when (the paper's Fig. 5, right),
 the intention activations and the perceptual field's column profile over time; the node
 activations and the decimated perceptual field go to ``data.h5`` under ``fields/demo/`` as a
 :class:`~dftseq.behavior.fieldlog.FieldLog`.
@@ -44,10 +45,10 @@ class Recording:
 def overview_eye(world: BulletWorld) -> tuple[np.ndarray, np.ndarray]:
     """A fixed camera above and beside the scene, looking at its centre."""
     lay = world.scene.layout
-    pts = np.vstack([lay.blocks, lay.container[None], lay.robot[None, :2]])
+    pts = np.vstack([lay.blocks[world.scene.target_index], lay.container, lay.robot[:2]])
     centre = np.append(pts.mean(axis=0), 0.1)
-    span = float(np.max(np.ptp(pts, axis=0))) + 1.0
-    return centre + np.array([0.45 * span, -0.75 * span, 0.75 * span]), centre
+    span = float(np.max(np.ptp(pts, axis=0))) + 0.8
+    return centre + np.array([0.35 * span, -0.6 * span, 0.6 * span]), centre
 
 
 def record_tick(world: BulletWorld, rec: Recording) -> None:
@@ -119,6 +120,12 @@ def write_gif(frames: list[np.ndarray], path: Path, tick_dt: float) -> None:
                    optimize=False)
 
 
+def _save_png(frame: np.ndarray, path: Path) -> None:
+    from PIL import Image
+
+    Image.fromarray(frame).save(path)
+
+
 def timeline_png(world: BulletWorld, rec: Recording, path: Path) -> None:
     """EB bars (coloured by outcome), intention activations, percept column profile."""
     import matplotlib
@@ -187,6 +194,7 @@ def demo(run_dir: str | Path, out: str | Path | None = None, seed: int = 0) -> P
         rec = run_greedy(world, values, EpisodeLogic(spec))
         gif = Path(out) if out is not None else run_dir / "demo.gif"
         write_gif(rec.frames, gif, world.tick_dt)
+        _save_png(rec.frames[-1], gif.with_name(gif.stem + "_frame.png"))
         timeline_png(world, rec, gif.with_name(gif.stem + "_timeline.png"))
         if (run_dir / "data.h5").is_file():
             write_field_log(run_dir, field_log(world, rec))
