@@ -20,12 +20,13 @@ from conftest import TASKS
 from typer.testing import CliRunner
 
 from dftseq.cli.main import app
+from dftseq.record.reader import read_run
 from dftseq.record.session import train
 from dftseq.spec import load_task
 
 pytestmark = pytest.mark.slow
 
-OVERRIDES = ["run.trials=20", "run.transitions=1000000", "run.checkpoint_every=20000"]
+OVERRIDES = ["run.trials=20", "run.transitions=3000000", "run.checkpoint_every=50000"]
 ARGS = [a for o in OVERRIDES for a in ("--set", o)]
 
 
@@ -80,6 +81,7 @@ def cli(*args):
 def test_signal_interrupts_then_resume_is_identical(tmp_path, reference, sig):
     proc = start(tmp_path)
     run = wait_for_checkpoints(tmp_path, proc, 3)
+    assert read_run(run, values=False).n_checkpoints >= 3  # readable while being written
     t0 = time.monotonic()
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=30)
@@ -90,7 +92,7 @@ def test_signal_interrupts_then_resume_is_identical(tmp_path, reference, sig):
     assert "--resume" in stderr
     m = json.loads((run / "manifest.json").read_text())
     assert m["status"] == "interrupted" and m["stopped_utc"]
-    assert 0 < m["progress"]["transitions_done"] < 1000000
+    assert 0 < m["progress"]["transitions_done"] < 3000000
     with h5py.File(run / "data.h5", "r") as f:  # valid, with every checkpoint so far
         c = int(f.attrs["n_checkpoints"])
         assert c >= 3 and f["curves/policy_correctness"].shape[1] == c

@@ -8,6 +8,7 @@ Every user-facing problem (missing directory, not a run, missing or corrupt file
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -94,10 +95,12 @@ def open_h5(run_dir: Path) -> h5py.File:
     try:
         f = h5py.File(path, "r")
     except OSError as exc:
-        raise UserError(
-            f"{path}: corrupt or truncated HDF5 file ({_short(exc)})",
-            hint="the other files of the run directory are intact; rerun with `dftseq train`",
-        ) from exc
+        if "lock" not in str(exc):
+            raise UserError(
+                f"{path}: corrupt or truncated HDF5 file ({_short(exc)})",
+                hint="the other files of the run directory are intact; rerun with `dftseq train`",
+            ) from exc
+        f = _open_unlocked(path)  # a running writer holds the lock: read what it flushed
     if f.attrs.get("dftseq_schema") != S.SCHEMA:
         schema = _decode(f.attrs.get("dftseq_schema"))
         f.close()
@@ -105,23 +108,48 @@ def open_h5(run_dir: Path) -> h5py.File:
     return f
 
 
+def _open_unlocked(path: Path) -> h5py.File:
+    """Open a file another process is writing (or on NFS/Lustre without locks)."""
+    try:
+        return h5py.File(path, "r", locking=False)
+    except OSError as exc:
+        raise UserError(
+            f"{path}: cannot read while it is being written ({_short(exc)})",
+            hint="try again at the next checkpoint, or wait for the run to finish; on "
+            "NFS/Lustre set HDF5_USE_FILE_LOCKING=FALSE",
+        ) from exc
+
+
 def _short(exc: BaseException) -> str:
     text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
     return text[:200]
 
 
+LIVE_ATTEMPTS = 20  # reading a file mid-flush can fail; a running writer flushes often
+LIVE_RETRY_S = 0.1
+
+
 def read_run(run_dir: str | Path, values: bool = True) -> RunRecord:
-    """Load a run directory (``values=False`` skips the value tables)."""
+    """Load a run directory (``values=False`` skips the value tables).
+
+    A run that is still being written is read as of its last flushed checkpoint
+    (retrying while the writer is in the middle of a flush).
+    """
     run_dir = Path(run_dir)
     manifest = read_manifest(run_dir)
-    with open_h5(run_dir) as f:
-        try:
-            return _read(run_dir, manifest, f, values)
-        except (KeyError, OSError, ValueError) as exc:
-            raise UserError(
-                f"{run_dir / S.FILENAME}: corrupt or incomplete data ({_short(exc)})",
-                hint="the other files of the run directory are intact",
-            ) from exc
+    for attempt in range(LIVE_ATTEMPTS):
+        with open_h5(run_dir) as f:
+            live = not f.id.get_access_plist().get_file_locking()[0]  # opened unlocked
+            try:
+                return _read(run_dir, manifest, f, values)
+            except (KeyError, OSError, ValueError) as exc:
+                if not live or attempt == LIVE_ATTEMPTS - 1:
+                    raise UserError(
+                        f"{run_dir / S.FILENAME}: corrupt or incomplete data ({_short(exc)})",
+                        hint="the other files of the run directory are intact",
+                    ) from exc
+        time.sleep(LIVE_RETRY_S)
+    raise AssertionError("unreachable")
 
 
 def _read(run_dir: Path, manifest: dict[str, Any], f: h5py.File, values: bool) -> RunRecord:
