@@ -33,9 +33,11 @@ def hue_histogram(rgb: np.ndarray, hue_bins: int, min_saturation: float,
     Saturation and value are tested on the integer image first, so the hue is computed only
     for the few coloured pixels.
     """
-    mx = rgb.max(axis=-1).astype(np.int16)
-    mn = rgb.min(axis=-1).astype(np.int16)
-    ok = ((mx - mn) >= min_saturation * mx) & (mx >= min_value * 255.0) & (mx > mn)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    mx = np.maximum(np.maximum(r, g), b)
+    mn = np.minimum(np.minimum(r, g), b)
+    chroma = mx - mn  # uint8, mx >= mn
+    ok = (chroma >= min_saturation * mx) & (mx >= min_value * 255.0) & (chroma > 0)
     width = rgb.shape[1]
     rows, cols = np.nonzero(ok)
     hue = rgb_to_hsv(rgb[rows, cols][None])[0][0]
