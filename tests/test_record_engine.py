@@ -63,3 +63,30 @@ def test_interrupted_and_resumed_run_equals_the_uninterrupted_one(tmp_path, monk
     assert len(events) == 4 * 9000
     per_trial = np.sort(events[events["trial"] == 2]["transition"])
     np.testing.assert_array_equal(per_trial, np.arange(1, 9001))
+
+
+def test_neural_agent_interrupt_and_resume_keep_fields_identical(tmp_path, monkeypatch):
+    from dftseq.build import make_runner
+    from dftseq.record import session
+
+    loaded = load_task(TASKS / "pick_place.yaml", ["agent=neural", "run.trials=2",
+                                                   "run.transitions=600",
+                                                   "run.checkpoint_every=200"])
+    whole = train(loaded, tmp_path / "a", handle_signals=False)
+    stop = StopAt(300)
+
+    def factory(spec, ids):
+        stop.runner = make_runner(spec, ids)
+        return stop.runner
+
+    monkeypatch.setattr(session, "TARGET_CALL_S", 0.0)
+    cut = train(loaded, tmp_path / "b", stop_event=stop, handle_signals=False,
+                runner_factory=factory)
+    monkeypatch.undo()
+    assert cut.status == "interrupted"
+    done = resume(cut.path, handle_signals=False)
+    a, b = contents(whole.path), contents(done.path)
+    assert any(k.startswith("fields/nodes/") for k in a) and "fields/timeline/behaviour" in a
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
