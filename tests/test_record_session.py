@@ -60,8 +60,9 @@ def test_train_writes_a_complete_run_directory(tmp_path, small_task):
                 runner_factory=fake_factory())
     assert out.status == "completed"
     names = sorted(p.name for p in out.path.iterdir())
-    assert {"data.h5", "manifest.json", "resume.npz", "spec.resolved.yaml", "spec.yaml"} <= set(
-        names)
+    assert {"data.h5", "manifest.json", "resume.npz", "spec.resolved.yaml", "spec.yaml",
+            "environment.txt"} <= set(names)
+    assert "h5py==" in (out.path / "environment.txt").read_text()
     assert (out.path / "spec.yaml").read_text() == small_task.text
     m = json.loads((out.path / "manifest.json").read_text())
     assert m["schema"] == "dftseq.run/1" and m["status"] == "completed"

@@ -46,6 +46,16 @@ def package_versions() -> dict[str, str | None]:
     return versions
 
 
+def environment_text() -> str:
+    """Every installed distribution as ``name==version``, sorted (like ``pip freeze``)."""
+    seen: dict[str, str] = {}
+    for dist in metadata.distributions():
+        name = dist.metadata.get("Name")
+        if name and name.lower() not in seen:
+            seen[name.lower()] = f"{name}=={dist.version}"
+    return "".join(f"{line}\n" for _, line in sorted(seen.items()))
+
+
 def source_root() -> Path:
     """The directory that holds the ``dftseq`` package (a checkout for editable installs)."""
     return Path(dftseq.__file__).resolve().parent.parent

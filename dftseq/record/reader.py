@@ -95,7 +95,7 @@ def open_h5(run_dir: Path) -> h5py.File:
     try:
         f = h5py.File(path, "r")
     except OSError as exc:
-        if "lock" not in str(exc):
+        if "unable to lock file" not in str(exc):
             raise UserError(
                 f"{path}: corrupt or truncated HDF5 file ({_short(exc)})",
                 hint="the other files of the run directory are intact; rerun with `dftseq train`",

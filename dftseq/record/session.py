@@ -98,6 +98,7 @@ def train(
     (run_dir / "spec.yaml").write_text(loaded.text, encoding="utf-8")
     resolved = dump_resolved(spec)
     (run_dir / "spec.resolved.yaml").write_text(resolved, encoding="utf-8")
+    (run_dir / "environment.txt").write_text(provenance.environment_text(), encoding="utf-8")
     git, diff = provenance.git_info()
     if diff:
         (run_dir / "git.diff").write_text(diff, encoding="utf-8")
