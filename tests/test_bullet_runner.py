@@ -92,7 +92,7 @@ def test_episode_logic_rewards_and_deposit():
 
 
 def test_protocol_snapshot_state_dict_and_init_values():
-    r = BulletRunner(spec(), np.array([0]))
+    r = BulletRunner(spec(log={"events": True}), np.array([0]))
     try:
         r.advance(3)
         cp = r.snapshot()
@@ -109,6 +109,9 @@ def test_protocol_snapshot_state_dict_and_init_values():
         assert r.transitions_done == 3 and r.counters[0, 0] == F
         log = r.drain_field_log()
         assert log.timeline["behaviour"].size == 3 and r.drain_field_log() is None
+        ev = r.drain_events()
+        assert ev["transition"].tolist() == [1, 2, 3] and r.drain_events() is None
+        assert np.array_equal(ev["behaviour"], log.timeline["behaviour"])
     finally:
         r.close()
 

@@ -92,6 +92,8 @@ class BulletRunner:
         self.counters[:, C_DISC_T] = -1
         self.creward = np.zeros(self.n_trials)
         self._timeline: list[tuple[int, ...]] = []
+        self._events: list[tuple] = []
+        self.log_events = bool(spec.log.events)
         if init_values is None and spec.bullet.init_values:
             init_values = load_values(spec.bullet.init_values)
         if init_values is not None:
@@ -133,6 +135,9 @@ class BulletRunner:
         c[C_PROGRESS] = prog
         self._timeline.append((int(self.trial_ids[t]), int(c[C_TRANSITIONS]), s, b, start,
                                world.ticks, outcome_of(a)))
+        if self.log_events:
+            self._events.append((int(self.trial_ids[t]), int(c[C_TRANSITIONS]), world.ticks, s,
+                                 b, s2, outcome_of(a), r))
 
     def value_tables(self) -> np.ndarray:
         return np.stack([np.array(lr.values) for lr in self.learners])
@@ -187,6 +192,15 @@ class BulletRunner:
             d = lr.state_dict()
             d["values"] = (v[t % v.shape[0]] if v.ndim == 3 else v).ravel().copy()
             lr.load_state_dict(d)
+
+    def drain_events(self) -> dict[str, np.ndarray] | None:
+        """Transition events since the last call (``log.events: true``), else None."""
+        if not self._events:
+            return None
+        rows, self._events = self._events, []
+        cols = ("trial", "transition", "time_step", "state", "behaviour", "next_state",
+                "outcome", "reward")
+        return {k: np.array([r[i] for r in rows]) for i, k in enumerate(cols)}
 
     def drain_field_log(self) -> FieldLog | None:
         """The EB timeline since the last call (node activations are logged only by demo)."""
