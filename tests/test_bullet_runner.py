@@ -124,3 +124,16 @@ def test_same_seed_same_transitions():
         rows.append(list(r._timeline))
         r.close()
     assert rows[0] == rows[1]
+
+
+def test_calibration_measures_staged_attempts():
+    from dftseq.worlds.bullet.calibration import measure
+
+    s = TaskSpec(name="c", world="bullet", behaviours=["visual_search", "open_gripper"],
+                 sequence=["visual_search", "open_gripper"])
+    tallies = measure(s, attempts=1)
+    assert set(tallies) == {(st, b) for st in s.states for b in s.behaviours}
+    assert all(t.attempts == 1 for t in tallies.values())
+    assert tallies[("failure", "visual_search")].successes == 1
+    assert tallies[("visual_search", "open_gripper")].successes == 1
+    assert all(t.preconditions == 0 for t in tallies.values())
