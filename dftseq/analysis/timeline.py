@@ -81,10 +81,10 @@ def last_sequence(timeline: dict[str, np.ndarray], trial: int,
 
 
 def _bars(ax, timeline: dict[str, np.ndarray], rows: np.ndarray, behaviours: Sequence[str],
-          outcomes: Sequence[str]) -> None:
+          outcomes: Sequence[str], t0: int) -> None:
     for r in rows:
         b, name = int(timeline["behaviour"][r]), outcomes[int(timeline["outcome"][r])]
-        start, end = int(timeline["start"][r]), int(timeline["end"][r])
+        start, end = int(timeline["start"][r]) - t0, int(timeline["end"][r]) - t0
         ax.broken_barh([(start, max(end - start, 1))], (b - 0.38, 0.76),
                        facecolors=OUTCOME_COLOURS.get(name, "grey"), edgecolor="none")
     ax.set_yticks(range(len(behaviours)), [n.replace("_", " ") for n in behaviours])
@@ -95,7 +95,7 @@ def _traces(ax, data: FieldData, trial: int, t0: int, t1: int, kind: str) -> boo
     sel = (data.trial == trial) & (data.time >= t0) & (data.time <= t1)
     if not sel.any():
         return False
-    t = data.time[sel]
+    t = data.time[sel] - t0
     for i, b in enumerate(data.behaviours):
         u = data.nodes.get(f"{b}.{kind}")
         if u is not None:
@@ -122,7 +122,7 @@ def timeline_figure(data: FieldData, trial: int, sequence: Sequence[int] | None 
         for col, (label, sel) in enumerate(windows):
             t0, t1 = int(tl["start"][sel].min()), int(tl["end"][sel].max())
             ax = axes[0, col]
-            _bars(ax, tl, sel, data.behaviours, data.outcomes)
+            _bars(ax, tl, sel, data.behaviours, data.outcomes, t0)
             first, last = int(tl["transition"][sel[0]]), int(tl["transition"][sel[-1]])
             ax.set_title(f"{label}: transitions {first}-{last}")
             if col == 1:
@@ -131,8 +131,8 @@ def timeline_figure(data: FieldData, trial: int, sequence: Sequence[int] | None 
                 if not _traces(axes[row, col], data, trial, t0, t1, kind):
                     axes[row, col].text(0.5, 0.5, "activations not logged here",
                                         transform=axes[row, col].transAxes, ha="center")
-            axes[2, col].set_xlabel("time step")
-            axes[0, col].set_xlim(t0, t1)
+            axes[2, col].set_xlabel(f"time step - {t0:,}" if t0 else "time step")
+            axes[0, col].set_xlim(0, t1 - t0)
         handles = [Patch(color=c, label=n) for n, c in OUTCOME_COLOURS.items()]
         axes[0, 0].legend(handles=handles, loc="lower right", fontsize=7, frameon=False,
                           title="attempt ended by", title_fontsize=7)
