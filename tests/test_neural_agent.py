@@ -131,3 +131,15 @@ def test_neural_agent_learns_pick_place_like_the_transition_engine(spec):
     assert np.sum(nc == 1.0) >= 2
     assert np.all(neural.summary().discovery_transition > 0)
     assert abs(nc.mean() - bc.mean()) < 0.3
+
+
+def test_sarsa_values_and_failure_ending_episodes(spec):
+    s = spec.model_copy(update={"learner": spec.learner.model_copy(update={"kind": "sarsa"}),
+                                "failure": spec.failure.model_copy(update={"ends_episode": True})})
+    world, params = build.world_model(s), build.learner_params(s)
+    assert world.failure_ends_episode
+    r = NeuralRunner(world, params, 0, [0, 1], NeuralSection())
+    r.advance(100)
+    snap = r.snapshot()
+    assert snap.values.shape == (2, len(s.states), len(s.behaviours))  # Q(s, b)
+    assert np.any(snap.values != 0.0)
