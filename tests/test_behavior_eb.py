@@ -153,3 +153,24 @@ def test_intention_field_peak_only_when_intended():
     sim.run(200)
     u = sim.activation(eb.intention_field)
     assert u.max() > 0 and int(np.argmax(u)) == 10
+
+
+def test_world_callbacks_close_the_sensorimotor_loop():
+    # a 1D "heading" world: the motor turns while the EB is active; the CoS holds when aligned
+    system = BehaviourSystem.build(["turn"])
+    eb, sim = system.ebs[0], system.sim
+    world = {"heading": 0.0}
+
+    def motor(e, s):
+        if e.active(s):
+            world["heading"] += 0.5
+
+    eb.motor = motor
+    eb.cos_source = lambda s: float(world["heading"] >= 30.0)
+    system.select(0)
+    t = _run(system, 300, lambda: eb.satisfied(sim))
+    assert t is not None and 30.0 <= world["heading"] < 40.0
+    _run(system, 50)
+    h = world["heading"]
+    _run(system, 50)
+    assert world["heading"] == h  # switched itself off: the motor stopped

@@ -29,7 +29,7 @@ node). See docs/neural.md.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -112,6 +112,9 @@ class ElementaryBehaviour:
     memory: str | None = None  # CoS-memory node, created when another EB depends on this one
     timer: float = 0.0
     prerequisites: list[str] = field(default_factory=list)
+    # world coupling, evaluated by BehaviourSystem.step every tick (optional):
+    cos_source: Callable[[Simulator], float | np.ndarray] | None = None  # sensory CoS signal
+    motor: Callable[[ElementaryBehaviour, Simulator], None] | None = None  # after each step
 
     # -- signals from the world / organiser (persist until changed) --------------------------
     def set_go(self, sim: Simulator, on: bool) -> None:
@@ -253,10 +256,15 @@ class BehaviourSystem:
             e.set_go(self.sim, i == index)
 
     def step(self) -> None:
-        """Timers (from the current outputs), then one two-phase Euler step."""
+        """Sensory callbacks and timers, one two-phase Euler step, then motor callbacks."""
         for e in self.ebs:
+            if e.cos_source is not None:
+                e.set_cos_signal(self.sim, e.cos_source(self.sim))
             e.update_timer(self.sim)
         self.sim.step()
+        for e in self.ebs:
+            if e.motor is not None:
+                e.motor(e, self.sim)
 
     def stable_state(self, index: int) -> str | None:
         """'cos' or 'cod' if EB ``index`` has reached a stable end state, else None."""
