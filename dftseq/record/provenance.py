@@ -1,11 +1,13 @@
 """What ran where: host, package versions and the git state of the dftseq checkout.
 
-Versions come from ``importlib.metadata`` (pybullet is never imported here); git from
+Versions come from ``importlib.metadata`` (pybullet is never imported here; read once
+per process); git from
 ``git`` subprocesses, skipped quietly outside a checkout or without git.
 """
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata as metadata
 import os
 import platform
@@ -34,18 +36,25 @@ def host_info() -> dict[str, Any]:
     }
 
 
-def package_versions() -> dict[str, str | None]:
-    """Installed versions of the packages that shape a run, plus the HDF5 library."""
-    versions: dict[str, str | None] = {}
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str | None], ...]:
+    out = []
     for name in PACKAGES:
         try:
-            versions[name] = metadata.version(name)
+            out.append((name, metadata.version(name)))
         except metadata.PackageNotFoundError:
-            versions[name] = None
+            out.append((name, None))
+    return tuple(out)
+
+
+def package_versions() -> dict[str, str | None]:
+    """Installed versions of the packages that shape a run, plus the HDF5 library."""
+    versions: dict[str, str | None] = dict(_versions())
     versions["hdf5"] = h5py.version.hdf5_version
     return versions
 
 
+@functools.lru_cache(maxsize=1)
 def environment_text() -> str:
     """Every installed distribution as ``name==version``, sorted (like ``pip freeze``)."""
     seen: dict[str, str] = {}
