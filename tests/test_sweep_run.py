@@ -192,3 +192,41 @@ def test_killed_sweep_reruns_only_the_unfinished_cells(tmp_path):
     assert not again.failed and len(again.results) == 6
     assert not (path / layout.LOCK_FILE).exists()
     assert len(list((path / layout.RUNS).iterdir())) == 6
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_running_cells_and_starts_no_more(tmp_path):
+    """SIGINT to the sweep's process group (what Ctrl-C does): exit 130 within seconds,
+    the running cell ends `interrupted`, no queued cell starts, the hint says --resume."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    args = [sys.executable, "-m", "dftseq.cli.main", "sweep", str(TASK),
+            "--grid", "learner.alpha=0.05,0.1,0.2", "--trials", "100", "--set",
+            "run.transitions=300000", "--set", "run.checkpoint_every=1000", "--workers", "1",
+            "--sweeps-dir", str(tmp_path)]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not list(tmp_path.glob("*/runs/*/data.h5")):
+            time.sleep(0.05)
+        time.sleep(0.5)
+        t0 = time.monotonic()
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        elapsed = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert elapsed < 15
+    assert "dftseq sweep --resume" in err
+    runs = list(tmp_path.glob("*/runs/*"))
+    statuses = [json.loads((r / "manifest.json").read_text())["status"] for r in runs]
+    assert statuses.count("interrupted") == 1, statuses
+    assert set(statuses) <= {"completed", "interrupted"}
+    assert len(runs) < 3

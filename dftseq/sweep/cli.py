@@ -3,6 +3,7 @@ report functions. ``register(app)`` adds them to the main typer app."""
 
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 
@@ -92,12 +93,19 @@ def sweep(
         raise typer.Exit(1)
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def _run(plan, workers, scheduler, display):  # noqa: ANN001, ANN202 - thin glue
+    """Run the sweep; SIGTERM stops it like Ctrl-C (cells end ``interrupted``)."""
     from dftseq.sweep.runner import run_sweep
 
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         return run_sweep(plan, workers, scheduler, display.on_result, display.on_plan)
     finally:
+        signal.signal(signal.SIGTERM, previous)
         display.close()
 
 

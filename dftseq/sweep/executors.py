@@ -4,17 +4,36 @@ Local: a :class:`~concurrent.futures.ProcessPoolExecutor` on all cores (``spawn`
 start method: the parent may hold threads, e.g. rich's refresh thread, which a
 ``fork`` would copy mid-lock). Dask: ``distributed.Client(address).get_executor()``,
 which is also a ``concurrent.futures.Executor``, so the sweep loop is one code path.
+
+Stopping (Ctrl-C, SIGTERM): local workers ignore SIGINT and watch a shared stop event
+instead, which the driver sets; running cells then stop within about a second (status
+``interrupted``) and queued ones do not start. On Dask, closing the client cancels the
+cells that have not run.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import contextmanager
+from dataclasses import dataclass
 
 from dftseq.errors import UserError
+from dftseq.sweep import work
+
+
+@dataclass(frozen=True)
+class Workers:
+    """An executor plus a way to ask every running and queued cell to stop."""
+
+    executor: Executor
+    stop: Callable[[], None]
+
+
+def _nothing() -> None:
+    return None
 
 
 def default_workers() -> int:
@@ -26,21 +45,23 @@ def default_workers() -> int:
 
 
 @contextmanager
-def local_executor(workers: int | None = None) -> Iterator[Executor]:
+def local_executor(workers: int | None = None) -> Iterator[Workers]:
     """A process pool of ``workers`` processes (default: all cores)."""
     n = workers or default_workers()
     if n < 1:
         raise UserError(f"--workers must be at least 1, got {n}")
     ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx)
+    stop = ctx.Event()
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=work.worker_init,
+                               initargs=(stop,))
     try:
-        yield pool
+        yield Workers(pool, stop.set)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
 @contextmanager
-def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Executor]:
+def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Workers]:
     """The executor of a Dask distributed cluster at ``scheduler`` (``tcp://host:8786``)."""
     try:
         from distributed import Client
@@ -58,14 +79,14 @@ def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Executor]:
         ) from None
     try:
         # pure=False: two cells with equal arguments would still both run
-        yield client.get_executor(pure=False)
+        yield Workers(client.get_executor(pure=False), _nothing)
     finally:
         client.close()
 
 
 @contextmanager
 def open_executor(workers: int | None = None, scheduler: str | None = None
-                  ) -> Iterator[Executor]:
+                  ) -> Iterator[Workers]:
     """Dask when ``scheduler`` is given, else local processes."""
     if scheduler:
         with dask_executor(scheduler) as ex:

@@ -8,6 +8,7 @@ the heavy data stays in the cell's ``data.h5``.
 
 from __future__ import annotations
 
+import signal
 import time
 import traceback
 from collections.abc import Iterator
@@ -17,6 +18,15 @@ from pathlib import Path
 from typing import Any
 
 from dftseq.sweep import layout
+
+_STOP: Any = None  # this worker process's stop event (local pools only), see worker_init
+
+
+def worker_init(stop: Any) -> None:
+    """Local worker start-up: Ctrl-C reaches the driver only, which sets ``stop``."""
+    global _STOP
+    _STOP = stop
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @dataclass(frozen=True)
@@ -70,6 +80,8 @@ def run_cell(job: CellJob) -> dict[str, Any]:
 def _run_cell(job: CellJob) -> dict[str, Any]:
     t0 = time.perf_counter()
     base = {"index": job.index, "label": job.label, "key": job.key, "values": dict(job.values)}
+    if _STOP is not None and _STOP.is_set():
+        return {**base, "status": "cancelled", "run_dir": None, "wall_s": 0.0, "error": None}
     try:
         from dftseq.record.session import train
         from dftseq.spec.load import LoadedTask, spec_from_text
@@ -78,7 +90,7 @@ def _run_cell(job: CellJob) -> dict[str, Any]:
         loaded = LoadedTask(spec=spec, path=Path(job.task_path), text=job.task_text,
                             overrides=list(job.overrides))
         outcome = train(loaded, job.runs_dir, name=job.label, argv=list(job.argv),
-                        handle_signals=False)
+                        stop_event=_STOP, handle_signals=False)
     except Exception as exc:  # a bad cell must not stop the others
         return {**base, "status": "failed", "run_dir": None, "wall_s": time.perf_counter() - t0,
                 "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
