@@ -87,3 +87,15 @@ def test_cell_command_reproduces_the_cell(tmp_path):
                         "--set", "run.trials=2", "--set", "run.seed=7",
                         "--set", "learner.kind=sarsa")
     assert job.values == (("learner.kind", "sarsa"),)
+
+
+def test_scheduler_without_dask_is_a_clear_error(monkeypatch):
+    import sys
+
+    from dftseq.sweep.executors import open_executor
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import fails as if not installed
+    with pytest.raises(UserError, match="not installed") as info, \
+            open_executor(scheduler="tcp://127.0.0.1:8786"):
+        pass
+    assert "dftseq[dask]" in info.value.hint
