@@ -227,3 +227,15 @@ def test_reader_rejects_a_truncated_file(tmp_path, small_task):
         read_run(out.path)
     assert info.value.hint
     assert (out.path / "manifest.json").exists() and (out.path / "spec.yaml").exists()
+
+
+def test_background_heartbeat_during_a_long_advance(tmp_path):
+    data = {"status": "running", "heartbeat_utc": "2000-01-01T00:00:00Z"}
+    m = M.Manifest(tmp_path / "manifest.json", data)
+    with m.beating(every_s=0.05):
+        import time
+
+        time.sleep(0.3)
+    beat = json.loads((tmp_path / "manifest.json").read_text())["heartbeat_utc"]
+    assert beat != "2000-01-01T00:00:00Z" and M.effective_status(
+        {**data, "heartbeat_utc": beat}) == "running"

@@ -12,7 +12,10 @@ from __future__ import annotations
 import json
 import os
 import socket
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -31,6 +34,7 @@ RUNNING, COMPLETED, INTERRUPTED, FAILED, DEAD = (
     "dead",
 )
 HEARTBEAT_EVERY_S = 1.0  # also how often progress and result reach the manifest
+BACKGROUND_BEAT_S = 10.0
 STALE_AFTER_S = 60.0
 
 
@@ -51,36 +55,59 @@ class Manifest:
     path: Path
     data: dict[str, Any]
     _last_beat: float = field(default=0.0, repr=False)
+    _lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
 
     def save(self) -> None:
-        write_json_atomic(self.path, self.data)
+        with self._lock:
+            write_json_atomic(self.path, self.data)
 
     def update(self, **fields: Any) -> None:
         """Set top-level fields and save."""
-        self.data.update(fields)
-        self.save()
+        with self._lock:
+            self.data.update(fields)
+            self.save()
 
     def heartbeat(self, force: bool = False, **fields: Any) -> None:
         """Refresh ``heartbeat_utc`` (at most every ``HEARTBEAT_EVERY_S`` unless forced)."""
-        now = time.monotonic()
-        if not force and now - self._last_beat < HEARTBEAT_EVERY_S:
-            return
-        self._last_beat = now
-        self.data["heartbeat_utc"] = utc_now()
-        self.update(**fields)
+        with self._lock:
+            now = time.monotonic()
+            if not force and now - self._last_beat < HEARTBEAT_EVERY_S:
+                return
+            self._last_beat = now
+            self.data["heartbeat_utc"] = utc_now()
+            self.update(**fields)
+
+    @contextmanager
+    def beating(self, every_s: float = BACKGROUND_BEAT_S) -> Iterator[None]:
+        """Keep the heartbeat fresh from a thread, even while the run is inside one long
+        ``advance`` call (a slow physics transition)."""
+        stop = threading.Event()
+
+        def beat() -> None:
+            while not stop.wait(every_s):
+                self.heartbeat(force=True)
+
+        thread = threading.Thread(target=beat, name="dftseq-heartbeat", daemon=True)
+        thread.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            thread.join()
 
     def finish(self, status: str, error: dict[str, Any] | None = None, **fields: Any) -> None:
         """Record the final status, stop time and duration."""
-        stopped = utc_now()
-        started = parse_utc(self.data["started_utc"])
-        self.data.update(
-            status=status,
-            stopped_utc=stopped,
-            heartbeat_utc=stopped,
-            duration_s=(parse_utc(stopped) - started).total_seconds(),
-            error=error,
-        )
-        self.update(**fields)
+        with self._lock:
+            stopped = utc_now()
+            started = parse_utc(self.data["started_utc"])
+            self.data.update(
+                status=status,
+                stopped_utc=stopped,
+                heartbeat_utc=stopped,
+                duration_s=(parse_utc(stopped) - started).total_seconds(),
+                error=error,
+            )
+            self.update(**fields)
 
 
 def read_manifest(run_dir: Path) -> dict[str, Any]:

@@ -191,7 +191,7 @@ class _Drive:
     def run(self, stop_event: StopEvent | None, handle_signals: bool) -> RunOutcome:
         stop = _Stop(stop_event)
         try:
-            with _signals(stop, handle_signals):
+            with _signals(stop, handle_signals), self.manifest.beating():
                 finished = self._loop(stop)
         except (KeyboardInterrupt, RunInterrupted):
             return self._end(M.INTERRUPTED)
