@@ -135,10 +135,11 @@ def render(claims: list[Claim], out: dict[str, Outcome], figures: dict[str, Any]
         "(correct value − best wrong value) over decision states. Rates carry Wilson 95 % "
         "intervals, means percentile-bootstrap 95 % intervals.", "",
         "## Summary", "",
-        "| # | section | claim | ties | verdict |", "|---|---|---|---|---|",
+        "| # | section | claim | ties | measured | verdict |", "|---|---|---|---|---|---|",
     ]
     for i, c in enumerate(claims, 1):
-        lines.append(f"| {i} | {c.section} | {c.paper} | {c.ties} | {_verdict(c.verdict)} |")
+        lines.append(f"| {i} | {c.section} | {c.paper} | {c.ties} | {c.headline} | "
+                     f"{_verdict(c.verdict)} |")
     lines += ["", *_ties_section(claims), ""]
     lines += ["## Claims in detail", ""]
     for i, c in enumerate(claims, 1):

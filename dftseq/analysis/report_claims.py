@@ -36,6 +36,7 @@ class Claim:
     ties: str = "random"
     conditions: list[str] = field(default_factory=list)
     numbers: dict[str, Any] = field(default_factory=dict)
+    headline: str = ""  # the key figure, for the summary table
 
 
 # ------------------------------------------------------------------------------ formatting
@@ -83,11 +84,12 @@ def _fig3(out: dict[str, Outcome], ties: str) -> dict[tuple[bool, float], Outcom
 
 def fig3_shaping_faster(out: dict[str, Outcome], ties: str) -> Claim:
     f = _fig3(out, ties)
-    parts, ok = [], []
+    parts, ok, heads = [], [], []
     for d in (0.999, 0.996):
         a, b = f[(True, d)].auc(), f[(False, d)].auc()
         poi, p, text = compare(a, b)
         ok.append(poi > 0.5 and p < ALPHA)
+        heads.append(f"{a.mean():.2f} vs {b.mean():.2f} ({d})")
         parts.append(f"decay {d}: mean correctness over the run {mean_ci(a)[2]} with shaping vs "
                      f"{mean_ci(b)[2]} without; {text}")
     verdict = HELD if all(ok) else (PARTLY if any(ok) else NOT_HELD)
@@ -95,14 +97,17 @@ def fig3_shaping_faster(out: dict[str, Outcome], ties: str) -> Claim:
                  "On average, the two variants with shaping learn much faster.",
                  "for each decay, the per-trial area under the policy-correctness curve is "
                  f"higher with shaping (P(improvement) > 0.5, Mann–Whitney p < {ALPHA})",
-                 "; ".join(parts), verdict, ties, [o.condition.name for o in f.values()])
+                 "; ".join(parts), verdict, ties, [o.condition.name for o in f.values()],
+                 headline="mean correctness " + ", ".join(heads))
 
 
 def fig3_fast_decay_fails(out: dict[str, Outcome], ties: str) -> Claim:
     f = _fig3(out, ties)
-    parts, more, sig = [], [], []
+    parts, more, sig, heads = [], [], [], []
     for sh in (True, False):
         fast, slow = ~f[(sh, 0.996)].learned, ~f[(sh, 0.999)].learned
+        heads.append(f"{100 * fast.mean():.0f} % vs {100 * slow.mean():.0f} % "
+                     f"({'shaping' if sh else 'none'})")
         p = fisher_greater(fast, slow)
         more.append(fast.mean() > slow.mean())
         sig.append(p < ALPHA)
@@ -116,7 +121,8 @@ def fig3_fast_decay_fails(out: dict[str, Outcome], ties: str) -> Claim:
                  "failed run = greedy policy not fully correct at the end (5,000 transitions); "
                  "the failure rate is higher at decay 0.996 than at 0.999 with and without "
                  f"shaping, significantly (Fisher p < {ALPHA}) for at least one",
-                 "; ".join(parts), verdict, ties, [o.condition.name for o in f.values()])
+                 "; ".join(parts), verdict, ties, [o.condition.name for o in f.values()],
+                 headline="failed runs 0.996 vs 0.999: " + ", ".join(heads))
 
 
 def fig3_quick_shaping_faster(out: dict[str, Outcome], ties: str) -> Claim:
@@ -133,7 +139,8 @@ def fig3_quick_shaping_faster(out: dict[str, Outcome], ties: str) -> Claim:
                  "correct policy is lower at decay 0.996 than at 0.999 (with shaping)",
                  f"median first fully correct policy {median_of(fast)} (decay 0.996) vs "
                  f"{median_of(slow)} (0.999) transitions; faster at 0.996: {text}",
-                 verdict, ties, [f[(True, 0.996)].condition.name, f[(True, 0.999)].condition.name])
+                 verdict, ties, [f[(True, 0.996)].condition.name, f[(True, 0.999)].condition.name],
+                 headline=f"median {median_of(fast)} vs {median_of(slow)} transitions")
 
 
 def fig3_noshaping_fast_fails_half(out: dict[str, Outcome], ties: str) -> Claim:
@@ -146,7 +153,7 @@ def fig3_noshaping_fast_fails_half(out: dict[str, Outcome], ties: str) -> Claim:
                  "failure rate (policy not fully correct after 5,000 transitions) above 50 % "
                  "(held: whole 95 % interval above; partly: estimate above)",
                  f"failed {text}", verdict, ties, [o.condition.name],
-                 {"failure_rate": value, "ci": [lo, hi]})
+                 {"failure_rate": value, "ci": [lo, hi]}, headline=f"failed {text}")
 
 
 def _solve_time(o: Outcome) -> np.ndarray:
@@ -175,15 +182,17 @@ def fig3_learning_rates(out: dict[str, Outcome], ties: str) -> Claim:
                  "for every α in {0.05, 0.1, 0.2, 0.5} (decay 0.999) the transition of the first "
                  "fully correct policy (never = slowest) is smaller with shaping "
                  f"(P(improvement) > 0.5, Mann–Whitney p < {ALPHA})",
-                 "; ".join(parts), verdict, ties, names)
+                 "; ".join(parts), verdict, ties, names,
+                 headline=f"shaping faster at {sum(ok)} of {len(ok)} learning rates")
 
 
 # -------------------------------------------------------------------------- 7 behaviours
 def pp_solved_12000(out: dict[str, Outcome]) -> Claim:
-    parts, ok = [], []
+    parts, ok, heads = [], [], []
     for kind in ("tlearn", "sarsa"):
         o = out[f"pp_{kind}_trace"]
         fs = o.first_solve
+        heads.append(f"{kind} {median_of(fs)}")
         solved = fs >= 0
         med = float(np.median(np.where(solved, fs, np.inf)))
         ok.append(med <= 15_000 and solved.mean() >= 0.9)
@@ -198,7 +207,8 @@ def pp_solved_12000(out: dict[str, Outcome]) -> Claim:
                  "policy is at most ~12,000 (we accept up to 15,000) and at least 90 % of the "
                  "trials get there within 20,000",
                  "; ".join(parts), HELD if all(ok) else (PARTLY if any(ok) else NOT_HELD),
-                 conditions=["pp_tlearn_trace", "pp_sarsa_trace"])
+                 conditions=["pp_tlearn_trace", "pp_sarsa_trace"],
+                 headline="median first fully correct policy: " + ", ".join(heads))
 
 
 def _iqr(x: np.ndarray) -> str:
@@ -226,7 +236,9 @@ def pp_noshaping_not_found(out: dict[str, Outcome], ties: str) -> Claim:
                  "in every no-shaping condition at most 10 % of the trials end with a fully "
                  "correct policy after 150,000 transitions",
                  "; ".join(parts), HELD if all(ok) else (PARTLY if any(ok) else NOT_HELD),
-                 ties, names)
+                 ties, names, headline="learned after 150,000: " + ", ".join(
+                     f"{100 * out[n].learned.mean():.0f} %" for n in names)
+                 + " (T trace, SARSA trace, T no trace)")
 
 
 def exposure_mean(times: np.ndarray, horizon: int) -> float:
@@ -265,15 +277,18 @@ def pp_seventy_times(out: dict[str, Outcome], ties: str) -> Claim:
                     f"the {m_base:,.0f} transitions with shaping")
     verdict = HELD if lo <= 140 and hi >= 35 else (
         PARTLY if np.isfinite(ratio) and ratio > 10 else NOT_HELD)
+    head = (f"ratio {ratio:.0f} [{lo:.0f}, {hi:.0f}]" if np.isfinite(ratio)
+            else f"never found in {horizon:,} transitions")
     return Claim("pp_seventy_times", "IV-B",
                  "Without shaping, finding the sequence would take roughly 70 times longer "
                  "(than the ~12,000 transitions with shaping and memory).",
                  "the ratio of mean transitions to the first completion (no shaping / shaping, "
                  "T(λ) with trace) has a 95 % bootstrap interval that meets 35–140 (a factor "
-                 "of 2 around 70); partly: the ratio exceeds 10",
+                 "of 2 around 70); partly: a finite ratio above 10 (right direction and order "
+                 "of magnitude); not held: any other ratio, or no completion at all",
                  measured, verdict, ties, [long.condition.name, base.condition.name],
                  {"ratio": ratio, "ci": [lo, hi], "mean_no_shaping": m_long,
-                  "mean_shaping": m_base})
+                  "mean_shaping": m_base}, headline=head)
 
 
 def _ratio_ci(a: np.ndarray, ha: int, b: np.ndarray, hb: int, n: int = 2000
@@ -289,9 +304,10 @@ def _ratio_ci(a: np.ndarray, ha: int, b: np.ndarray, hb: int, n: int = 2000
 
 
 def pp_notrace(out: dict[str, Outcome]) -> Claim:
-    parts, found, robust = [], [], []
+    parts, found, robust, heads = [], [], [], []
     for kind in ("tlearn", "sarsa"):
         nt, tr = out[f"pp_{kind}_notrace"], out[f"pp_{kind}_trace"]
+        heads.append(f"{kind} {nt.min_margin().mean():.2f} vs {tr.min_margin().mean():.2f}")
         fs = nt.first_solve
         found.append(np.mean(fs >= 0) >= 0.5)
         poi, p, text = compare(tr.min_margin(), nt.min_margin())
@@ -316,7 +332,8 @@ def pp_notrace(out: dict[str, Outcome]) -> Claim:
                  f"(P(improvement) > 0.5, Mann–Whitney p < {ALPHA}) for both learners",
                  "; ".join(parts), verdict,
                  conditions=[f"pp_{k}_{t}" for k in ("tlearn", "sarsa")
-                             for t in ("trace", "notrace")])
+                             for t in ("trace", "notrace")],
+                 headline="margin without vs with trace: " + ", ".join(heads))
 
 
 def high_failure(out: dict[str, Outcome]) -> Claim:
@@ -336,7 +353,9 @@ def high_failure(out: dict[str, Outcome]) -> Claim:
                  f"once: T(λ) {rate(t.discovered)[2]}, SARSA(λ) {rate(s.discovered)[2]}; final "
                  f"policy correctness T(λ) {mean_ci(t.final_pc)[2]}, SARSA(λ) "
                  f"{mean_ci(s.final_pc)[2]}",
-                 verdict, conditions=["hf_tlearn", "hf_sarsa"])
+                 verdict, conditions=["hf_tlearn", "hf_sarsa"],
+                 headline=f"learned: T(λ) {100 * t.learned.mean():.0f} %, SARSA(λ) "
+                          f"{100 * s.learned.mean():.0f} %")
 
 
 def fig4_shaping_only(out: dict[str, Outcome]) -> Claim:
@@ -361,7 +380,9 @@ def fig4_shaping_only(out: dict[str, Outcome]) -> Claim:
                  "at 20,000 transitions at least half of the shaping trials (b, c) have a fully "
                  "correct policy and at most 10 % of the no-shaping ones (d); (f) is reported",
                  "; ".join(parts), verdict,
-                 conditions=[o.condition.name for o in cells.values()] + ["hf_tlearn"])
+                 conditions=[o.condition.name for o in cells.values()] + ["hf_tlearn"],
+                 headline=f"correct at 20,000: (b) {100 * b:.0f} %, (c) {100 * c:.0f} %, "
+                          f"(d) {100 * d:.0f} %")
 
 
 def all_claims(out: dict[str, Outcome]) -> list[Claim]:
