@@ -100,7 +100,14 @@ def test_validate_schema_version():
     assert cli("--version").stdout.startswith("dftseq ")
 
 
-@pytest.mark.parametrize("command", ["train", "plot", "compare", "validate", "ls", "schema"])
+def test_show(trained):
+    res = cli("show", trained)
+    assert res.exit_code == 0 and "completed" in res.stdout and "sha256" in res.stdout
+    assert json.loads(cli("show", trained, "--json").stdout)["run_id"] == trained.name
+
+
+@pytest.mark.parametrize("command", ["train", "plot", "compare", "validate", "ls", "show",
+                                     "schema"])
 def test_every_command_has_help_with_examples(command):
     res = cli(command, "--help")
     assert res.exit_code == 0 and "Examples" in res.stdout

@@ -264,6 +264,27 @@ def ls(
                                         "manifest": e.manifest} for e in entries]))
 
 
+# ----------------------------------------------------------------------------- show
+@app.command(epilog="Examples\n\n  dftseq show runs/20261213-214005_pick_place_tlearn_a1b2c3\n\n"
+             "  dftseq show runs/<run> --json | jq .result")
+def show(
+    run_dir: Annotated[Path, typer.Argument(metavar="RUN_DIR", help="A run directory.")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print manifest.json as is.")] = False,
+) -> None:
+    """Show a run: status, command, seed, versions and the result summary."""
+    from dftseq.record.manifest import effective_status, read_manifest
+
+    with guard():
+        m = read_manifest(run_dir)
+        if as_json:
+            typer.echo(json.dumps(m, indent=2))
+            return
+        console = out()
+        console.print(tables.run_summary(m.get("run_id", run_dir.name), effective_status(m),
+                                         m.get("result"), m.get("duration_s")))
+        console.print(tables.run_details(m))
+
+
 # --------------------------------------------------------------------------- schema
 @app.command(epilog="Examples\n\n  dftseq schema > dftseq.schema.json\n\n"
              "  # then, first line of a task file:\n"

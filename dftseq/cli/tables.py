@@ -105,3 +105,31 @@ def runs_table(rows: Sequence[dict[str, Any]]) -> Table:
             _pct(result.get("discovery_rate")),
         )
     return table
+
+
+def run_details(m: dict[str, Any]) -> Table:
+    """Provenance rows of a manifest (``dftseq show``)."""
+    table = Table(show_header=False, box=None)
+    table.add_column("", style="bold")
+    table.add_column("", overflow="fold")
+    git = m.get("git") or {}
+    versions = m.get("versions") or {}
+    rows = [
+        ("task", f"{m.get('task')} ({m.get('agent')} agent, {m.get('world')} world)"),
+        ("learner", str(m.get("learner"))),
+        ("command", " ".join(m.get("command") or [])),
+        ("spec", f"{(m.get('spec') or {}).get('path')} "
+                 f"sha256 {(m.get('spec') or {}).get('sha256', '')[:12]}"),
+        ("overrides", " ".join(m.get("overrides") or []) or "-"),
+        ("seed", str((m.get("seed") or {}).get("root"))),
+        ("started / stopped", f"{m.get('started_utc')} / {m.get('stopped_utc') or '-'}"),
+        ("host", str((m.get("host") or {}).get("hostname"))),
+        ("git", f"{git.get('commit', '-')[:12]}{' (dirty)' if git.get('dirty') else ''}"
+         if git else "-"),
+        ("versions", ", ".join(f"{k} {v}" for k, v in versions.items() if v)),
+    ]
+    if m.get("error"):
+        rows.append(("error", f"{m['error'].get('type')}: {m['error'].get('message')}"))
+    for key, value in rows:
+        table.add_row(key, value)
+    return table
