@@ -207,6 +207,7 @@ class _Drive:
     def _loop(self, stop: _Stop) -> bool:
         if self.writer.n_checkpoints == 0 and self.runner.transitions_done == 0:
             self._checkpoint()
+        self._report(False)  # show the bar at once (the first call may compile kernels)
         while self.runner.transitions_done < self.total:
             if stop.is_set():
                 return False
