@@ -116,3 +116,16 @@ def test_sigkill_leaves_a_plottable_file_and_a_dead_run(tmp_path, reference):
     res = cli("train", "--resume", run)
     assert res.exit_code == 0, res.output
     assert_same(reference, contents(run))
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.13, 0.31])
+def test_sigkill_at_any_moment_leaves_a_readable_file(tmp_path, delay):
+    proc = start(tmp_path)
+    run = wait_for_checkpoints(tmp_path, proc, 1)
+    time.sleep(delay)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.communicate(timeout=30)
+    record = read_run(run)  # opens; every flushed checkpoint is there and consistent
+    c = record.n_checkpoints
+    assert c >= 1 and record.values.shape[1] == c and not np.isnan(record.values).any()
+    np.testing.assert_array_equal(record.transitions, 50000 * np.arange(c))
