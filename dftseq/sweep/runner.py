@@ -82,7 +82,8 @@ def _jobs(config: dict[str, Any], path: Path, cells: list[dict[str, Any]]) -> li
         jobs.append(CellJob(
             index=int(c["index"]), label=str(c["label"]), key=str(c["key"]), values=values,
             task_path=task, task_text=config["spec_text"], overrides=overrides,
-            runs_dir=str(path / layout.RUNS), argv=tuple(train_command(task, overrides)),
+            runs_dir=str((path / layout.RUNS).resolve()),
+            argv=tuple(train_command(task, overrides)),
         ))
     return jobs
 
