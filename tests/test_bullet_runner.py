@@ -89,6 +89,9 @@ def test_episode_logic_rewards_and_deposit():
     assert logic.outcome(6, done, 6) == (6, 0, 100.0, True)
     not_in = Attempt(6, True, False, 10, deposited=False)
     assert logic.outcome(6, not_in, 6) == (6, 0, 0.0, False)  # no object, no final reward
+    assert logic.outcome(6, done, 2) == (6, 0, 0.0, True)  # deposit after a detour
+    anyway = EpisodeLogic(spec(bullet={"reward_requires_sequence": False}))
+    assert anyway.outcome(6, done, 2) == (6, 0, 100.0, True)
 
 
 def test_protocol_snapshot_state_dict_and_init_values():

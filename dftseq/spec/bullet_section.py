@@ -135,6 +135,10 @@ class BulletSection(_Strict):
     randomise: bool = Field(True, description="Jitter the layout at each reset (trial seed).")
     jitter: float = Field(0.12, ge=0.0, le=0.5, description="Uniform position jitter, m.")
     yaw_jitter: float = Field(3.1416, ge=0.0, le=3.1416, description="Start-yaw jitter, rad.")
+    reward_requires_sequence: bool = Field(
+        True, description="Final reward only if the deposit completes the rewarding sequence "
+        "(a deposit after detours through already-satisfied EBs ends the episode unrewarded); "
+        "false: every deposit is rewarded.")
     settle_ticks: int = Field(5, ge=0, le=100, description="Ticks after open-gripper CoS before "
                               "the container check.")
     camera: Camera = Field(default_factory=Camera)

@@ -3,8 +3,11 @@
 Per transition and trial: the learner (:class:`dftseq.learn.agent.Learner`, the single
 implementation of the update rules) chooses behaviour b in stable state s; the physics world runs
 EB b until its CoS or CoD; the hidden sequence progress gives the shaping reward (as in the
-abstract world), and the final reward comes when open gripper leaves the target inside the
-container (the episode ends, the scene is reset). After a failure the scene is reset too.
+abstract world). When open gripper leaves the target inside the container the episode ends and
+the scene is reset; the final reward is given if that deposit completed the rewarding sequence
+(``bullet.reward_requires_sequence``, default) - a deposit reached through detours over EBs
+whose CoS already held (e.g. approach target while the target is in the gripper) ends the
+episode unrewarded. After a failure the scene is reset too.
 
 Random streams of global trial i (root seed r), as for the neural agent: learner
 ``SeedSequence(r, spawn_key=(i,))``, world layout and search direction ``(i, 1)``, node noise
@@ -51,14 +54,16 @@ class EpisodeLogic:
         self.step_reward = build.step_rewards(spec)
         self.failure = len(spec.behaviours)
         self.ends_on_failure = spec.failure.ends_episode
+        self.requires_sequence = spec.bullet.reward_requires_sequence
 
     def outcome(self, b: int, a: Attempt, progress: int) -> tuple[int, int, float, bool]:
         """(next state, next progress, reward, terminal) after attempt ``a`` of ``b``."""
         if not a.success:
             return self.failure, 0, 0.0, False
-        if a.deposited:  # the world's verdict: the target is in the container
-            return b, 0, float(self.step_reward[-1]), True
         new = int(next_progress(self.sequence, progress, b))
+        if a.deposited:  # the world's verdict: the target is in the container (episode ends)
+            rewarded = new == self.sequence.size or not self.requires_sequence
+            return b, 0, float(self.step_reward[-1]) if rewarded else 0.0, True
         if new == self.sequence.size:  # sequence done but the object is not in the container
             return b, 0, 0.0, False
         reward = float(self.step_reward[new - 1]) if new > 0 else 0.0
