@@ -239,3 +239,13 @@ def test_background_heartbeat_during_a_long_advance(tmp_path):
     beat = json.loads((tmp_path / "manifest.json").read_text())["heartbeat_utc"]
     assert beat != "2000-01-01T00:00:00Z" and M.effective_status(
         {**data, "heartbeat_utc": beat}) == "running"
+
+
+def test_the_library_imports_without_typer_rich_or_matplotlib():
+    import subprocess
+    import sys
+
+    code = ("import sys, dftseq.record, dftseq.record.session; "
+            "bad = [m for m in ('typer', 'rich', 'matplotlib') if m in sys.modules]; "
+            "assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True)
