@@ -112,6 +112,8 @@ def test_protocol_snapshot_state_dict_and_init_values():
         assert r.transitions_done == 3 and r.counters[0, 0] == F
         log = r.drain_field_log()
         assert log.timeline["behaviour"].size == 3 and r.drain_field_log() is None
+        assert log.time.size == cp.time_steps[0]  # window covers all 3 transitions here
+        assert log.nodes["visual_search.intention"].shape == log.time.shape
         ev = r.drain_events()
         assert ev["transition"].tolist() == [1, 2, 3] and r.drain_events() is None
         assert np.array_equal(ev["behaviour"], log.timeline["behaviour"])

@@ -99,6 +99,9 @@ class BulletRunner:
         self._timeline: list[tuple[int, ...]] = []
         self._events: list[tuple] = []
         self.log_events = bool(spec.log.events)
+        self._log = spec.neural.log  # which trials/transitions log node activations
+        self._log_trials = {int(i) for i in self._log.trials}
+        self._samples: list[tuple[int, int, np.ndarray]] = []
         if init_values is None and spec.bullet.init_values:
             init_values = load_values(spec.bullet.init_values)
         if init_values is not None:
@@ -122,7 +125,14 @@ class BulletRunner:
         s = int(c[C_STATE])
         b = learner.select(s)
         start = world.ticks
-        a = world.attempt(b)
+        sampler = self._sampler(t, int(c[C_TRANSITIONS]) + 1)
+        if sampler is not None:
+            world.observers.append(sampler)
+        try:
+            a = world.attempt(b)
+        finally:
+            if sampler is not None:
+                world.observers.remove(sampler)
         s2, prog, r, terminal = self.logic.outcome(b, a, int(c[C_PROGRESS]))
         truncated = self.logic.ends_on_failure and not a.success
         learner.observe(s, b, s2, r, terminal, truncated)
@@ -143,6 +153,19 @@ class BulletRunner:
         if self.log_events:
             self._events.append((int(self.trial_ids[t]), int(c[C_TRANSITIONS]), world.ticks, s,
                                  b, s2, outcome_of(a), r))
+
+    def _sampler(self, t: int, transition: int):
+        """An observer logging node activations, if this trial and transition are logged."""
+        trial = int(self.trial_ids[t])
+        w, total = self._log.window, self.spec.run.transitions
+        if trial not in self._log_trials or not (transition <= w or transition > total - w):
+            return None
+        every = self._log.decimation
+
+        def sample(world: BulletWorld) -> None:
+            if world.ticks % every == 0:
+                self._samples.append((trial, world.ticks, world.arch.node_activations()))
+        return sample
 
     def value_tables(self) -> np.ndarray:
         return np.stack([np.array(lr.values) for lr in self.learners])
@@ -208,14 +231,22 @@ class BulletRunner:
         return {k: np.array([r[i] for r in rows]) for i, k in enumerate(cols)}
 
     def drain_field_log(self) -> FieldLog | None:
-        """The EB timeline since the last call (node activations are logged only by demo)."""
-        if not self._timeline:
+        """EB timeline and node activations since the last call (``neural.log``: trials, the
+        first and last ``window`` transitions, ``decimation``)."""
+        if not self._timeline and not self._samples:
             return None
         rows, self._timeline = self._timeline, []
-        arr = np.array(rows, dtype=np.int64)
-        return FieldLog(time=np.zeros(0, dtype=np.int64), trial=np.zeros(0, dtype=np.int64),
-                        nodes={}, timeline={k: arr[:, i] for i, k in enumerate(TIMELINE_COLUMNS)},
-                        behaviours=tuple(self.spec.behaviours), states=tuple(self.spec.states))
+        samples, self._samples = self._samples, []
+        arr = np.array(rows, dtype=np.int64).reshape(-1, len(TIMELINE_COLUMNS))
+        names = self.worlds[0].arch.node_names
+        u = np.array([x[2] for x in samples]).reshape(len(samples), len(names))
+        return FieldLog(
+            time=np.array([x[1] for x in samples], dtype=np.int64),
+            trial=np.array([x[0] for x in samples], dtype=np.int64),
+            nodes={n: u[:, i] for i, n in enumerate(names)},
+            timeline={k: arr[:, i] for i, k in enumerate(TIMELINE_COLUMNS)},
+            behaviours=tuple(self.spec.behaviours), states=tuple(self.spec.states),
+            decimation=self._log.decimation)
 
     def close(self) -> None:
         for w in self.worlds:
