@@ -303,33 +303,43 @@ def _ratio_ci(a: np.ndarray, ha: int, b: np.ndarray, hb: int, n: int = 2000
     return float(ratios[int(0.025 * n)]), float(ratios[int(0.975 * n) - 1])
 
 
+MID = 10_000  # mid-learning: near the paper's ~12,000, exploration still high (ε ≈ 0.37)
+
+
 def pp_notrace(out: dict[str, Outcome]) -> Claim:
     parts, found, robust, heads = [], [], [], []
     for kind in ("tlearn", "sarsa"):
         nt, tr = out[f"pp_{kind}_notrace"], out[f"pp_{kind}_trace"]
-        heads.append(f"{kind} {nt.min_margin().mean():.2f} vs {tr.min_margin().mean():.2f}")
         fs = nt.first_solve
         found.append(np.mean(fs >= 0) >= 0.5)
-        poi, p, text = compare(tr.min_margin(), nt.min_margin())
-        robust.append(poi > 0.5 and p < ALPHA)
+        margins = []
+        for at in (MID, None):
+            a, b = tr.min_margin(at), nt.min_margin(at)
+            poi, p, text = compare(a, b)
+            robust.append(poi > 0.5 and p < ALPHA)
+            when = f"{at:,}" if at else f"{nt.condition.transitions:,}"
+            margins.append(f"at {when}: {mean_ci(b)[2]} without vs {mean_ci(a)[2]} with trace, "
+                           f"trace larger: {text}")
+            heads.append(f"{kind} @{when} {b.mean():.2f} vs {a.mean():.2f}")
         parts.append(
             f"{kind}: without trace the policy is first fully correct after a median "
             f"{median_of(fs)} transitions ({rate(fs >= 0)[2]} within 20,000), fully correct at "
             f"20,000 in {rate(nt.learned)[2]} (with trace {rate(tr.learned)[2]}); robustness "
-            f"margin at 20,000 (smallest correct-minus-best-wrong value over decision states) "
-            f"{mean_ci(nt.min_margin())[2]} without vs {mean_ci(tr.min_margin())[2]} with "
-            f"trace, trace larger: {text}; policy corrupted (fully correct → not) "
-            f"{nt.corruptions().mean():.1f} vs {tr.corruptions().mean():.1f} times per trial")
+            f"margin (smallest correct-minus-best-wrong value over decision states) "
+            + "; ".join(margins) + "; policy corrupted (fully correct → not) "
+            f"{nt.corruptions().mean():.2f} vs {tr.corruptions().mean():.2f} times per trial")
     verdict = HELD if all(found) and all(robust) else (
-        PARTLY if any(found) or any(robust) else NOT_HELD)
+        PARTLY if all(found) and any(robust) else NOT_HELD)
     return Claim("pp_notrace", "IV-B",
                  "With shaping but without the eligibility trace the agent finds the sequence "
                  "(within about 20,000 transitions), but the values are less robust: correct "
                  "transitions differ less from the others and the sequence is more easily "
                  "corrupted during exploration.",
                  "without trace at least half of the trials reach a fully correct policy within "
-                 "20,000 transitions, and the robustness margin at 20,000 is larger with trace "
-                 f"(P(improvement) > 0.5, Mann–Whitney p < {ALPHA}) for both learners",
+                 "20,000 transitions, and the robustness margin is larger with trace "
+                 f"(P(improvement) > 0.5, Mann–Whitney p < {ALPHA}) for both learners both "
+                 f"mid-learning ({MID:,} transitions) and at the end (20,000); partly: the "
+                 "sequence is found and the margin is larger at one of these points",
                  "; ".join(parts), verdict,
                  conditions=[f"pp_{k}_{t}" for k in ("tlearn", "sarsa")
                              for t in ("trace", "notrace")],
