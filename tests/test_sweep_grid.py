@@ -54,8 +54,9 @@ def test_short_names_disambiguate():
 
 
 def test_plan_validates_every_cell_before_writing(tmp_path):
-    with pytest.raises(SpecError, match="learner.alpha"):
+    with pytest.raises(SpecError, match="learner.alpha") as info:
         plan_sweep(TASK, ["learner.alpha=0.1,7"], sweeps_dir=tmp_path)
+    assert str(info.value).startswith("--grid learner.alpha=7: ")
     assert not any(tmp_path.iterdir())  # nothing written
     with pytest.raises(SpecError, match="unknown key"):
         plan_sweep(TASK, ["learner.alpah=0.1,0.2"], sweeps_dir=tmp_path)

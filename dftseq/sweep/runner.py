@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from dftseq.errors import UserError
+from dftseq.errors import SpecError, UserError
 from dftseq.record.manifest import utc_now
 from dftseq.record.rundir import safe_component
 from dftseq.spec import dump_resolved, load_task, spec_from_text
@@ -141,8 +141,13 @@ def plan_sweep(
 
 
 def _cell_entry(cell: Cell, text: str, filename: str, base: list[str]) -> dict[str, Any]:
-    return {"index": cell.index, "label": cell.label, "overrides": cell.overrides,
-            "key": _cell_key(text, filename, base + cell.overrides)}
+    try:
+        key = _cell_key(text, filename, base + cell.overrides)
+    except SpecError as exc:  # name the --grid option the bad value came from
+        if exc.file and exc.file.removeprefix("--set ") in cell.overrides:
+            exc.file = "--grid " + exc.file.removeprefix("--set ")
+        raise
+    return {"index": cell.index, "label": cell.label, "overrides": cell.overrides, "key": key}
 
 
 def open_sweep(sweep_dir: str | Path) -> SweepPlan:
