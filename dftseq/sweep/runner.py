@@ -197,8 +197,8 @@ def run_sweep(
 def _drive(plan: SweepPlan, todo: list[CellJob], results: dict[int, dict[str, Any]],
            workers: int | None, scheduler: str | None, on_result: ResultFn | None) -> None:
     n = None if scheduler else min(len(todo), workers or default_workers())
-    with open_executor(n, scheduler) as workers:
-        ex = workers.executor
+    with open_executor(n, scheduler) as pool:
+        ex = pool.executor
         futures: dict[Future, CellJob] = {ex.submit(run_cell, job): job for job in todo}
         try:
             for fut in as_completed(futures):
@@ -209,7 +209,7 @@ def _drive(plan: SweepPlan, todo: list[CellJob], results: dict[int, dict[str, An
                 if on_result is not None:
                     on_result(res)
         except BaseException:
-            workers.stop()
+            pool.stop()
             for fut in futures:
                 fut.cancel()
             raise
