@@ -42,6 +42,9 @@ def _out_dir(out: Path | None, runs_dir: Path, quick: bool) -> Path:
 def reproduce(out: Path | None = None, quick: bool = False, runs_dir: Path = Path("runs"),
               seed: int = 0, log: Callable[[str], None] | None = None) -> Path:
     """Run every condition, check every claim, write the report; returns the directory."""
+    from dftseq.analysis.report_experiments import tasks_dir
+
+    tasks_dir()  # fail before anything is written
     path = _out_dir(out, runs_dir, quick)
     t0 = time.perf_counter()
     outcomes = run_all(all_conditions(quick), seed, log)

@@ -14,10 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from dftseq.errors import UserError
 from dftseq.learn.engine import Results
 from dftseq.learn.metrics import first_correct_transition, robustness
 
-TASKS = Path(__file__).resolve().parents[2] / "tasks"
+TASKS = Path(__file__).resolve().parents[2] / "tasks"  # the checkout's shipped tasks
 FOUR, PICK, HIGH = "four_behaviors.yaml", "pick_place.yaml", "pick_place_high_failure.yaml"
 TIES = ("random", "first")
 
@@ -185,13 +186,23 @@ def all_conditions(quick: bool) -> list[Condition]:
     return [*fig3_conditions(scale), *alpha_conditions(scale), *pick_place_conditions(scale)]
 
 
+def tasks_dir() -> Path:
+    """The shipped ``tasks/`` (of the checkout, else of the working directory)."""
+    for candidate in (TASKS, Path.cwd() / "tasks"):
+        if all((candidate / t).is_file() for t in (FOUR, PICK, HIGH)):
+            return candidate
+    raise UserError("dftseq reproduce needs the shipped tasks/ directory "
+                    f"({FOUR}, {PICK}, {HIGH})",
+                    hint="run it from a dftseq checkout (or a directory holding tasks/)")
+
+
 def run_condition(cond: Condition, seed: int) -> Outcome:
     """Run one condition with the batched engine (same streams as ``dftseq train``)."""
     from dftseq.build import learner_params, names, world_model
     from dftseq.learn.engine import run_trials
     from dftseq.spec import load_task
 
-    spec = load_task(TASKS / cond.task, cond.all_overrides(seed)).spec
+    spec = load_task(tasks_dir() / cond.task, cond.all_overrides(seed)).spec
     t0 = time.perf_counter()
     res = run_trials(world_model(spec), learner_params(spec), spec.run.seed, spec.run.trials,
                      spec.run.transitions, spec.run.checkpoint_every)
