@@ -62,6 +62,9 @@ def sweep_figure(results: list[dict[str, Any]], grid: dict[str, list[str]], key:
     short = short_names(list(grid))
     groups = _lines(results, key, others)
     fig = new_figure(11.0, 3.6)
+    log = bool(numeric and len(x) > 2 and x.min() > 0 and x.max() / x.min() >= 20)
+    if log:
+        x = np.log10(x)  # positions on a log scale, labelled with the values as typed
     width = (x.max() - x.min()) if numeric and len(x) > 1 else 1.0
     with style():
         axes = fig.subplots(1, len(PANELS), sharex=True)
@@ -85,7 +88,7 @@ def sweep_figure(results: list[dict[str, Any]], grid: dict[str, list[str]], key:
         for ax, (_metric, _ci, name) in zip(axes, PANELS, strict=True):
             ax.set_ylim(-0.03, 1.03)
             ax.set_ylabel(name)
-            ax.set_xlabel(key)
+            ax.set_xlabel(f"{key} (log scale)" if log else key)
             ax.set_xticks(x, texts, rotation=30 if max(map(len, texts)) > 5 else 0)
         if others:
             axes[-1].legend(loc="best", frameon=False, fontsize=7)
