@@ -69,6 +69,14 @@ def test_all_cells_complete_with_summaries(finished):
         assert marker["key"] == r["key"] and marker["values"] == r["values"]
     saved = layout.read_results(plan.path)
     assert [c["index"] for c in saved] == list(range(8))
+    import csv
+
+    rows = list(csv.DictReader((plan.path / layout.CSV_FILE).open()))
+    assert [int(r["index"]) for r in rows] == list(range(8))
+    assert rows[3]["learner.kind"] == "sarsa" and rows[3]["reward.shaping.enabled"] == "false"
+    s3 = outcome.results[3]["summary"]
+    assert float(rows[3]["final_policy_correctness_mean"]) == s3["final_policy_correctness_mean"]
+    assert float(rows[3]["convergence_rate_ci_hi"]) == s3["convergence_rate_ci"][1]
 
 
 @pytest.mark.slow

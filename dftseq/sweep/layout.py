@@ -5,6 +5,7 @@
     sweeps/<name>/
       sweep.yaml        base spec (verbatim), base overrides, grid, seeds, the cells
       results.json      one summary per cell, rewritten atomically as cells finish
+      results.csv       the same as a table (one row per cell), for notebooks
       runs/<run>/       a normal run directory per cell (as `dftseq train` makes it),
                         plus sweep_cell.json: which cell it is and its summary
       stale/<run>/      unfinished or failed attempts, moved aside when a sweep resumes
@@ -17,6 +18,7 @@ key (the sha256 of its resolved spec) and its manifest says ``completed``.
 
 from __future__ import annotations
 
+import csv
 import hashlib
 import io
 import json
@@ -147,9 +149,37 @@ def set_aside(sweep_dir: Path, keep: set[Path]) -> list[Path]:
     return moved
 
 
+CSV_FILE = "results.csv"
+CSV_METRICS = ("trials", "discovery_rate", "discovery_rate_ci", "discovery_transition_median",
+               "convergence_rate", "convergence_rate_ci", "convergence_transition_median",
+               "final_policy_correctness_mean", "final_policy_correctness_ci",
+               "final_policy_perfect_rate")
+
+
 def write_results(sweep_dir: Path, results: list[dict[str, Any]]) -> None:
-    write_json_atomic(Path(sweep_dir) / RESULTS_FILE,
-                      {"schema": SCHEMA, "cells": sorted(results, key=lambda r: r["index"])})
+    """``results.json`` (everything) and ``results.csv`` (one row per cell, for notebooks)."""
+    cells = sorted(results, key=lambda r: r["index"])
+    write_json_atomic(Path(sweep_dir) / RESULTS_FILE, {"schema": SCHEMA, "cells": cells})
+    write_text_atomic(Path(sweep_dir) / CSV_FILE, results_csv(cells))
+
+
+def results_csv(cells: list[dict[str, Any]]) -> str:
+    """CSV text: index, label, the grid values, status, run_dir, then the summary."""
+    keys = list(dict.fromkeys(k for c in cells for k in c.get("values", {})))
+    columns = ["index", "label", *keys, "status", "run_dir"]
+    for m in CSV_METRICS:
+        columns += [f"{m}_lo", f"{m}_hi"] if m.endswith("_ci") else [m]
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for c in cells:
+        s = c.get("summary") or {}
+        row = [c["index"], c.get("label"), *[c.get("values", {}).get(k) for k in keys],
+               c.get("status"), c.get("run_dir")]
+        for m in CSV_METRICS:
+            row += list(s.get(m) or [None, None]) if m.endswith("_ci") else [s.get(m)]
+        writer.writerow(["" if v is None else v for v in row])
+    return buf.getvalue()
 
 
 def read_results(sweep_dir: Path) -> list[dict[str, Any]]:
