@@ -70,10 +70,11 @@ def test_reproduce_quick_writes_an_honest_report(tmp_path):
     assert res.output.strip().splitlines()[-1] == str(out)
     report = (out / "report.md").read_text()
     data = json.loads((out / "results.json").read_text())
-    assert data["mode"] == "quick" and len(data["claims"]) == 18
+    assert data["mode"] == "quick" and len(data["claims"]) == 19
     keys = {c["key"] for c in data["claims"]}
     assert {"fig3_noshaping_fast_fails_half", "pp_solved_12000", "pp_seventy_times",
-            "pp_notrace", "high_failure", "fig4_shaping_only", "fig3_learning_rates"} <= keys
+            "pp_notrace", "high_failure", "fig4_shaping_only", "fig3_learning_rates",
+            "pp_mostly_timeouts"} <= keys
     for c in data["claims"]:
         assert c["verdict"] in (RC.HELD, RC.PARTLY, RC.NOT_HELD)
         assert c["paper"] in report and c["measured"] in report

@@ -19,7 +19,13 @@ import numpy as np
 
 from dftseq.analysis import report_figures as RF
 from dftseq.analysis.report_claims import HELD, NOT_HELD, Claim, all_claims
-from dftseq.analysis.report_experiments import Outcome, all_conditions, run_all
+from dftseq.analysis.report_experiments import (
+    Outcome,
+    all_conditions,
+    events_condition,
+    run_all,
+    run_events,
+)
 from dftseq.record.atomic import write_text_atomic
 
 REPORT, RESULTS, FIGURES = "report.md", "results.json", "figures"
@@ -48,12 +54,14 @@ def reproduce(out: Path | None = None, quick: bool = False, runs_dir: Path = Pat
     path = _out_dir(out, runs_dir, quick)
     t0 = time.perf_counter()
     outcomes = run_all(all_conditions(quick), seed, log)
-    claims = all_claims(outcomes)
+    events = run_events(events_condition(quick), seed)
+    claims = all_claims(outcomes, events)
     fig_dir = path / FIGURES
     figures = _figures(outcomes, fig_dir)
     wall = time.perf_counter() - t0
     meta = _meta(quick, seed, wall)
-    write_text_atomic(path / REPORT, render(claims, outcomes, figures, meta, path))
+    write_text_atomic(path / REPORT, render(claims, outcomes, figures, meta, path,
+                                            [events.condition]))
     write_text_atomic(path / RESULTS, json.dumps(_json(claims, outcomes, meta), indent=2,
                                                  allow_nan=False) + "\n")
     if log is not None:
@@ -120,7 +128,7 @@ def _verdict(v: str) -> str:
 
 
 def render(claims: list[Claim], out: dict[str, Outcome], figures: dict[str, Any],
-           meta: dict[str, Any], base: Path) -> str:
+           meta: dict[str, Any], base: Path, extra: list[Any] | None = None) -> str:
     """The report as Markdown (figure links relative to ``base``)."""
     lines = [
         "# Reproduction of the paper's experiments (Sec. IV)", "",
@@ -159,6 +167,9 @@ def render(claims: list[Claim], out: dict[str, Outcome], figures: dict[str, Any]
         lines.append(f"| `{n}` | {o.condition.trials} | {o.condition.transitions:,} | "
                      f"{o.wall_s:.1f} | {100 * o.learned.mean():.0f} % | "
                      f"`{o.condition.command(meta['seed'])}` |")
+    for cond in extra or []:
+        lines.append(f"| `{cond.name}` | {cond.trials} | {cond.transitions:,} | | | "
+                     f"`{cond.command(meta['seed'])}` |")
     lines.append("")
     return "\n".join(lines)
 

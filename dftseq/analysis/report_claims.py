@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from scipy import stats as sps
 
-from dftseq.analysis.report_experiments import Outcome
+from dftseq.analysis.report_experiments import EVENTS_AT, EventShares, Outcome
 from dftseq.analysis.stats import bootstrap_mean_ci, mann_whitney, probability_of_improvement
 from dftseq.sweep.summary import wilson
 
@@ -395,7 +395,33 @@ def fig4_shaping_only(out: dict[str, Outcome]) -> Claim:
                           f"(d) {100 * d:.0f} %")
 
 
-def all_claims(out: dict[str, Outcome]) -> list[Claim]:
+def pp_mostly_timeouts(ev: EventShares) -> Claim:
+    timer_att, timer_time = ev.attempts[:, 1], ev.time[:, 1]
+    m_att, (lo_att, hi_att), _ = mean_ci(timer_att)
+    m_time, (lo_time, hi_time), _ = mean_ci(timer_time)
+    t_att = f"{100 * m_att:.1f} % [{100 * lo_att:.1f}, {100 * hi_att:.1f}]"
+    t_time = f"{100 * m_time:.1f} % [{100 * lo_time:.1f}, {100 * hi_time:.1f}]"
+    verdict = HELD if lo_att > 0.5 else (PARTLY if m_att > 0.5 or lo_time > 0.5 else NOT_HELD)
+    shares = ", ".join(f"{name} {100 * v:.0f} %" for name, v in
+                       zip(("success", "timer CoD", "precondition"), ev.attempts.mean(axis=0),
+                           strict=True))
+    return Claim("pp_mostly_timeouts", "IV-B",
+                 f"With both shaping and memory, {EVENTS_AT:,} transitions are needed, most of "
+                 "the simulation being exploration, in which most behaviours are terminated due "
+                 "to passing the time limit.",
+                 f"over the first {EVENTS_AT:,} transitions of T(λ) with shaping and trace, the "
+                 "mean per-trial share of attempts ended by the timer CoD is above 50 % (held: "
+                 "whole 95 % interval above); partly: the estimate is above 50 %, or the share "
+                 "of world time steps spent in timer failures is (interval above 50 %)",
+                 f"attempts ended by the timer CoD {t_att} (all outcomes: {shares}); share of "
+                 f"world time steps in timer failures {t_time} ({ev.condition.trials} trials)",
+                 verdict, conditions=[ev.condition.name],
+                 numbers={"timer_share_attempts": m_att, "timer_share_time": m_time},
+                 headline=f"timer CoD: {100 * m_att:.0f} % of attempts, "
+                          f"{100 * m_time:.0f} % of time steps")
+
+
+def all_claims(out: dict[str, Outcome], events: EventShares | None = None) -> list[Claim]:
     """Every claim; the tie-sensitive ones once per ``learner.ties`` setting."""
     claims = []
     for ties in ("random", "first"):
@@ -403,6 +429,8 @@ def all_claims(out: dict[str, Outcome]) -> list[Claim]:
                    fig3_quick_shaping_faster(out, ties),
                    fig3_noshaping_fast_fails_half(out, ties), fig3_learning_rates(out, ties)]
     claims.append(pp_solved_12000(out))
+    if events is not None:
+        claims.append(pp_mostly_timeouts(events))
     for ties in ("random", "first"):
         claims += [pp_noshaping_not_found(out, ties), pp_seventy_times(out, ties)]
     claims += [pp_notrace(out), high_failure(out), fig4_shaping_only(out)]

@@ -209,6 +209,49 @@ def run_condition(cond: Condition, seed: int) -> Outcome:
     return Outcome(cond, res, names(spec), time.perf_counter() - t0)
 
 
+EVENTS_AT = 12_000  # the paper: "the 12,000 transitions ... most of the simulation being
+#                     exploration, in which most behaviours are terminated due to passing
+#                     the time limit"
+
+
+@dataclass
+class EventShares:
+    """Per trial, how attempts ended (success, timer CoD, precondition): shares of the
+    attempts and of the world time steps."""
+
+    condition: Condition
+    attempts: np.ndarray  # (T, 3)
+    time: np.ndarray  # (T, 3)
+
+
+def events_condition(quick: bool) -> Condition:
+    n = 20 if quick else 50
+    return Condition("pp_tlearn_trace_events", PICK, ("learner.kind=tlearn", "log.events=true"),
+                     n, EVENTS_AT, 1000, "tlearn, shaping + trace, event log")
+
+
+def run_events(cond: Condition, seed: int) -> EventShares:
+    """Run with the transition event log and count the outcomes of the attempts."""
+    from dftseq.build import make_runner
+    from dftseq.spec import load_task
+    from dftseq.worlds.abstract.dynamics import OUTCOME_NAMES
+
+    spec = load_task(tasks_dir() / cond.task, cond.all_overrides(seed)).spec
+    runner = make_runner(spec, np.arange(spec.run.trials))
+    runner.advance(spec.run.transitions)
+    ev = runner.events()
+    k = len(OUTCOME_NAMES)
+    attempts = np.zeros((runner.n_trials, k))
+    time = np.zeros((runner.n_trials, k))
+    for i in range(runner.n_trials):
+        rows = ev["trial"] == runner.trial_ids[i]
+        steps = np.diff(ev["time_step"][rows], prepend=0)
+        out = ev["outcome"][rows]
+        attempts[i] = np.bincount(out, minlength=k)[:k] / out.size
+        time[i] = np.bincount(out, weights=steps, minlength=k)[:k] / steps.sum()
+    return EventShares(cond, attempts, time)
+
+
 def run_all(conditions: list[Condition], seed: int,
             log: Callable[[str], None] | None = None) -> dict[str, Outcome]:
     """Run every condition in order; ``log`` gets one line per finished condition."""
