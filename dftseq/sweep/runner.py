@@ -198,9 +198,10 @@ def _drive(plan: SweepPlan, todo: list[CellJob], results: dict[int, dict[str, An
            workers: int | None, scheduler: str | None, on_result: ResultFn | None) -> None:
     n = None if scheduler else min(len(todo), workers or default_workers())
     with open_executor(n, scheduler) as pool:
-        ex = pool.executor
-        futures: dict[Future, CellJob] = {ex.submit(run_cell, job): job for job in todo}
+        futures: dict[Future, CellJob] = {}
         try:
+            for job in todo:
+                futures[pool.executor.submit(run_cell, job)] = job
             for fut in as_completed(futures):
                 job = futures[fut]
                 res = _result(fut, job)
@@ -208,7 +209,7 @@ def _drive(plan: SweepPlan, todo: list[CellJob], results: dict[int, dict[str, An
                 layout.write_results(plan.path, list(results.values()))
                 if on_result is not None:
                     on_result(res)
-        except BaseException:
+        except BaseException:  # Ctrl-C, SIGTERM: stop running cells, start no others
             pool.stop()
             for fut in futures:
                 fut.cancel()
