@@ -73,7 +73,7 @@ def sweep(
                                 hint="dftseq sweep TASK.yaml --grid KEY=V1,V2")
             plan = plan_sweep(task, grid, set_, trials, seed, sweeps_dir, name)
     err = Console(stderr=True, highlight=False)
-    display = SweepDisplay(err, plan.grid_keys, enabled=err.is_terminal and not State.quiet)
+    display = SweepDisplay(err, plan.grid_keys, enabled=err.is_terminal, quiet=State.quiet)
     try:
         with guard():
             outcome = _run(plan, workers, scheduler, display)

@@ -64,10 +64,12 @@ def results_table(results: list[dict[str, Any]], grid_keys: list[str], title: st
 class SweepDisplay:
     """Progress bar plus live table, driven by the sweep's callbacks."""
 
-    def __init__(self, console: Console, grid_keys: list[str], enabled: bool = True):
+    def __init__(self, console: Console, grid_keys: list[str], enabled: bool = True,
+                 quiet: bool = False):
         self.console = console
         self.grid_keys = grid_keys
-        self.enabled = enabled
+        self.enabled = enabled and not quiet  # live bar and table (terminals only)
+        self.quiet = quiet  # not even one line per finished cell
         self.finished: list[dict[str, Any]] = []
         self.progress = Progress(
             TextColumn("cells"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
@@ -95,7 +97,7 @@ class SweepDisplay:
             self.progress.update(self.task, note=f"[red]{failed} failed[/]")
         if self.live is not None:
             self.live.update(self._render())
-        elif not self.enabled:
+        elif not self.quiet:
             self.console.print(f"cell {result['index']} {result.get('status')}", highlight=False)
 
     def close(self) -> None:
