@@ -51,7 +51,9 @@ def overview_eye(world: BulletWorld) -> tuple[np.ndarray, np.ndarray]:
     return centre + np.array([0.35 * span, -0.6 * span, 0.6 * span]), centre
 
 
-def record_tick(world: BulletWorld, rec: Recording) -> None:
+def record_tick(world: BulletWorld, rec: Recording,
+                camera: tuple[np.ndarray, np.ndarray]) -> None:
+    """Store this tick's node activations, column profile, percept and (every few) a frame."""
     t = world.ticks
     rec.time.append(t)
     rec.nodes.append(world.arch.node_activations())
@@ -60,21 +62,17 @@ def record_tick(world: BulletWorld, rec: Recording) -> None:
         rec.percept_time.append(t)
         rec.percept.append(world.arch.sim.fields["percept"].u.copy())
     if t % FRAME_EVERY == 0:
-        eye, centre = rec_camera
+        eye, centre = camera
         rgb, _ = world.sim.render(eye, centre, (0, 0, 1), *GIF_SIZE, fov=45.0, far=12.0)
         rec.frames.append(rgb)
-
-
-rec_camera: tuple[np.ndarray, np.ndarray] = (np.zeros(3), np.zeros(3))
 
 
 def run_greedy(world: BulletWorld, values: np.ndarray, logic: EpisodeLogic,
                max_transitions: int = 30, rec: Recording | None = None) -> Recording:
     """Execute the greedy policy (ties: lowest index) until the target is deposited."""
-    global rec_camera
     rec = rec or Recording()
-    rec_camera = overview_eye(world)
-    world.observers.append(lambda w: record_tick(w, rec))
+    camera = overview_eye(world)
+    world.observers.append(lambda w: record_tick(w, rec, camera))
     B = len(world.behaviours)
     state, progress = B, 0
     try:

@@ -12,6 +12,9 @@ from dftseq.spec.bullet_section import Camera
 from dftseq.worlds.bullet.robot import YouBot
 from dftseq.worlds.bullet.sim import Sim
 
+# body-frame directions of the IR rays ir_0..ir_7 (robots/youbot.urdf)
+IR_ANGLES = np.array([0.0, 0.7854, 1.5708, 2.3562, 3.1416, -2.3562, -1.5708, -0.7854])
+
 
 def camera_frame(bot: YouBot, pitch: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eye, forward and up vectors of the front camera (pitched about its y axis)."""
@@ -41,5 +44,3 @@ def ir_scan(sim: Sim, bot: YouBot, max_range: float,
                        for uid, frac in hits])
     return ranges, IR_ANGLES.copy()
 
-
-IR_ANGLES = np.array([0.0, 0.7854, 1.5708, 2.3562, 3.1416, -2.3562, -1.5708, -0.7854])
