@@ -97,6 +97,8 @@ class BulletWorld:
         ctrl.start(self)
         n = 0
         while True:
+            if n > 3 * self.timeout + 100:  # the CoD timer guarantees an end; guard anyway
+                raise RuntimeError(f"{name}: neither CoS nor CoD after {n} ticks")
             self.sense()
             signal = ctrl.tick(self)
             self.bot.apply()
