@@ -298,7 +298,7 @@ def schema() -> None:
 
 
 def _register_extensions() -> None:
-    """Commands of other layers: ``sweep`` and ``reproduce`` (dftseq.sweep.cli)."""
+    """Commands of other layers: ``sweep``/``reproduce`` and ``demo``/``calibrate``."""
     try:
         from dftseq.sweep.cli import register
     except ModuleNotFoundError as exc:  # only when that layer is absent
@@ -306,6 +306,9 @@ def _register_extensions() -> None:
             return
         raise
     register(app)
+    from dftseq.cli.robot import register as register_robot
+
+    register_robot(app)
 
 
 _register_extensions()

@@ -1,0 +1,34 @@
+"""The youBot commands' argument handling (physics itself is tested in test_bullet_*)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from dftseq.cli.main import app
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_demo_on_a_non_run_directory_is_bad_input(tmp_path: Path) -> None:
+    result = CliRunner().invoke(app, ["demo", str(tmp_path)])
+    assert result.exit_code == 2
+    assert "not a run directory" in result.output
+
+
+def test_calibrate_never_overwrites_without_force(tmp_path: Path) -> None:
+    target = tmp_path / "mine.yaml"
+    target.write_text("keep me\n")
+    result = CliRunner().invoke(
+        app, ["calibrate", str(ROOT / "tasks/pick_place_bullet.yaml"), "--out", str(target)]
+    )
+    assert result.exit_code == 2
+    assert "exists" in result.output and "--force" in result.output
+    assert target.read_text() == "keep me\n"
+
+
+def test_robot_commands_have_help_with_examples() -> None:
+    for command in ("demo", "calibrate"):
+        result = CliRunner().invoke(app, [command, "--help"])
+        assert result.exit_code == 0 and "Examples" in result.output
