@@ -10,8 +10,8 @@
 # Picked on the calibrated abstract task (100 trials): 69 % fully correct by 2,000
 # transitions, 90 % by 3,000 (gamma 0.5: 43 % / 60 %; decay 0.9999: far slower).
 # Start from values learned on the calibrated abstract task to save most of that time:
-#   dftseq calibrate tasks/pick_place_bullet.yaml --attempts 4 --out tasks/pick_place_calibrated.yaml
-#   dftseq train tasks/pick_place_calibrated.yaml
+#   dftseq calibrate tasks/pick_place_bullet.yaml --attempts 4 --out tasks/pick_place_bullet_calibrated.yaml
+#   dftseq train tasks/pick_place_bullet_calibrated.yaml
 #   dftseq train tasks/pick_place_bullet.yaml --set bullet.init_values=runs/<abstract run> \
 #       --set exploration.epsilon0=0.2 --transitions 300
 name: pick_place_bullet

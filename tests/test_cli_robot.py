@@ -32,3 +32,13 @@ def test_robot_commands_have_help_with_examples() -> None:
     for command in ("demo", "calibrate"):
         result = CliRunner().invoke(app, [command, "--help"])
         assert result.exit_code == 0 and "Examples" in result.output
+
+
+def test_init_from_is_only_for_the_youbot_world(tmp_path: Path) -> None:
+    result = CliRunner().invoke(
+        app,
+        ["train", str(ROOT / "tasks/pick_place.yaml"), "--init-from", str(tmp_path),
+         "--runs-dir", str(tmp_path / "runs")],
+    )
+    assert result.exit_code == 2 and "world: bullet" in result.output
+    assert not (tmp_path / "runs").exists()

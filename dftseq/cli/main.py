@@ -93,6 +93,7 @@ RunsDirOpt = Annotated[Path, typer.Option("--runs-dir", help="Where run director
              "  dftseq train tasks/pick_place.yaml --set reward.shaping.enabled=false "
              "--set run.transitions=150000\n\n"
              "  dftseq train --resume runs/20261213-214005_pick_place_tlearn_a1b2c3\n\n"
+             "  dftseq train tasks/pick_place_bullet.yaml --init-from runs/<calibrated run>\n\n"
              "  RUN=$(dftseq train tasks/pick_place.yaml | tail -n 1)")
 def train(
     task: Annotated[Path | None, typer.Argument(metavar="TASK.yaml",
@@ -106,6 +107,10 @@ def train(
         help="Name in the run directory instead of the task's name.")] = None,
     resume_dir: Annotated[Path | None, typer.Option(
         "--resume", metavar="RUN_DIR", help="Continue an interrupted run.")] = None,
+    init_from: Annotated[Path | None, typer.Option(
+        "--init-from", metavar="RUN_DIR",
+        help="youBot tasks: start from the final values of another run (e.g. one on the "
+        "calibrated abstract task); shorthand for --set bullet.init_values=RUN_DIR.")] = None,
 ) -> None:
     """Train a learner on a task; write a run directory with manifest.json and data.h5.
 
@@ -117,16 +122,22 @@ def train(
     with guard():
         t0 = time.perf_counter()
         if resume_dir is not None:
-            if task is not None or set_ or trials or seed is not None or transitions or name:
+            if (task is not None or set_ or trials or seed is not None or transitions or name
+                    or init_from):
                 raise UserError("--resume continues a run exactly as recorded; it takes no "
-                                "TASK, --set, --trials, --seed, --transitions or --name")
+                                "TASK, --set, --trials, --seed, --transitions, --name or "
+                                "--init-from")
             with RunProgress(err(), "resume", not State.quiet) as bar:
                 outcome = session.resume(resume_dir, argv=_argv(), progress=bar)
         else:
             if task is None:
                 raise UserError("missing TASK.yaml",
                                 hint="e.g. `dftseq train tasks/pick_place.yaml`")
-            loaded = _load(task, _overrides(set_, trials, seed, transitions))
+            sets = [*set_, f"bullet.init_values={init_from}"] if init_from else set_
+            loaded = _load(task, _overrides(sets, trials, seed, transitions))
+            if init_from and loaded.spec.world != "bullet":
+                raise UserError("--init-from applies to tasks with world: bullet",
+                                hint="abstract tasks always start from initial_value")
             label = loaded.spec.learner.kind
             with RunProgress(err(), label, not State.quiet) as bar:
                 outcome = session.train(loaded, runs_dir, name=name, argv=_argv(),

@@ -1,1 +1,4 @@
-"""Worlds the agent acts in: ``abstract`` (transition simulator) and ``bullet`` (pybullet youBot, imported only on demand)."""
+"""Worlds the agent acts in.
+
+``abstract``: the transition simulator; ``bullet``: the pybullet youBot (imported on demand).
+"""
