@@ -25,8 +25,9 @@ from dftseq.behavior import compiled as cx
 from dftseq.behavior.eb import BehaviourSystem, EBParams
 from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
 from dftseq.behavior.organiser import Competition, compete
+from dftseq.learn import trials
 from dftseq.learn.agent import Learner
-from dftseq.learn.metrics import Checkpoint, TrialSummary, policy_metrics
+from dftseq.learn.metrics import Checkpoint, TrialSummary
 from dftseq.learn.params import LearnerParams
 from dftseq.learn.rng import seed_from_sequence
 from dftseq.spec.neural_section import NeuralSection
@@ -214,20 +215,12 @@ class NeuralRunner:
 
     # ---- metrics ---------------------------------------------------------------------
     def value_tables(self) -> np.ndarray:
-        return np.stack([np.array(lr.values) for lr in self.learners])
+        return trials.value_tables(self.learners)
 
     def snapshot(self) -> Checkpoint:
-        values = self.value_tables()
-        correctness, margins = policy_metrics(values, self.n_behaviours, self._dec, self._corr)
-        return Checkpoint(
-            transition=self.transitions_done, policy_correctness=correctness, margins=margins,
-            cumulative_reward=self.creward.copy(),
-            epsilon=np.array([lr.epsilon for lr in self.learners]),
-            episodes=self.counters[:, C_EPISODES].copy(),
-            time_steps=np.array([self._time(k) for k in self.counters[:, C_TICKS]],
-                                dtype=np.int64),
-            values=values,
-        )
+        ticks = np.array([self._time(k) for k in self.counters[:, C_TICKS]], dtype=np.int64)
+        return trials.checkpoint(self.learners, self.transitions_done, self._dec, self._corr,
+                                 self.creward, self.counters[:, C_EPISODES], ticks)
 
     def summary(self) -> TrialSummary:
         return TrialSummary(discovery_transition=self.counters[:, C_DISC_TR].copy(),
@@ -239,26 +232,19 @@ class NeuralRunner:
     def state_dict(self) -> dict[str, np.ndarray]:
         """Everything needed to resume exactly (copies)."""
         d = {k: getattr(self, k).copy() for k in self._ARRAYS}
-        per = [lr.state_dict() for lr in self.learners]
-        for key in per[0]:
-            d[f"learner.{key}"] = np.stack([p[key] for p in per])
+        d.update(trials.learner_states(self.learners))
         d["trial_ids"] = self.trial_ids.copy()
         d["root_seed"] = np.asarray(self.root_seed, dtype=np.int64)
         return d
 
     def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
-        if not np.array_equal(np.asarray(d["trial_ids"]), self.trial_ids):
-            raise ValueError("state_dict belongs to other trial ids")
-        if int(np.asarray(d["root_seed"])) != self.root_seed:
-            raise ValueError("state_dict belongs to another root seed")
+        trials.check_owner(d, self.trial_ids, self.root_seed)
         for k in self._ARRAYS:
             cur, src = getattr(self, k), np.asarray(d[k])
             if src.shape != cur.shape:
                 raise ValueError(f"state_dict[{k!r}] has shape {src.shape}, expected {cur.shape}")
             cur[...] = src.astype(cur.dtype, copy=False)
-        keys = [k[len("learner."):] for k in d if k.startswith("learner.")]
-        for t, lr in enumerate(self.learners):
-            lr.load_state_dict({k: np.asarray(d[f"learner.{k}"])[t] for k in keys})
+        trials.load_learner_states(self.learners, d)
 
 
 def make_neural_runner(spec, world: WorldModel, params: LearnerParams,

@@ -25,8 +25,9 @@ import numpy as np
 from dftseq import build
 from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
 from dftseq.errors import UserError
+from dftseq.learn import trials
 from dftseq.learn.agent import Learner
-from dftseq.learn.metrics import Checkpoint, TrialSummary, policy_metrics
+from dftseq.learn.metrics import Checkpoint, TrialSummary
 from dftseq.spec.model import TaskSpec
 from dftseq.worlds.abstract.dynamics import PRECONDITION, SUCCESS, TIMER, next_progress
 from dftseq.worlds.bullet.world import Attempt, BulletWorld
@@ -168,17 +169,12 @@ class BulletRunner:
         return sample
 
     def value_tables(self) -> np.ndarray:
-        return np.stack([np.array(lr.values) for lr in self.learners])
+        return trials.value_tables(self.learners)
 
     def snapshot(self) -> Checkpoint:
-        values = self.value_tables()
-        correctness, margins = policy_metrics(values, self.n_behaviours, self._dec, self._corr)
-        return Checkpoint(
-            transition=self.transitions_done, policy_correctness=correctness, margins=margins,
-            cumulative_reward=self.creward.copy(),
-            epsilon=np.array([lr.epsilon for lr in self.learners]),
-            episodes=self.counters[:, C_EPISODES].copy(),
-            time_steps=self.counters[:, C_TICKS].copy(), values=values)
+        return trials.checkpoint(self.learners, self.transitions_done, self._dec, self._corr,
+                                 self.creward, self.counters[:, C_EPISODES],
+                                 self.counters[:, C_TICKS])
 
     def summary(self) -> TrialSummary:
         return TrialSummary(discovery_transition=self.counters[:, C_DISC_TR].copy(),
@@ -189,22 +185,16 @@ class BulletRunner:
                                     "root_seed": np.asarray(self.root_seed, dtype=np.int64),
                                     "counters": self.counters.copy(),
                                     "creward": self.creward.copy()}
-        mems = [lr.state_dict() for lr in self.learners]
-        for key in mems[0]:
-            d[f"learner.{key}"] = np.stack([m[key] for m in mems])
+        d.update(trials.learner_states(self.learners))
         return d
 
     def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
-        if not np.array_equal(np.asarray(d["trial_ids"]), self.trial_ids):
-            raise ValueError("state_dict belongs to other trial ids")
-        if int(np.asarray(d["root_seed"])) != self.root_seed:
-            raise ValueError("state_dict belongs to another root seed")
+        trials.check_owner(d, self.trial_ids, self.root_seed)
         self.counters[...] = d["counters"]
         self.creward[...] = d["creward"]
-        for t, lr in enumerate(self.learners):
-            lr.load_state_dict({k[8:]: np.asarray(v)[t] for k, v in d.items()
-                                if k.startswith("learner.")})
-            self.worlds[t].reset()
+        trials.load_learner_states(self.learners, d)
+        for world in self.worlds:
+            world.reset()
         self.counters[:, C_STATE] = self.n_behaviours  # physics restarts from a reset scene
         self.counters[:, C_PROGRESS] = 0
 
