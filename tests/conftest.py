@@ -18,6 +18,16 @@ from dftseq.learn.metrics import Checkpoint, TrialSummary, policy_metrics
 ROOT = Path(__file__).resolve().parent.parent
 TASKS = ROOT / "tasks"
 
+# Terminal settings of the caller (a CI log that asks rich for colours, say) must not
+# change what the CLI tests read: output is plain text when it is not a terminal.
+_TERMINAL_VARIABLES = ("FORCE_COLOR", "TTY_COMPATIBLE", "TTY_INTERACTIVE", "CLICOLOR_FORCE")
+
+
+@pytest.fixture(autouse=True)
+def _plain_terminal(monkeypatch: pytest.MonkeyPatch) -> None:
+    for name in _TERMINAL_VARIABLES:
+        monkeypatch.delenv(name, raising=False)
+
 
 class FakeRunner:
     """Values drift towards the rewarding sequence with per-(trial, transition) noise."""
