@@ -15,7 +15,7 @@ SCHEMA = "dftseq.h5/1"
 FILENAME = "data.h5"
 COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
 MAX_CHUNK_BYTES = 256 * 1024
-CHECKPOINT_CHUNK = 16  # checkpoints per chunk of a curve
+CHECKPOINT_CHUNK = 1  # checkpoints per chunk: a compressed chunk is written exactly once
 
 
 @dataclass(frozen=True)

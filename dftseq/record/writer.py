@@ -49,10 +49,18 @@ def _str_list(items: Sequence[str]) -> np.ndarray:
 
 
 def _appendable(group: h5py.Group, name: str, shape: tuple[int, ...], dtype: Any, axis: int,
-                chunks: tuple[int, ...], fill: Any) -> h5py.Dataset:
+                chunks: tuple[int, ...], fill: Any, compressed: bool = True) -> h5py.Dataset:
+    """A dataset that grows along ``axis``.
+
+    Crash safety (kill -9 at any moment): a compressed chunk is only ever written once, so
+    compressed datasets get chunks one checkpoint long along the growing axis. Logs that
+    append a variable number of rows into partly filled chunks are stored uncompressed:
+    rewriting such a chunk rewrites the same bytes for the rows already flushed.
+    """
     maxshape = tuple(None if i == axis else n for i, n in enumerate(shape))
+    filters = S.COMPRESSION if compressed else {}
     return group.create_dataset(name, shape=shape, maxshape=maxshape, dtype=dtype,
-                                chunks=chunks, fillvalue=fill, **S.COMPRESSION)
+                                chunks=chunks, fillvalue=fill, **filters)
 
 
 def _fill(dtype: str) -> Any:
@@ -121,11 +129,12 @@ class RunWriter:
         trials.attrs["description"] = "per-trial summaries, rewritten at every checkpoint"
         for name, (dtype, desc) in S.TRIAL_FIELDS.items():
             data = trial_ids if name == "index" else np.full(n, -1, dtype=dtype)
-            ds = trials.create_dataset(name, data=data.astype(dtype), **S.COMPRESSION)
+            # rewritten in place at every checkpoint: contiguous, unfiltered (crash safety)
+            ds = trials.create_dataset(name, data=data.astype(dtype))
             ds.attrs["description"] = desc
 
         cps = f.create_group("checkpoints")
-        ds = _appendable(cps, "transition", (0,), "i8", 0, (1024,), -1)
+        ds = _appendable(cps, "transition", (0,), "i8", 0, (S.CHECKPOINT_CHUNK,), -1)
         ds.attrs["description"] = "per-trial transition count at each checkpoint (x axis)"
         ds.attrs["unit"] = "transitions"
 
@@ -157,7 +166,7 @@ class RunWriter:
         if events:
             ev = f.create_group("events")
             ds = _appendable(ev, "transitions", (0,), S.EVENT_DTYPE, 0, (S.EVENT_CHUNK,),
-                             None)
+                             None, compressed=False)
             ds.attrs.update(description="one row per behavioural transition",
                             outcome_names=_str_list(S.OUTCOMES),
                             state_names=_str_list(names["states"]),
@@ -233,7 +242,7 @@ class RunWriter:
             rows = chunk_rows or S.chunk_rows(row_bytes, 4096)
             ds = _appendable(self.f, path, (0, *data.shape[1:]), data.dtype, 0,
                              (rows, *data.shape[1:]), None if data.dtype.kind == "V" else
-                             _fill(data.dtype.str))
+                             _fill(data.dtype.str), compressed=False)
             for key, value in (attrs or {}).items():
                 ds.attrs[key] = value
             self._appendable[path] = ds
