@@ -115,3 +115,17 @@ def test_calibrated_task_is_a_valid_abstract_task(tmp_path):
     assert got.failure.from_["visual_search"]["approach_target"] == 0.0
     assert "failure" not in got.preconditions["approach_target"]
     assert tuple(got.durations["approach_target"]) == (70, 90)
+
+
+def test_demo_gif_path_accepts_a_directory_or_a_gif_file(tmp_path):
+    from dftseq.errors import UserError
+    from dftseq.worlds.bullet.replay import gif_path
+
+    run = tmp_path / "run"
+    assert gif_path(run, None) == run / "demo.gif"
+    assert gif_path(run, tmp_path / "out") == tmp_path / "out" / "demo.gif"  # created
+    assert (tmp_path / "out").is_dir()
+    assert gif_path(run, tmp_path / "out") == tmp_path / "out" / "demo.gif"  # existing dir
+    assert gif_path(run, tmp_path / "new" / "ep.gif") == tmp_path / "new" / "ep.gif"
+    with pytest.raises(UserError, match="GIF"):
+        gif_path(run, tmp_path / "ep.mp4")

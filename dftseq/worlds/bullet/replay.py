@@ -173,8 +173,25 @@ def write_field_log(run_dir: Path, log: FieldLog) -> None:
         f.flush()
 
 
+def gif_path(run_dir: Path, out: str | Path | None) -> Path:
+    """Where the GIF goes: ``out`` if it names a file, ``out/demo.gif`` for a directory (created
+    if needed; a path without a suffix counts as one), else ``run_dir/demo.gif``."""
+    if out is None:
+        return run_dir / "demo.gif"
+    out = Path(out)
+    if out.is_dir() or not out.suffix:
+        out.mkdir(parents=True, exist_ok=True)
+        return out / "demo.gif"
+    if out.suffix.lower() != ".gif":
+        raise UserError(f"--out {out}: the demo is written as a GIF",
+                        hint="give a directory or a file name ending in .gif")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return out
+
+
 def demo(run_dir: str | Path, out: str | Path | None = None, seed: int = 0) -> Path:
-    """Replay the run's learned policy in physics; returns the GIF's path."""
+    """Replay the run's learned policy in physics; returns the GIF's path (see :func:`gif_path`
+    for ``out``)."""
     from dftseq.spec import load_task
 
     run_dir = Path(run_dir)
@@ -190,7 +207,7 @@ def demo(run_dir: str | Path, out: str | Path | None = None, seed: int = 0) -> P
     world = BulletWorld(spec, ws, ns)
     try:
         rec = run_greedy(world, values, EpisodeLogic(spec))
-        gif = Path(out) if out is not None else run_dir / "demo.gif"
+        gif = gif_path(run_dir, out)
         write_gif(rec.frames, gif, world.tick_dt)
         _save_png(rec.frames[-1], gif.with_name(gif.stem + "_frame.png"))
         timeline_png(world, rec, gif.with_name(gif.stem + "_timeline.png"))
