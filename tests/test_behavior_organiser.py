@@ -119,3 +119,12 @@ def test_organiser_rejects_unknown_selection():
     learner = Learner(LearnerParams(), 1, np.random.SeedSequence(0))
     with pytest.raises(ValueError, match="selection"):
         Organiser(system, learner, selection="softmax")
+
+
+def test_compile_system_refuses_persistent_node_inputs():
+    from dftseq.behavior.eb import add_precondition
+
+    system = BehaviourSystem.build(NAMES, EBParams())
+    add_precondition(system.sim, system.ebs[1], system.ebs[0], system.failure)
+    with pytest.raises(ValueError, match="persistent node inputs"):
+        cx.compile_system(system)

@@ -56,6 +56,9 @@ def compile_system(system: BehaviourSystem) -> CompiledSystem:
     sim = system.sim
     if sim.fields:
         raise ValueError("the compiled path is node-only; this system has fields")
+    if np.any(sim.nodes.stimulus != 0.0):  # e.g. CoS-memory biases of add_precondition
+        raise ValueError("the compiled path starts every attempt from zero stimuli; this "
+                         "system has persistent node inputs (precondition memories?)")
     g = sim.nodes
     index = {n: i for i, n in enumerate(g.names)}
     idx = np.array([[index[e.task], index[e.intention], index[e.cos], index[e.cod],
