@@ -52,6 +52,7 @@ def test_last_sequence_finds_the_performed_sequence():
     tl = {"trial": np.zeros(8, int), "behaviour": np.array([0, 2, 0, 1, 1, 2, 0, 1]),
           "outcome": np.array([0, 0, 0, 0, 1, 0, 0, 1])}
     np.testing.assert_array_equal(last_sequence(tl, 0, seq), [1, 2, 3])
+    assert last_sequence(tl, 0, [1, 1, 1]) is None
 
 
 def test_plot_fields_writes_byte_stable_timeline(run_dir, tmp_path):
@@ -70,3 +71,20 @@ def test_field_figures_for_1d_and_2d():
     assert space_time_figure(frames, np.arange(20), "f").axes
     assert field_snapshot_figure(frames[0], "snap").axes
     assert field_snapshot_figure(frames[0, 0], "line").axes
+
+
+def test_timeline_titles_say_whether_the_sequence_was_performed():
+    from dftseq.analysis.timeline import FieldData, timeline_figure
+
+    n = 6
+    tl = {"trial": np.zeros(n, int), "transition": np.arange(1, n + 1),
+          "behaviour": np.array([0, 1, 0, 1, 0, 1]), "outcome": np.array([1, 1, 0, 0, 1, 1]),
+          "start": np.arange(n) * 10, "end": np.arange(n) * 10 + 8}
+    data = FieldData(time=np.zeros(0, int), trial=np.zeros(0, int), nodes={}, timeline=tl,
+                     behaviours=["a", "b"])
+
+    def titles(seq):
+        return [ax.get_title() for ax in timeline_figure(data, 0, seq).axes[:2]]
+
+    assert titles([0, 1])[1] == "learned sequence: transitions 3-4"
+    assert titles([1, 0])[1] == "last attempts (sequence not performed): transitions 5-6"

@@ -68,8 +68,9 @@ def read_fields(path: str | Path) -> FieldData | None:
 
 
 def last_sequence(timeline: dict[str, np.ndarray], trial: int,
-                  sequence: Sequence[int]) -> np.ndarray:
-    """Row indices of the trial's last attempts that performed ``sequence`` successfully."""
+                  sequence: Sequence[int]) -> np.ndarray | None:
+    """Row indices of the trial's last attempts that performed ``sequence`` successfully
+    (None if it never did)."""
     rows = np.flatnonzero(timeline["trial"] == trial)
     beh, ok = timeline["behaviour"][rows], timeline["outcome"][rows] == 0
     L = len(sequence)
@@ -77,7 +78,7 @@ def last_sequence(timeline: dict[str, np.ndarray], trial: int,
         window = slice(end - L + 1, end + 1)
         if np.all(ok[window]) and np.array_equal(beh[window], sequence):
             return rows[window]
-    return rows[-L:]
+    return None
 
 
 def _bars(ax, timeline: dict[str, np.ndarray], rows: np.ndarray, behaviours: Sequence[str],
@@ -108,14 +109,19 @@ def _traces(ax, data: FieldData, trial: int, t0: int, t1: int, kind: str) -> boo
 
 def timeline_figure(data: FieldData, trial: int, sequence: Sequence[int] | None = None,
                     n_explore: int = EXPLORATION_ATTEMPTS, title: str = "") -> Figure:
-    """Fig. 5: EB activity during exploration (first attempts) and the learned sequence."""
+    """Fig. 5: EB activity during exploration (first attempts) and the learned sequence (its
+    last successful performance; the last attempts, titled as such, if there is none)."""
     tl = data.timeline
     rows = np.flatnonzero(tl["trial"] == trial)
     if rows.size == 0:
         raise ValueError(f"trial {trial} has no timeline records")
     explore = rows[:n_explore]
-    exploit = last_sequence(tl, trial, sequence) if sequence is not None else rows[-n_explore:]
-    windows = [("exploration", explore), ("learned sequence", exploit)]
+    exploit = last_sequence(tl, trial, sequence) if sequence is not None else None
+    label = "learned sequence"
+    if exploit is None:  # say so rather than label the last attempts as the learned sequence
+        exploit = rows[-(len(sequence) if sequence is not None else n_explore):]
+        label = "last attempts (sequence not performed)"
+    windows = [("exploration", explore), (label, exploit)]
     fig = new_figure(11.0, 6.2)
     with style():
         axes = fig.subplots(3, 2, sharex="col", gridspec_kw={"height_ratios": [2.2, 1, 1]})
