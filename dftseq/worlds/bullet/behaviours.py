@@ -23,6 +23,8 @@ PLATFORM_X = 0.156  # joint-1 axis ahead of the base centre
 
 
 class Controller(Protocol):
+    """``start`` when the EB is tasked; ``tick`` sets the motors and returns the CoS evidence."""
+
     def start(self, w: BulletWorld) -> None: ...
 
     def tick(self, w: BulletWorld) -> float: ...
@@ -81,37 +83,43 @@ class Approach:
         return 1.0 if err < m.approach_tolerance else 0.0
 
 
-class OrientArm:
-    """Arm-platform attractor: joint 1 turns until base-gripper and base-target align."""
+class TargetArm:
+    """Base of the arm EBs that act on the localised target: the base holds still, and there is
+    no CoS evidence (nor motion) while the target is unknown."""
 
     def start(self, w: BulletWorld) -> None:
         pass
 
     def tick(self, w: BulletWorld) -> float:
-        m = w.cfg.motion
         w.bot.drive(0.0, 0.0, 0.0)
         if w.target_estimate is None:
             return 0.0
-        p = dyn.world_to_body(w.pose, w.target_estimate)
+        return self.act(w, w.target_estimate)
+
+    def act(self, w: BulletWorld, target: np.ndarray) -> float:
+        """Set the arm commands towards world point ``target``; return the CoS evidence."""
+        raise NotImplementedError
+
+
+class OrientArm(TargetArm):
+    """Arm-platform attractor: joint 1 turns until base-gripper and base-target align."""
+
+    def act(self, w: BulletWorld, target: np.ndarray) -> float:
+        m = w.cfg.motion
+        p = dyn.world_to_body(w.pose, target)
         err = float(dyn.wrap(np.arctan2(p[1], p[0] - PLATFORM_X) - w.arm_q[0]))
         w.bot.q_cmd[0] += dyn.platform_rate(err, m.arm_gain, ARM_VELOCITY) * w.tick_dt
         return 1.0 if abs(err) < m.orient_tolerance else 0.0
 
 
-class Reach:
+class Reach(TargetArm):
     """Resolved-rate reaching of joints 2-4: the TCP to just above the target, pointing down."""
 
-    def start(self, w: BulletWorld) -> None:
-        pass
-
-    def tick(self, w: BulletWorld) -> float:
+    def act(self, w: BulletWorld, target: np.ndarray) -> float:
         m = w.cfg.motion
-        w.bot.drive(0.0, 0.0, 0.0)
-        if w.target_estimate is None:
-            return 0.0
-        goal = w.target_estimate + np.array([0.0, 0.0, m.reach_above])
+        goal = target + np.array([0.0, 0.0, m.reach_above])
         shoulder, rot = w.bot.link_pose(w.bot.link["arm_link_2"])
-        u = rot[:, 0].copy()
+        u = rot[:, 0].copy()  # the arm plane's horizontal direction
         u[2] = 0.0
         u /= np.linalg.norm(u)
         tcp = w.bot.tcp_position()
@@ -124,27 +132,25 @@ class Reach:
         return 1.0 if np.linalg.norm(goal - tcp) < m.reach_tolerance else 0.0
 
 
-class CloseGripper:
-    """Fingers close at limited speed and force until the contact force passes a threshold."""
+class Gripper:
+    """Fingers driven to ``closed`` (0) or open (the joint limit) at limited speed and force.
+
+    CoS evidence: closing, once the weaker finger's contact force passes the threshold;
+    opening, once both fingers are at the limit.
+    """
+
+    def __init__(self, close: bool) -> None:
+        self.close = close
+        self.command = 0.0 if close else FINGER_OPEN
 
     def start(self, w: BulletWorld) -> None:
-        w.bot.finger_cmd = 0.0
+        w.bot.finger_cmd = self.command
 
     def tick(self, w: BulletWorld) -> float:
         w.bot.drive(0.0, 0.0, 0.0)
-        w.bot.finger_cmd = 0.0
-        return 1.0 if w.grip_forces.min() > w.cfg.motion.grip_threshold else 0.0
-
-
-class OpenGripper:
-    """Fingers open to their joint limits."""
-
-    def start(self, w: BulletWorld) -> None:
-        w.bot.finger_cmd = FINGER_OPEN
-
-    def tick(self, w: BulletWorld) -> float:
-        w.bot.drive(0.0, 0.0, 0.0)
-        w.bot.finger_cmd = FINGER_OPEN
+        w.bot.finger_cmd = self.command
+        if self.close:
+            return 1.0 if w.grip_forces.min() > w.cfg.motion.grip_threshold else 0.0
         return 1.0 if w.finger_q.min() >= FINGER_OPEN - 0.0005 else 0.0
 
 
@@ -155,9 +161,9 @@ def controllers() -> dict[str, Controller]:
         "approach_target": Approach(deposit=False),
         "orient_arm": OrientArm(),
         "reach": Reach(),
-        "close_gripper": CloseGripper(),
+        "close_gripper": Gripper(close=True),
         "approach_deposit": Approach(deposit=True),
-        "open_gripper": OpenGripper(),
+        "open_gripper": Gripper(close=False),
     }
 
 

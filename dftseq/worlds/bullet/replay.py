@@ -17,7 +17,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
+from dftseq.behavior.fieldlog import OUTCOMES, TIMELINE_COLUMNS, FieldLog
 from dftseq.errors import UserError
 from dftseq.worlds.bullet.runner import EpisodeLogic, load_values, outcome_of, trial_seeds
 from dftseq.worlds.bullet.world import BulletWorld
@@ -25,7 +25,6 @@ from dftseq.worlds.bullet.world import BulletWorld
 FRAME_EVERY = 4  # ticks between GIF frames (30 Hz ticks -> 7.5 frames per simulated second)
 FIELD_EVERY = 2  # ticks between logged perceptual-field frames
 GIF_SIZE = (320, 240)
-OUTCOMES = ("success", "timer", "precondition")
 
 
 @dataclass
@@ -131,7 +130,7 @@ def timeline_png(world: BulletWorld, rec: Recording, path: Path) -> None:
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    colours = {"success": "#2ca02c", "timer": "#d62728", "precondition": "#ff7f0e"}
+    from dftseq.analysis.timeline import OUTCOME_COLOURS as colours
     names = world.behaviours
     t = np.array(rec.time) * world.tick_dt
     fig = Figure(figsize=(10, 7), dpi=100)
