@@ -12,7 +12,7 @@ import numpy as np
 
 from dftseq.learn import params as lp
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.abstract.model import PRECONDITION, TIMER, WorldModel
+from dftseq.worlds.abstract.model import FAIL_PRECONDITION, FAIL_TIMER, WorldModel
 
 
 def failure_tables(spec: TaskSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -24,7 +24,7 @@ def failure_tables(spec: TaskSpec) -> tuple[np.ndarray, np.ndarray]:
     """
     states, behaviours = spec.states, spec.behaviours
     prob = np.full((len(states), len(behaviours)), spec.failure.default, dtype=np.float64)
-    kind = np.full(prob.shape, TIMER, dtype=np.int8)
+    kind = np.full(prob.shape, FAIL_TIMER, dtype=np.int8)
     for b, name in enumerate(behaviours):
         if name in spec.failure.anywhere:
             prob[:, b] = spec.failure.anywhere[name]
@@ -36,7 +36,7 @@ def failure_tables(spec: TaskSpec) -> tuple[np.ndarray, np.ndarray]:
         for s, state in enumerate(states):
             if state not in required:
                 prob[s, b] = 1.0
-                kind[s, b] = PRECONDITION
+                kind[s, b] = FAIL_PRECONDITION
     return prob, kind
 
 

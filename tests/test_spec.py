@@ -10,7 +10,7 @@ import pytest
 from dftseq.build import failure_tables, step_rewards, world_model
 from dftseq.errors import SpecError
 from dftseq.spec import dump_resolved, json_schema, load_task, spec_from_text
-from dftseq.worlds.abstract.model import PRECONDITION, TIMER
+from dftseq.worlds.abstract.model import FAIL_PRECONDITION, FAIL_TIMER
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
 
@@ -163,8 +163,8 @@ def test_failure_table_lookup_order_and_preconditions() -> None:
     prob, kind = failure_tables(spec)
     a, b, c, f = 0, 1, 2, 3
     assert prob[f, a] == 0.2 and prob[b, a] == 0.3  # anywhere, then explicit pair
-    assert prob[a, b] == 0.1 and kind[a, b] == TIMER
-    assert prob[f, b] == 1.0 and kind[f, b] == PRECONDITION  # precondition unmet
+    assert prob[a, b] == 0.1 and kind[a, b] == FAIL_TIMER
+    assert prob[f, b] == 1.0 and kind[f, b] == FAIL_PRECONDITION  # precondition unmet
     assert prob[a, c] == 0.9  # default
 
 

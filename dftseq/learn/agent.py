@@ -84,12 +84,8 @@ class Learner:
 
     @property
     def epsilon(self) -> float:
+        """The current exploration probability ε (ε0·decay^t after t transitions)."""
         return float(self._mem["fvars"][rules.FV_EPS])
-
-    def greedy_choice(self, state: int) -> int:
-        """The greedy behaviour in ``state`` with ties broken at the lowest index (no draw)."""
-        row = self.values[state, : self.n_behaviours]
-        return int(np.argmax(row))
 
     # ---- persistence -----------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:
@@ -99,6 +95,7 @@ class Learner:
         return d
 
     def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
+        """Restore a :meth:`state_dict` (shapes must match this learner's)."""
         for key, arr in self._mem.items():
             src = np.asarray(d[key], dtype=arr.dtype)
             if src.shape != arr.shape:

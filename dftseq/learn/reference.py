@@ -26,9 +26,8 @@ from dftseq.learn.params import (
     LearnerParams,
 )
 from dftseq.learn.rng import below, uniform
-from dftseq.worlds.abstract.model import PRECONDITION, WorldModel, progress_after
-
-SUCCESS, TIMER, PRECOND = 0, 1, 2
+from dftseq.worlds.abstract.dynamics import PRECONDITION, SUCCESS, TIMER
+from dftseq.worlds.abstract.model import FAIL_PRECONDITION, WorldModel, progress_after
 
 
 def epsilon_greedy(row: np.ndarray, eps: float, ties: int, rng: np.ndarray) -> int:
@@ -49,6 +48,8 @@ class Traces:
         self.p = params
 
     def mark(self, s: int, k: int) -> None:
+        """Make (s, k) eligible: E=1 (replacing), E+=1 (accumulating), or E=1 with the rest
+        of row s zeroed (replacing_clear)."""
         if self.p.trace == ACCUMULATING:
             self.E[s, k] += 1.0
         elif self.p.trace == REPLACING_CLEAR:
@@ -69,6 +70,8 @@ class Traces:
 
 @dataclass
 class Pending:
+    """A transition whose (delayed) update waits for the next one."""
+
     s: int  # row of the transition awaiting its update
     k: int  # column: target state (T) or behaviour (Q)
     r: float
@@ -98,35 +101,43 @@ class RefLearner:
         return epsilon_greedy(self.V[s, : self.n_behaviours], self.eps, self.params.ties, rng)
 
     def learn(self, s: int, b: int, s2: int, r: float, terminal: bool, truncated: bool) -> None:
-        p, V = self.params, self.V
+        """Learn from b tried in s ending in s2 with reward r, then decay ε once."""
+        p = self.params
         if p.kind == TLEARN and p.bootstrap == BOOTSTRAP_MAX:
-            boot = 0.0 if terminal else V[s2, : self.n_behaviours].max()
-            delta = r + p.gamma * boot - V[s, s2]
-            self.traces.mark(s, s2)
-            self.traces.apply(V, delta, terminal or truncated)
+            self._learn_tmax(s, s2, r, terminal, truncated)
         else:
-            column = s2 if p.kind == TLEARN else b
             if self.pending is not None:
-                q = self.pending
-                cut = False
-                if p.kind == TLEARN:  # T(s-, s) ← r + γ T(s, s'')
-                    boot = V[s, s2]
-                elif p.kind == SARSA:  # Q(s-, b-) ← r + γ Q(s, b)
-                    boot = V[s, b]
-                else:  # Watkins: r + γ max Q(s, ·); cut traces if b is not greedy
-                    boot = V[s].max()
-                    cut = V[s, b] != boot
-                delta = q.r + p.gamma * boot - V[q.s, q.k]
-                self.traces.mark(q.s, q.k)
-                self.traces.apply(V, delta, cut or q.truncated)
-                self.pending = None
+                self._update_pending(s, b, s2)
+            column = s2 if p.kind == TLEARN else b
             if terminal:  # no bootstrap; clear traces; next episode starts in F
-                delta = r - V[s, column]
-                self.traces.mark(s, column)
-                self.traces.apply(V, delta, True)
+                self._credit(s, column, r - self.V[s, column], then_clear=True)
             else:
                 self.pending = Pending(s, column, r, truncated)
         self.eps = max(self.eps * p.decay, p.epsilon_min)
+
+    def _credit(self, s: int, k: int, delta: float, then_clear: bool) -> None:
+        self.traces.mark(s, k)
+        self.traces.apply(self.V, delta, then_clear)
+
+    def _learn_tmax(self, s: int, s2: int, r: float, terminal: bool, truncated: bool) -> None:
+        """T-max: T(s, s2) at once with r + γ·max_g T(s2, g) (no bootstrap at the goal)."""
+        boot = 0.0 if terminal else self.V[s2, : self.n_behaviours].max()
+        delta = r + self.params.gamma * boot - self.V[s, s2]
+        self._credit(s, s2, delta, then_clear=terminal or truncated)
+
+    def _update_pending(self, s: int, b: int, s2: int) -> None:
+        """The delayed update of the pending transition, now that (s, b, s2) is known."""
+        p, V, q = self.params, self.V, self.pending
+        cut = False
+        if p.kind == TLEARN:  # T(s-, s) ← r + γ T(s, s'')
+            boot = V[s, s2]
+        elif p.kind == SARSA:  # Q(s-, b-) ← r + γ Q(s, b)
+            boot = V[s, b]
+        else:  # Watkins: r + γ max Q(s, ·); cut traces if b is not greedy
+            boot = V[s].max()
+            cut = V[s, b] != boot
+        self._credit(q.s, q.k, q.r + p.gamma * boot - V[q.s, q.k], then_clear=cut or q.truncated)
+        self.pending = None
 
 
 @dataclass
@@ -145,8 +156,8 @@ class RefWorld:
         w, s = self.world, self.state
         if uniform(rng) < w.fail_prob[s, b]:
             self.state, self.progress = w.failure_state, 0
-            if w.fail_kind[s, b] == PRECONDITION:
-                return self.state, 0.0, 1, PRECOND, False
+            if w.fail_kind[s, b] == FAIL_PRECONDITION:
+                return self.state, 0.0, 1, PRECONDITION, False
             return self.state, 0.0, int(w.timeout), TIMER, False
         lo, hi = int(w.duration_lo[b]), int(w.duration_hi[b])
         duration = lo + below(rng, hi - lo + 1)
@@ -179,6 +190,7 @@ class RefTrial:
         self.env = RefWorld(self.world)
 
     def step(self) -> None:
+        """One behavioural transition: choose, attempt, learn, count."""
         s = self.env.state
         b = self.learner.choose(s, self.rng)
         s2, r, duration, outcome, terminal = self.env.attempt(b, self.rng)
@@ -195,6 +207,7 @@ class RefTrial:
         self.events.append((self.transitions, self.time_steps, s, b, s2, outcome, r))
 
     def run(self, n: int) -> RefTrial:
+        """Run ``n`` transitions; returns self."""
         for _ in range(n):
             self.step()
         return self

@@ -251,14 +251,6 @@ def _apply(
     ivars[IV_NACTIVE] = m
 
 
-@numba.njit(cache=True, inline="always")
-def clear_traces(traces: np.ndarray, active: np.ndarray, ivars: np.ndarray) -> None:
-    """E ← 0 (used at episode ends)."""
-    for j in range(ivars[IV_NACTIVE]):
-        traces[active[j]] = 0.0
-    ivars[IV_NACTIVE] = 0
-
-
 # ---- the learners ----------------------------------------------------------------------
 @numba.njit(cache=True, inline="always")
 def _update_pending(

@@ -5,8 +5,9 @@ the attempt fails iff ``u < fail_prob[s, b]``; on success one ``below(hi - lo + 
 gives the duration ``lo + k``. Failures draw nothing more: the timer CoD fires after
 ``timeout`` time steps, a missing precondition ends the attempt after 1 time step.
 
-Outcome codes returned by :func:`attempt` (distinct from ``model.TIMER``/``PRECONDITION``,
-which classify the failure model's entries): ``SUCCESS``, ``TIMER_CoD``, ``PRECONDITION``.
+Outcome codes returned by :func:`attempt`: ``SUCCESS``, ``TIMER``, ``PRECONDITION`` (not
+to be confused with ``model.FAIL_TIMER``/``FAIL_PRECONDITION``, which classify the
+failure model's entries).
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def attempt(
     """
     f = fail_prob.shape[1]
     if uniform(rng) < fail_prob[state, behaviour]:
-        if fail_kind[state, behaviour] == model.PRECONDITION:
+        if fail_kind[state, behaviour] == model.FAIL_PRECONDITION:
             return f, 0, 0.0, 1, PRECONDITION, False
         return f, 0, 0.0, timeout, TIMER, False
     lo = duration_lo[behaviour]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dftseq.worlds.abstract.model import PRECONDITION, TIMER, WorldModel
+from dftseq.worlds.abstract.model import FAIL_PRECONDITION, FAIL_TIMER, WorldModel
 
 PICK_PLACE = (
     "visual_search", "approach_target", "orient_arm", "reach", "close_gripper",
@@ -34,7 +34,7 @@ def chain_world(
     reward[-1] = final
     return WorldModel(
         behaviours=names, sequence=np.arange(n, dtype=np.int64), fail_prob=fail,
-        fail_kind=np.full((n + 1, n), TIMER, dtype=np.int8),
+        fail_kind=np.full((n + 1, n), FAIL_TIMER, dtype=np.int8),
         duration_lo=np.full(n, duration[0], dtype=np.int64),
         duration_hi=np.full(n, duration[1], dtype=np.int64), timeout=timeout,
         step_reward=reward,
@@ -57,7 +57,7 @@ def pick_place(
     n = len(PICK_PLACE)
     f = n
     fail = np.ones((n + 1, n))
-    kind = np.full((n + 1, n), TIMER, dtype=np.int8)
+    kind = np.full((n + 1, n), FAIL_TIMER, dtype=np.int8)
     # possible from any state
     fail[:, b["visual_search"]] = 0.05
     if deposit_anywhere:
@@ -75,7 +75,7 @@ def pick_place(
     for s in range(n + 1):
         if s != b["visual_search"]:
             fail[s, b["approach_target"]] = 1.0
-            kind[s, b["approach_target"]] = PRECONDITION
+            kind[s, b["approach_target"]] = FAIL_PRECONDITION
     reward = np.array([0.0, 1, 1, 1, 1, 1, 100]) if shaping else np.array([0.0] * 6 + [100])
     return WorldModel(
         behaviours=PICK_PLACE, sequence=np.arange(n, dtype=np.int64), fail_prob=fail,

@@ -3,8 +3,8 @@
 Stable states are the CoS of each behaviour (state index = behaviour index) plus one
 failure state ``F = n_behaviours``, which is also the start and reset state. Attempting
 behaviour ``b`` from stable state ``s`` fails with probability ``fail_prob[s, b]``:
-by an unmet precondition at once (``fail_kind == PRECONDITION``, 1 time step) or by the
-timer CoD after ``timeout`` time steps (``fail_kind == TIMER``). A success takes a
+by an unmet precondition at once (``fail_kind == FAIL_PRECONDITION``, 1 time step) or by
+the timer CoD after ``timeout`` time steps (``fail_kind == FAIL_TIMER``). A success takes a
 duration drawn uniformly from ``[duration_lo[b], duration_hi[b]]`` time steps.
 
 The progress along ``sequence`` is hidden from the learner (the paper's POMDP): the
@@ -17,8 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-TIMER = 0
-PRECONDITION = 1
+# how an entry of the failure model fails (``fail_kind``); the outcome codes of an attempt
+# are ``dynamics.SUCCESS/TIMER/PRECONDITION``
+FAIL_TIMER = 0
+FAIL_PRECONDITION = 1
 
 FAILURE_NAME = "failure"
 
@@ -30,7 +32,7 @@ class WorldModel:
     behaviours: tuple[str, ...]
     sequence: np.ndarray  # (L,) int64 behaviour indices of the rewarding sequence
     fail_prob: np.ndarray  # (S, B) float64
-    fail_kind: np.ndarray  # (S, B) int8: TIMER or PRECONDITION
+    fail_kind: np.ndarray  # (S, B) int8: FAIL_TIMER or FAIL_PRECONDITION
     duration_lo: np.ndarray  # (B,) int64, time steps of a successful attempt
     duration_hi: np.ndarray  # (B,) int64, inclusive
     timeout: int  # time steps until the timer CoD fires
