@@ -128,3 +128,30 @@ def test_connect_rejects_shape_mismatch():
         sim.connect("a", "n")
     with pytest.raises(ValueError, match="op maps"):
         sim.connect("a", "n", op=Contract(axes=()))
+
+
+def test_build_order_of_fields_nodes_and_couplings_does_not_change_result():
+    """Two-phase step: every coupling reads last step's outputs, whatever the build order."""
+    kern = Kernel((Gauss(10.0, 3.0), Gauss(-5.0, 8.0)), global_inhibition=-0.05)
+
+    def build(reverse: bool) -> dict[str, np.ndarray]:
+        sim = Simulator(dt=1.0, seed=7)
+        elements = [lambda: sim.add_field("a", 40, tau=10.0, kernel=kern, noise=0.2),
+                    lambda: sim.add_field("b", (6, 40), tau=8.0, noise=0.2),
+                    lambda: sim.add_node("n", tau=5.0, self_excitation=4.0, noise=0.2)]
+        couplings = [("a", "b", 2.0, Expand(axis=0, size=6)),
+                     ("b", "a", 1.5, Contract(axes=(0,), mode="max")),
+                     ("a", "n", 6.0, Contract(mode="max")),
+                     ("n", "a", -2.0, None)]
+        for make in (elements[::-1] if reverse else elements):
+            make()
+        for src, dst, w, op in (couplings[::-1] if reverse else couplings):
+            sim.connect(src, dst, w, op)
+        sim.set_input("a", gauss_pattern((40,), (20,), 3.0, 7.0))
+        sim.run(150)
+        return {k: np.array(sim.activation(k)) for k in ("a", "b", "n")}
+
+    fwd, rev = build(False), build(True)
+    assert fwd["n"] > 0.0 and fwd["a"].max() > 0.0  # the loop did something
+    for k in fwd:
+        np.testing.assert_allclose(fwd[k], rev[k], atol=1e-10)
