@@ -12,8 +12,9 @@
 # Start from values learned on the calibrated abstract task to save most of that time:
 #   dftseq calibrate tasks/pick_place_bullet.yaml --attempts 4 --out tasks/pick_place_bullet_calibrated.yaml
 #   dftseq train tasks/pick_place_bullet_calibrated.yaml
-#   dftseq train tasks/pick_place_bullet.yaml --set bullet.init_values=runs/<abstract run> \
-#       --set exploration.epsilon0=0.2 --transitions 300
+#   dftseq train tasks/pick_place_bullet.yaml --init-from runs/<abstract run> \
+#       --set exploration.epsilon0=0.1 --set exploration.decay=0.99 --transitions 100
+# (the docs/bullet.md warm-start result; --init-from is --set bullet.init_values=<run>)
 name: pick_place_bullet
 description: youBot find-pick-and-place in pybullet; seven neural-dynamic EBs, T(lambda) with shaping.
 world: bullet
