@@ -44,3 +44,11 @@ def test_convergence_transition() -> None:
     assert convergence_transition(curves[0], t) == 400
     np.testing.assert_array_equal(first_correct_transition(curves, t), [200, 100, 100, 500])
     assert first_correct_transition(np.zeros(5), t) == -1
+
+
+def test_no_checkpoints_means_never() -> None:
+    none = np.zeros((3, 0))
+    t = np.zeros(0, dtype=np.int64)
+    np.testing.assert_array_equal(convergence_transition(none, t), [-1, -1, -1])
+    np.testing.assert_array_equal(first_correct_transition(none, t), [-1, -1, -1])
+    assert convergence_transition(np.zeros(0), t) == -1

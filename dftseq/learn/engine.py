@@ -22,6 +22,7 @@ from dftseq.learn.metrics import (
 )
 from dftseq.learn.params import LearnerParams
 from dftseq.learn.rng import seed_states
+from dftseq.learn.trials import check_owner
 from dftseq.worlds.abstract.dynamics import world_arrays
 from dftseq.worlds.abstract.model import WorldModel
 
@@ -51,6 +52,7 @@ class Results:
         return convergence_transition(self.policy_correctness, self.transitions)
 
     def as_dict(self) -> dict[str, np.ndarray]:
+        """Every field plus ``convergence_transition``, as plain arrays."""
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         d["convergence_transition"] = self.convergence_transition
         return d
@@ -102,10 +104,12 @@ class TrialBatch:
 
     @property
     def transitions_done(self) -> int:
+        """Behavioural transitions done per trial (all trials advance in lock step)."""
         return int(self.wvars[0, kernel.W_TRANSITIONS])
 
     # ---- running ---------------------------------------------------------------------
     def _run(self, n: int, every: int, first: int, rec: tuple, log: tuple) -> None:
+        """One call of the compiled kernel (``rec``/``log``: output arrays, see ``batch``)."""
         kernel.advance_batch(
             self._p, *self._world, self._fail_ends, self._dec, self._corr,
             self.rng, self.values, self.traces, self.active, self.ivars, self.fvars,
@@ -113,6 +117,7 @@ class TrialBatch:
         )
 
     def _empty_rec(self, c: int) -> tuple:
+        """Zeroed checkpoint arrays for ``c`` checkpoints (the kernel's ``rec_*``)."""
         n, d = self.n_trials, self._dec.size
         return (
             np.zeros((n, c)), np.zeros((n, c, d)), np.zeros((n, c)), np.zeros((n, c)),
@@ -121,6 +126,7 @@ class TrialBatch:
         )
 
     def _empty_log(self, capacity: int) -> tuple:
+        """Zeroed event-log arrays for ``capacity`` transitions (the kernel's ``log_*``)."""
         n = self.n_trials
         return (np.zeros((n, capacity, 6), dtype=np.int64), np.zeros((n, capacity)),
                 np.zeros(n, dtype=np.int64))
@@ -158,6 +164,7 @@ class TrialBatch:
         return self._results(rec, start + every * np.arange(1, c + 1, dtype=np.int64))
 
     def _drain(self, log: tuple) -> None:
+        """Move the events of a filled log into ``self._events`` (flat columns)."""
         ints, rewards, counts = log
         mask = np.arange(ints.shape[1])[None, :] < counts[:, None]
         trial = np.broadcast_to(self.trial_ids[:, None], mask.shape)[mask]
@@ -205,6 +212,7 @@ class TrialBatch:
         return self.values.reshape(self.n_trials, self.n_states, self.n_columns).copy()
 
     def snapshot(self) -> Checkpoint:
+        """Metrics of every trial now (policy correctness against the unique maximum)."""
         values = self.value_tables()
         correctness, margins = policy_metrics(values, self.n_behaviours, self._dec, self._corr)
         return Checkpoint(
@@ -219,6 +227,7 @@ class TrialBatch:
         )
 
     def summary(self) -> TrialSummary:
+        """Discovery of the whole sequence so far (−1 = not yet)."""
         return TrialSummary(
             discovery_transition=self.wvars[:, kernel.W_DISC_TRANSITION].copy(),
             discovery_time_step=self.wvars[:, kernel.W_DISC_TIME].copy(),
@@ -234,11 +243,8 @@ class TrialBatch:
         return d
 
     def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
-        ids = np.asarray(d["trial_ids"], dtype=np.int64)
-        if not np.array_equal(ids, self.trial_ids):
-            raise ValueError("state_dict belongs to other trial ids")
-        if int(np.asarray(d["root_seed"])) != self.root_seed:
-            raise ValueError("state_dict belongs to another root seed")
+        """Restore a :meth:`state_dict` of the same trial ids and root seed."""
+        check_owner(d, self.trial_ids, self.root_seed)
         for k in _STATE_KEYS:
             cur = getattr(self, k)
             src = np.asarray(d[k])
@@ -268,6 +274,7 @@ def run_trials(
 
 
 def _append(res: Results, snap: Checkpoint, summ: TrialSummary) -> Results:
+    """``res`` with the checkpoint ``snap`` added at the end (and the latest summary)."""
     def cat(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.concatenate([a, b[:, None]], axis=1)
 

@@ -79,12 +79,14 @@ def convergence_transition(curve: np.ndarray, transitions: np.ndarray) -> np.nda
 
     ``curve`` is (C,) or (T, C) policy correctness at checkpoint ``transitions`` (C,).
     Censored at the end of the run: a trial fully correct only at the last checkpoint
-    converges there.
+    converges there. No checkpoints: −1.
     """
     curve = np.asarray(curve)
     transitions = np.asarray(transitions, dtype=np.int64)
     single = curve.ndim == 1
     c2 = np.atleast_2d(curve)
+    if c2.shape[1] == 0:
+        return _never(c2, single)
     ok = c2 >= 1.0
     # index of the first checkpoint of the final all-correct run
     bad_rev = np.argmax(~ok[:, ::-1], axis=1)  # distance from the end to the last bad point
@@ -98,9 +100,18 @@ def convergence_transition(curve: np.ndarray, transitions: np.ndarray) -> np.nda
 def first_correct_transition(curve: np.ndarray, transitions: np.ndarray) -> np.ndarray:
     """First checkpoint transition with correctness 1.0 (−1 if never): "first solve"."""
     c2 = np.atleast_2d(np.asarray(curve)) >= 1.0
+    single = np.asarray(curve).ndim == 1
+    if c2.shape[1] == 0:
+        return _never(c2, single)
     idx = np.argmax(c2, axis=1)
     out = np.where(c2.any(axis=1), np.asarray(transitions, dtype=np.int64)[idx], -1)
-    return out[0] if np.asarray(curve).ndim == 1 else out
+    return out[0] if single else out
+
+
+def _never(c2: np.ndarray, single: bool) -> np.ndarray:
+    """−1 for every trial of a (T, 0) curve (no checkpoints recorded)."""
+    out = np.full(c2.shape[0], -1, dtype=np.int64)
+    return out[0] if single else out
 
 
 def robustness(margins: np.ndarray) -> np.ndarray:
