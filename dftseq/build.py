@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from dftseq.learn import params as lp
-from dftseq.spec.model import TaskSpec
+from dftseq.spec.model import FAILURE_STATE, TaskSpec
 from dftseq.worlds.abstract.model import FAIL_PRECONDITION, FAIL_TIMER, WorldModel
 
 
@@ -56,8 +56,7 @@ def step_rewards(spec: TaskSpec) -> np.ndarray:
 def world_model(spec: TaskSpec) -> WorldModel:
     """The abstract world's arrays for a task."""
     prob, kind = failure_tables(spec)
-    default = spec.durations.get("default", (20, 120))
-    ranges = [spec.durations.get(name, default) for name in spec.behaviours]
+    ranges = [spec.duration(name) for name in spec.behaviours]
     return WorldModel(
         behaviours=tuple(spec.behaviours),
         sequence=np.array([spec.behaviours.index(n) for n in spec.sequence], dtype=np.int64),
@@ -93,7 +92,7 @@ def learner_params(spec: TaskSpec) -> lp.LearnerParams:
 def names(spec: TaskSpec) -> dict[str, list[str]]:
     """Names stored beside the arrays: states, value-table targets, behaviours."""
     targets = spec.states if spec.learner.kind == "tlearn" else list(spec.behaviours)
-    decision = ["failure", *spec.sequence[:-1]]
+    decision = [FAILURE_STATE, *spec.sequence[:-1]]
     return {
         "states": spec.states,
         "targets": targets,

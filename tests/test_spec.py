@@ -113,6 +113,31 @@ def test_missing_required_key() -> None:
     assert err.key == "sequence" and "missing" in err.message
 
 
+def test_section_and_list_type_errors_speak_yaml() -> None:
+    err = error_of(MINIMAL + "learner: 5\n")
+    assert err.key == "learner" and err.message == "expected a mapping of keys to values (got 5)"
+    err = error_of(MINIMAL + "durations: {a: fast}\n")
+    assert err.key == "durations.a" and err.message == "expected a list (got 'fast')"
+    err = error_of(MINIMAL + "durations: {a: [10]}\n")
+    assert err.key == "durations.a" and err.line == 4 and "too few items" in err.message
+    err = error_of("name: my task\nbehaviours: [a]\nsequence: [a]\n")
+    assert err.key == "name" and "letters, digits" in err.hint
+
+
+def test_override_that_creates_a_bad_name_is_blamed() -> None:
+    err = error_of(MINIMAL, ["failure.from.nope.a=0.2"])
+    assert err.file == "--set failure.from.nope.a=0.2" and err.key == "failure.from.nope"
+    err = error_of(MINIMAL + "failure: {from: {nope: {a: 0.1}}}\n", ["failure.from.nope.b=0.2"])
+    assert err.file == "task.yaml" and err.line == 4  # the file declared it first
+
+
+def test_built_in_duration_must_fit_the_timeout() -> None:
+    err = error_of(MINIMAL + "failure: {timeout: 100}\ndurations: {a: [10, 50]}\n")
+    assert err.key == "durations" and "b, c" in err.message and "durations.default" in err.hint
+    spec = spec_from_text(MINIMAL + "durations: {a: [10, 50]}\n", "t.yaml")
+    assert [spec.duration(n) for n in "abc"] == [(10, 50), (20, 120), (20, 120)]
+
+
 def test_sequence_names_must_be_declared() -> None:
     err = error_of("name: x\nbehaviours: [reach, grab]\nsequence: [reach, grap]\n")
     assert err.key == "sequence.1" and err.line == 3

@@ -19,7 +19,7 @@ from ruamel.yaml.error import MarkedYAMLError, YAMLError
 
 from dftseq.errors import SpecError
 from dftseq.spec import semantics
-from dftseq.spec.locate import locate, to_plain
+from dftseq.spec.locate import contains, locate, to_plain
 from dftseq.spec.model import TaskSpec
 from dftseq.spec.overrides import apply_overrides
 
@@ -97,7 +97,9 @@ def _located(
 ) -> SpecError:
     key = ".".join(str(p) for p in loc)
     for prefix, text in overridden.items():
-        if key == prefix or key.startswith(prefix + "."):
+        set_here = key == prefix or key.startswith(prefix + ".")
+        set_below = prefix.startswith(key + ".") and not contains(doc, loc)
+        if set_here or set_below:  # the override wrote this key, or created it
             return SpecError(message, hint=hint, file=f"--set {text}", key=key)
     line, col = locate(doc, loc)
     return SpecError(message, hint=hint, file=filename, line=line, col=col, key=key or None)
@@ -106,20 +108,35 @@ def _located(
 def _first_error(
     exc: ValidationError, doc: Any, filename: str, overridden: dict[str, str]
 ) -> SpecError:
-    err = exc.errors()[0]
+    loc, message, hint = _explain(exc.errors()[0])
+    return _located(loc, message, hint, doc, filename, overridden)
+
+
+def _explain(err: Any) -> tuple[tuple[str | int, ...], str, str | None]:
+    """Key path, message and hint of one pydantic error, in the words of a task file."""
     loc = tuple(err["loc"])
+    kind = err["type"]
     message = err["msg"]
     hint = None
-    if err["type"] == "extra_forbidden":
+    if kind == "extra_forbidden":
         message = "unknown key"
         allowed = allowed_keys(loc[:-1])
         close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
         hint = f"did you mean '{close[0]}'?" if close else f"allowed keys: {', '.join(allowed)}"
-    elif err["type"] == "missing":
+    elif kind == "missing" and loc and isinstance(loc[-1], int):
+        message = f"too few items: only {loc[-1]} given"  # the first missing index
+        loc = loc[:-1]
+    elif kind == "missing":
         message = "required key is missing"
-    elif "input" in err and err["type"] not in {"model_type", "dict_type"}:
+    elif kind in {"model_type", "model_attributes_type", "dict_type"}:
+        message = f"expected a mapping of keys to values (got {err.get('input')!r})"
+    elif kind in {"tuple_type", "list_type"}:
+        message = f"expected a list (got {err.get('input')!r})"
+    elif "input" in err:
         message = f"{message} (got {err['input']!r})"
-    return _located(loc, message, hint, doc, filename, overridden)
+    if kind == "string_pattern_mismatch":
+        hint = "names are letters, digits and '_', and do not start with a digit"
+    return loc, message, hint
 
 
 def model_at(path: tuple[str | int, ...]) -> type[BaseModel] | None:

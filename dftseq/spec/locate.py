@@ -35,6 +35,17 @@ def locate(doc: Any, path: Sequence[str | int]) -> tuple[int | None, int | None]
     return line + 1, (col or 0) + 1
 
 
+def contains(doc: Any, path: Sequence[str | int]) -> bool:
+    """Whether the document itself holds an element at ``path``."""
+    node = doc
+    for part in path:
+        in_list = isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
+        if not (in_list or (isinstance(node, dict) and part in node)):
+            return False
+        node = node[part]
+    return True
+
+
 def to_plain(node: Any) -> Any:
     """Convert ruamel's commented containers and scalars to plain Python objects."""
     if isinstance(node, dict):

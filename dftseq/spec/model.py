@@ -17,9 +17,10 @@ from dftseq.spec.neural_section import NeuralSection
 
 Probability = Annotated[float, Field(ge=0.0, le=1.0)]
 Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
-DurationRange = Annotated[tuple[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]], Field()]
+DurationRange = tuple[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]]
 
 FAILURE_STATE = "failure"
+DEFAULT_DURATION = (20, 120)  # time steps of a success when ``durations`` has no entry
 
 
 class StrictModel(BaseModel):
@@ -148,9 +149,9 @@ class TaskSpec(StrictModel):
         "state it fails at once (unmet precondition).",
     )
     durations: dict[str, DurationRange] = Field(
-        default_factory=lambda: {"default": (20, 120)},
+        default_factory=lambda: {"default": DEFAULT_DURATION},
         description="Time steps [min, max] a successful attempt takes; key 'default' or a "
-        "behaviour name.",
+        "behaviour name (unlisted behaviours: 'default', else [20, 120]).",
     )
     reward: Reward = Field(default_factory=Reward)
     learner: Learner = Field(default_factory=Learner)
@@ -164,3 +165,8 @@ class TaskSpec(StrictModel):
     def states(self) -> list[str]:
         """Stable states: the CoS of each behaviour plus the failure state (last)."""
         return [*self.behaviours, FAILURE_STATE]
+
+    def duration(self, behaviour: str) -> tuple[int, int]:
+        """[min, max] time steps of a success of ``behaviour`` (its entry, else 'default')."""
+        default = self.durations.get("default", DEFAULT_DURATION)
+        return self.durations.get(behaviour, default)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterator
 
-from dftseq.spec.model import FAILURE_STATE, TaskSpec
+from dftseq.spec.model import DEFAULT_DURATION, FAILURE_STATE, TaskSpec
 
 Problem = tuple[tuple[str | int, ...], str, str | None]
 
@@ -97,18 +97,27 @@ def _precondition_names(spec: TaskSpec) -> Iterator[Problem]:
 
 def _duration_names(spec: TaskSpec) -> Iterator[Problem]:
     known = spec.behaviours
+    timeout = spec.failure.timeout
     for name, (lo, hi) in spec.durations.items():
         if name != "default" and name not in known:
             msg, hint = _unknown("behaviour", name, [*known, "default"])
             yield ("durations", name), msg, hint
         if lo > hi:
             yield ("durations", name), f"minimum {lo} is larger than maximum {hi}", None
-        if hi >= spec.failure.timeout:
+        if hi >= timeout:
             yield (
                 ("durations", name),
-                f"maximum {hi} must be shorter than failure.timeout ({spec.failure.timeout})",
+                f"maximum {hi} must be shorter than failure.timeout ({timeout})",
                 None,
             )
+    unlisted = [name for name in known if name not in spec.durations]
+    if unlisted and "default" not in spec.durations and DEFAULT_DURATION[1] >= timeout:
+        yield (
+            ("durations",),
+            f"{', '.join(unlisted)} take the built-in {list(DEFAULT_DURATION)}, which is not "
+            f"shorter than failure.timeout ({timeout})",
+            "add durations.default or a range for each behaviour",
+        )
 
 
 def _precondition_contradictions(spec: TaskSpec) -> Iterator[Problem]:
