@@ -30,6 +30,7 @@ class Gauss:
     normalized: bool = True
 
     def sigmas(self, ndim: int) -> tuple[float, ...]:
+        """The width along each of ``ndim`` axes (a scalar sigma is isotropic)."""
         s = self.sigma if isinstance(self.sigma, tuple) else (float(self.sigma),) * ndim
         if len(s) != ndim:
             raise ValueError(f"Gauss sigma {self.sigma} does not match a {ndim}-D field")
@@ -95,6 +96,7 @@ class Kernel:
         return out
 
     def bind(self, shape: Sequence[int]) -> LateralConvolution:
+        """This kernel prepared (FFT spectrum cached) for fields of ``shape``."""
         return LateralConvolution(self, tuple(int(n) for n in shape))
 
 
@@ -112,22 +114,20 @@ class LateralConvolution:
         k = self.kernel.dense(len(self.shape))
         self._has_local = bool(np.any(k != 0.0))
         half = [s // 2 for s in k.shape]
-        if self.kernel.border == PERIODIC:
+        if self.kernel.border == PERIODIC:  # circular convolution on the field's own grid
             self._fft_shape = self.shape
-            wrapped = np.zeros(self.shape)
-            idx = np.indices(k.shape).reshape(len(self.shape), -1)
-            pos = tuple((idx[a] - half[a]) % self.shape[a] for a in range(len(self.shape)))
-            np.add.at(wrapped, pos, k.ravel())
         else:  # zero border: linear convolution on a padded grid, cropped back
             self._fft_shape = tuple(sfft.next_fast_len(n + 2 * h, real=True)
                                     for n, h in zip(self.shape, half, strict=True))
-            wrapped = np.zeros(self._fft_shape)
-            idx = np.indices(k.shape).reshape(len(self.shape), -1)
-            pos = tuple((idx[a] - half[a]) % self._fft_shape[a] for a in range(len(self.shape)))
-            np.add.at(wrapped, pos, k.ravel())
+        # the kernel's centre at index 0, its negative offsets wrapped to the end
+        wrapped = np.zeros(self._fft_shape)
+        idx = np.indices(k.shape).reshape(len(self.shape), -1)
+        pos = tuple((idx[a] - half[a]) % self._fft_shape[a] for a in range(len(self.shape)))
+        np.add.at(wrapped, pos, k.ravel())
         self._spectrum = sfft.rfftn(wrapped, workers=1)
 
     def apply(self, f: np.ndarray) -> np.ndarray:
+        """(w * f)(x) + g sum(f) for an output array ``f`` of the bound shape."""
         g = self.kernel.global_inhibition
         if self._has_local:
             padded = self._fft_shape != self.shape

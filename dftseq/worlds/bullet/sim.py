@@ -25,7 +25,6 @@ class Sim:
         self.dt = 1.0 / self.hz
         self.solver_iterations = int(solver_iterations)
         self.bodies: dict[str, int] = {}
-        self.steps = 0
         self._configure()
 
     def _configure(self) -> None:
@@ -43,22 +42,10 @@ class Sim:
     def step(self, n: int = 1) -> None:
         for _ in range(n):
             self.client.stepSimulation()
-        self.steps += n
-
-    @property
-    def time(self) -> float:
-        """Simulated seconds since the client was created."""
-        return self.steps * self.dt
 
     # ----- bodies -------------------------------------------------------------------------
     def uid(self, name: str) -> int:
         return self.bodies[name]
-
-    def name_of(self, uid: int) -> str | None:
-        for name, u in self.bodies.items():
-            if u == uid:
-                return name
-        return None
 
     def load_urdf(self, name: str, path: str, position: Sequence[float] = (0, 0, 0),
                   fixed: bool = True) -> int:
@@ -124,9 +111,6 @@ class Sim:
 
     def base_position(self, name: str) -> np.ndarray:
         return np.array(self.client.getBasePositionAndOrientation(self.uid(name))[0])
-
-    def base_velocity(self, name: str) -> np.ndarray:
-        return np.array(self.client.getBaseVelocity(self.uid(name))[0])
 
     def set_base_pose(self, name: str, position: Sequence[float], yaw: float = 0.0) -> None:
         c = self.client
