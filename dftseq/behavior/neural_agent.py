@@ -138,26 +138,35 @@ class NeuralRunner:
                            self.noise_rng[t])
         return int(b), int(steps)
 
-    def _transition(self, t: int) -> None:
-        c, sysm, dt = self.counters[t], self.system, self.section.dt
-        s = int(c[C_STATE])
-        b, choice_ticks = self._choose(t, s)
-        c[C_TICKS] += choice_ticks
-        s2, prog, r, dur, outcome, terminal = dynamics.attempt(
-            *self._world, self.world_rng[t], s, int(c[C_PROGRESS]), b)
-        cos_at = int(np.ceil(dur / dt)) if outcome == dynamics.SUCCESS else -1
-        transition = int(c[C_TRANSITIONS]) + 1
+    def _neural_attempt(self, t: int, b: int, cos_at: int, unmet: bool,
+                        transition: int) -> tuple[int, int, int]:
+        """Trial ``t``'s node dynamics for one attempt of ``b`` (compiled): release the last
+        EB, go, the world's CoS signal after ``cos_at`` steps (never if < 0) or the unmet
+        precondition, until b's CoS or CoD. Returns (event, start, end) time steps."""
+        c, sysm = self.counters[t], self.system
         log_every = self.section.log.decimation if self._logging_nodes(t, transition) else 0
         self._log_n[0] = 0
         event, start, end = cx.run_attempt(
             self.u[t], self.out[t], sysm.W, sysm.h, sysm.rate, sysm.beta, sysm.theta, sysm.kind,
             sysm.noise_scale, sysm.idx, sysm.signals, self.timers[t], self.noise_rng[t],
-            int(c[C_PREV]), b, cos_at, outcome == dynamics.PRECONDITION,
-            self.section.max_attempt_steps, int(c[C_TICKS]), log_every,
-            self._log_t, self._log_u, self._log_n)
+            int(c[C_PREV]), b, cos_at, unmet, self.section.max_attempt_steps, int(c[C_TICKS]),
+            log_every, self._log_t, self._log_u, self._log_n)
         if event == cx.EV_STUCK:
             raise RuntimeError(f"trial {self.trial_ids[t]}: behaviour {b} reached neither CoS "
                                f"nor CoD in {self.section.max_attempt_steps} steps")
+        return event, start, end
+
+    def _transition(self, t: int) -> None:
+        c = self.counters[t]
+        s = int(c[C_STATE])
+        b, choice_ticks = self._choose(t, s)
+        c[C_TICKS] += choice_ticks
+        s2, prog, r, dur, outcome, terminal = dynamics.attempt(
+            *self._world, self.world_rng[t], s, int(c[C_PROGRESS]), b)
+        cos_at = int(np.ceil(dur / self.section.dt)) if outcome == dynamics.SUCCESS else -1
+        transition = int(c[C_TRANSITIONS]) + 1
+        event, start, end = self._neural_attempt(t, b, cos_at,
+                                                 outcome == dynamics.PRECONDITION, transition)
         if event == cx.EV_COD and outcome == dynamics.SUCCESS:  # the CoD pre-empted the CoS
             s2, prog, r, terminal, outcome = self.world.failure_state, 0, 0.0, False, \
                 dynamics.TIMER
