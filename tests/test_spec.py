@@ -53,6 +53,8 @@ def test_defaults_fill_in_and_scientific_notation_is_a_number() -> None:
 def test_yaml_12_keeps_on_and_no_as_strings() -> None:
     err = error_of(MINIMAL + "reward: {shaping: {enabled: on}}\n")
     assert err.key == "reward.shaping.enabled" and err.line == 4
+    for key in ("bullet.randomise", "bullet.reward_requires_sequence", "neural.log.timeline"):
+        assert error_of(MINIMAL, [f"{key}=yes"]).key == key  # no lax 'yes' -> True
 
 
 def test_resolved_spec_round_trips() -> None:

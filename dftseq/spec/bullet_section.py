@@ -7,20 +7,17 @@ named otherwise. The CoD timer is the task's ``failure.timeout`` (in behaviour t
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, StrictBool, model_validator
+
+from dftseq.spec.base import Positive, StrictModel
 
 Colour = Literal["yellow", "red", "blue", "green", "orange", "cyan", "magenta"]
 XY = tuple[float, float]
-Positive = Annotated[float, Field(gt=0.0)]
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True, validate_default=True)
-
-
-class Block(_Strict):
+class Block(StrictModel):
     """A coloured cube resting on a low box (pedestal)."""
 
     colour: Colour = Field(description="Colour name; its hue is what the camera sees.")
@@ -30,7 +27,7 @@ class Block(_Strict):
     )
 
 
-class Obstacle(_Strict):
+class Obstacle(StrictModel):
     """A cylinder the robot must avoid (seen by the IR sensors)."""
 
     position: XY = Field(description="Centre (x, y).")
@@ -38,7 +35,7 @@ class Obstacle(_Strict):
     height: Positive = Field(0.30, description="Height.")
 
 
-class Container(_Strict):
+class Container(StrictModel):
     """The grey deposit container (an open box)."""
 
     position: XY = Field((0.0, -1.4), description="Centre (x, y).")
@@ -47,7 +44,7 @@ class Container(_Strict):
     wall: Positive = Field(0.015, description="Wall thickness.")
 
 
-class Camera(_Strict):
+class Camera(StrictModel):
     """The front RGB-D camera (TinyRenderer, no shadows, no segmentation)."""
 
     width: int = Field(80, ge=16, le=320, description="Image width in pixels = image columns.")
@@ -61,7 +58,7 @@ class Camera(_Strict):
         "approach target) is active; every tick while one is.")
 
 
-class Perception(_Strict):
+class Perception(StrictModel):
     """The hue x image-column perceptual field (reference dft.md section 3.6)."""
 
     hue_bins: int = Field(24, ge=6, le=96, description="Hue samples of the field.")
@@ -77,7 +74,7 @@ class Perception(_Strict):
     cos_sigma: Positive = Field(3.0, description="Width (columns) of the central CoS preshape.")
 
 
-class Motion(_Strict):
+class Motion(StrictModel):
     """Gains and limits of the motor dynamics."""
 
     v_max: Positive = Field(0.5, description="Base speed limit, m/s.")
@@ -107,7 +104,7 @@ class Motion(_Strict):
     )
 
 
-class BulletSection(_Strict):
+class BulletSection(StrictModel):
     """Settings of the pybullet youBot world (``world: bullet``)."""
 
     physics_hz: int = Field(240, ge=60, le=2000, description="Physics steps per second.")
@@ -132,10 +129,10 @@ class BulletSection(_Strict):
     robot_start: tuple[float, float, float] = Field(
         (0.0, 0.0, 0.0), description="Base pose (x, y, yaw) at reset."
     )
-    randomise: bool = Field(True, description="Jitter the layout at each reset (trial seed).")
+    randomise: StrictBool = Field(True, description="Jitter the layout at each reset (trial seed).")
     jitter: float = Field(0.12, ge=0.0, le=0.5, description="Uniform position jitter, m.")
     yaw_jitter: float = Field(3.1416, ge=0.0, le=3.1416, description="Start-yaw jitter, rad.")
-    reward_requires_sequence: bool = Field(
+    reward_requires_sequence: StrictBool = Field(
         True, description="Final reward only if the deposit completes the rewarding sequence "
         "(a deposit after detours through already-satisfied EBs ends the episode unrewarded); "
         "false: every deposit is rewarded.")

@@ -10,23 +10,17 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool
+from pydantic import Field, StrictBool
 
+from dftseq.spec.base import Probability, StrictModel
 from dftseq.spec.bullet_section import BulletSection
 from dftseq.spec.neural_section import NeuralSection
 
-Probability = Annotated[float, Field(ge=0.0, le=1.0)]
 Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
 DurationRange = tuple[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]]
 
 FAILURE_STATE = "failure"
 DEFAULT_DURATION = (20, 120)  # time steps of a success when ``durations`` has no entry
-
-
-class StrictModel(BaseModel):
-    """Base: unknown keys are errors; fields accept their YAML alias or Python name."""
-
-    model_config = ConfigDict(extra="forbid", populate_by_name=True, validate_default=True)
 
 
 class Shaping(StrictModel):

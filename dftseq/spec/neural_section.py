@@ -9,16 +9,12 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field, StrictBool
 
-Positive = Annotated[float, Field(gt=0.0)]
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True, validate_default=True)
+from dftseq.spec.base import Positive, StrictModel
 
 
-class NodeWeights(_Strict):
+class NodeWeights(StrictModel):
     """Couplings of one elementary behaviour's nodes (node units; h = resting level)."""
 
     go: float = Field(10.0, description="Stimulus of the task node while the EB is selected.")
@@ -42,7 +38,7 @@ class NodeWeights(_Strict):
     failure_self: float = Field(4.0, description="Failure node self-excitation.")
 
 
-class CompetitionSection(_Strict):
+class CompetitionSection(StrictModel):
     """``selection: competitive``: selection nodes driven by the weights plus noise."""
 
     tau: Positive = Field(5.0, description="Time constant of the selection nodes.")
@@ -55,7 +51,7 @@ class CompetitionSection(_Strict):
     max_steps: int = Field(500, ge=1, description="Time steps before the leader is taken.")
 
 
-class NeuralLog(_Strict):
+class NeuralLog(StrictModel):
     """Which activity goes to data.h5 ``fields/``."""
 
     trials: list[Annotated[int, Field(ge=0)]] = Field(
@@ -67,10 +63,12 @@ class NeuralLog(_Strict):
         "transitions of the run (exploration and exploitation, the paper's Fig. 5).",
     )
     decimation: int = Field(1, ge=1, description="Keep every n-th time step of the activations.")
-    timeline: bool = Field(True, description="Log every attempt (behaviour, start, end, outcome).")
+    timeline: StrictBool = Field(
+        True, description="Log every attempt (behaviour, start, end, outcome)."
+    )
 
 
-class NeuralSection(_Strict):
+class NeuralSection(StrictModel):
     """Neural dynamics of the elementary behaviours (``agent: neural``)."""
 
     dt: Positive = Field(1.0, description="Euler step, in time steps.")
