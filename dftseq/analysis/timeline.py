@@ -17,6 +17,7 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
@@ -40,7 +41,8 @@ class FieldData:
     outcomes: list[str] = field(default_factory=lambda: list(OUTCOME_COLOURS))
 
 
-def _strings(v) -> list[str]:
+def _strings(v: object) -> list[str]:
+    """HDF5 string attribute(s) as a list of str."""
     return [x.decode() if isinstance(x, bytes) else str(x) for x in np.atleast_1d(v)]
 
 
@@ -81,8 +83,9 @@ def last_sequence(timeline: dict[str, np.ndarray], trial: int,
     return None
 
 
-def _bars(ax, timeline: dict[str, np.ndarray], rows: np.ndarray, behaviours: Sequence[str],
+def _bars(ax: Axes, timeline: dict[str, np.ndarray], rows: np.ndarray, behaviours: Sequence[str],
           outcomes: Sequence[str], t0: int) -> None:
+    """One bar per attempt in ``rows`` on its behaviour's line, coloured by its outcome."""
     for r in rows:
         b, name = int(timeline["behaviour"][r]), outcomes[int(timeline["outcome"][r])]
         start, end = int(timeline["start"][r]) - t0, int(timeline["end"][r]) - t0
@@ -92,7 +95,8 @@ def _bars(ax, timeline: dict[str, np.ndarray], rows: np.ndarray, behaviours: Seq
     ax.set_ylim(len(behaviours) - 0.5, -0.5)
 
 
-def _traces(ax, data: FieldData, trial: int, t0: int, t1: int, kind: str) -> bool:
+def _traces(ax: Axes, data: FieldData, trial: int, t0: int, t1: int, kind: str) -> bool:
+    """Every EB's ``kind`` node (intention, cos) over [t0, t1]; False if none was logged."""
     sel = (data.trial == trial) & (data.time >= t0) & (data.time <= t1)
     if not sel.any():
         return False

@@ -41,7 +41,8 @@ THRESHOLD = 0.0
 
 @dataclass(frozen=True)
 class EBParams:
-    """Node constants of an elementary behaviour (all time constants in time steps)."""
+    """Node constants of an elementary behaviour (time constants and ``timeout`` in units of
+    simulated time, i.e. time steps when dt = 1)."""
 
     tau: float = 10.0
     h: float = -5.0
@@ -132,7 +133,8 @@ class ElementaryBehaviour:
 
     # -- the timer of the CoD (called once per step, before Simulator.step) ------------------
     def update_timer(self, sim: Simulator) -> None:
-        """T counts the steps the intention has been on; it resets when the intention is off."""
+        """T accumulates dt per step while the intention output (as read in the last step) is
+        >= 0.5 and resets when it is below; at T >= ``timeout`` the timer drives the CoD."""
         if sim.output(self.intention) >= 0.5:
             self.timer += sim.dt
         else:

@@ -10,6 +10,7 @@ transition-level experiments run on probabilities measured in physics.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,6 +20,7 @@ from dftseq.worlds.bullet.runner import trial_seeds
 from dftseq.worlds.bullet.world import BulletWorld
 
 MAX_STAGING_TRIES = 3
+Progress = Callable[[str, str, "Tally"], None]  # (state, behaviour, its tally) after each pair
 
 
 @dataclass
@@ -42,7 +44,7 @@ def stage(world: BulletWorld, spec: TaskSpec, state: str) -> bool:
 
 
 def measure(spec: TaskSpec, attempts: int, seed: int = 0,
-            progress=None) -> dict[tuple[str, str], Tally]:
+            progress: Progress | None = None) -> dict[tuple[str, str], Tally]:
     """Tallies for every (state, behaviour) pair over ``attempts`` staged attempts."""
     _, ws, ns = trial_seeds(seed, 0)
     world = BulletWorld(spec, ws, ns)
@@ -118,7 +120,7 @@ def abstract_task_yaml(spec: TaskSpec, tallies: dict[tuple[str, str], Tally],
 
 
 def calibrate(task_path: str | Path, attempts: int, out_path: str | Path,
-              seed: int = 0, progress=None) -> Path:
+              seed: int = 0, progress: Progress | None = None) -> Path:
     """Measure the bullet task's failure model and write it as an abstract task YAML."""
     from dftseq.spec import load_task
 

@@ -95,6 +95,7 @@ def run_greedy(world: BulletWorld, values: np.ndarray, logic: EpisodeLogic,
 
 
 def field_log(world: BulletWorld, rec: Recording) -> FieldLog:
+    """The recording as a FieldLog: every node per tick, the percept every FIELD_EVERY ticks."""
     nodes = np.array(rec.nodes)
     tl = np.array(rec.timeline, dtype=np.int64).reshape(-1, len(TIMELINE_COLUMNS))
     return FieldLog(
@@ -107,6 +108,7 @@ def field_log(world: BulletWorld, rec: Recording) -> FieldLog:
 
 
 def write_gif(frames: list[np.ndarray], path: Path, tick_dt: float) -> None:
+    """An animated GIF played in real time (one frame per FRAME_EVERY ticks), looping."""
     from PIL import Image
 
     if not frames:

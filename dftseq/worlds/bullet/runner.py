@@ -30,7 +30,7 @@ from dftseq.learn.agent import Learner
 from dftseq.learn.metrics import Checkpoint, TrialSummary
 from dftseq.spec.model import TaskSpec
 from dftseq.worlds.abstract.dynamics import PRECONDITION, SUCCESS, TIMER, next_progress
-from dftseq.worlds.bullet.world import Attempt, BulletWorld
+from dftseq.worlds.bullet.world import Attempt, BulletWorld, TickObserver
 
 C_STATE, C_PROGRESS, C_TRANSITIONS, C_TICKS, C_EPISODES, C_DISC_TR, C_DISC_T = range(7)
 N_COUNTERS = 7
@@ -43,6 +43,7 @@ def trial_seeds(root: int, trial: int) -> tuple[np.random.SeedSequence, ...]:
 
 
 def outcome_of(a: Attempt) -> int:
+    """The abstract world's outcome code (SUCCESS, PRECONDITION or TIMER) of an attempt."""
     return SUCCESS if a.success else (PRECONDITION if a.precondition else TIMER)
 
 
@@ -155,7 +156,7 @@ class BulletRunner:
             self._events.append((int(self.trial_ids[t]), int(c[C_TRANSITIONS]), world.ticks, s,
                                  b, s2, outcome_of(a), r))
 
-    def _sampler(self, t: int, transition: int):
+    def _sampler(self, t: int, transition: int) -> TickObserver | None:
         """An observer logging node activations, if this trial and transition are logged."""
         trial = int(self.trial_ids[t])
         w, total = self._log.window, self.spec.run.transitions
