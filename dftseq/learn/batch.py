@@ -10,7 +10,7 @@ seed, never on the batch it is in or on thread scheduling. Per transition and tr
 4. update the counters; on completion of the sequence, start the next episode in F.
 
 Stacked per-trial arrays (leading axis = trials in the batch):
-``rng (n, 4) uint64``, ``values``/``traces (n, S*K) float64``, ``active (n, S*K) int64``,
+``rng (n, 4) uint64``, ``values``/``traces (n, S*K) float64``, ``active (n, S*K) uint64``,
 ``ivars (n, rules.N_IVARS) int64``, ``fvars (n, rules.N_FVARS) float64``,
 ``wvars (n, N_WVARS) int64`` (world state and counters, ``W_*`` below) and
 ``creward (n,) float64`` (cumulative reward).

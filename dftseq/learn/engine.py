@@ -88,12 +88,13 @@ class TrialBatch:
         self._events: list[dict[str, np.ndarray]] = []
 
     def _init_state(self) -> None:
-        n, size = self.n_trials, self.n_states * self.n_columns
+        """Fresh trials: every learner memory as ``rules.new_memory``, every world in F."""
+        n = self.n_trials
         mem = rules.new_memory(self.params, self.n_behaviours)
         self.rng = seed_states(self.root_seed, self.trial_ids)
         self.values = np.tile(mem["values"], (n, 1))
-        self.traces = np.zeros((n, size), dtype=np.float64)
-        self.active = np.zeros((n, size), dtype=np.uint64)
+        self.traces = np.tile(mem["traces"], (n, 1))
+        self.active = np.tile(mem["active"], (n, 1))
         self.ivars = np.tile(mem["ivars"], (n, 1))
         self.fvars = np.tile(mem["fvars"], (n, 1))
         self.wvars = np.zeros((n, kernel.N_WVARS), dtype=np.int64)

@@ -10,7 +10,7 @@ One trial's learner memory (see :func:`new_memory`):
   (columns = target stable states, the last one is the failure state F);
   ``sarsa``/``qlambda``: Q[s, b] with K = B. State ``b < B`` is the CoS of behaviour ``b``.
 * ``traces``  float64 ``(S*K,)``: eligibility traces E, same layout.
-* ``active``  int64 ``(S*K,)``: flat indices of the non-zero traces (the first
+* ``active``  uint64 ``(S*K,)``: flat indices of the non-zero traces (the first
   ``ivars[IV_NACTIVE]``), so an update touches only those entries.
 * ``ivars``   int64 ``(N_IVARS,)``: active count and the pending transition.
 * ``fvars``   float64 ``(N_FVARS,)``: ε and the pending reward.
