@@ -14,7 +14,7 @@ class DftseqError(Exception):
     """Base class of every error dftseq raises on purpose."""
 
 
-@dataclass
+@dataclass(eq=False)  # exceptions compare and hash by identity
 class UserError(DftseqError):
     """Bad input from the user (spec, override, path, corrupt file): exit code 2."""
 
@@ -28,7 +28,7 @@ class UserError(DftseqError):
         return self.message
 
 
-@dataclass
+@dataclass(eq=False)  # exceptions compare and hash by identity
 class SpecError(UserError):
     """A task spec problem, located at ``file:line:col`` and a dotted key path."""
 

@@ -218,3 +218,12 @@ def test_committed_task_reference_is_current() -> None:
     assert page.read_text() == markdown_reference(), (
         "docs/task-reference.md is stale: python -m dftseq.spec.reference > docs/task-reference.md"
     )
+
+
+def test_spec_error_is_an_ordinary_exception() -> None:
+    import pickle
+
+    err = error_of(MINIMAL + "learner: {gama: 1}\n")
+    assert hash(err) == hash(err) and err != error_of(MINIMAL + "learner: {gama: 1}\n")
+    again = pickle.loads(pickle.dumps(err))  # survives a worker process
+    assert str(again) == str(err) and again.hint == err.hint
