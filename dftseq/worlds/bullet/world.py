@@ -24,8 +24,7 @@ from dftseq.worlds.bullet.robot import YouBot
 from dftseq.worlds.bullet.scene import Scene, hue_of
 from dftseq.worlds.bullet.sim import Sim
 
-KNOWN = ("visual_search", "approach_target", "orient_arm", "reach", "close_gripper",
-         "approach_deposit", "open_gripper")
+KNOWN = tuple(controllers())  # the behaviours this world has controllers for, in sequence order
 SETTLE_STEPS = 24  # physics steps after a reset before the first tick
 VISION = {"visual_search", "approach_target"}  # EBs driven by the perceptual field
 
