@@ -38,9 +38,12 @@ def _peak_after_removal(sim: Simulator) -> tuple[float, float]:
 
 
 def test_memory_regime_peak_is_self_sustained_after_input_removal():
-    during, after = _peak_after_removal(_field_1d(30.0, 27.5, 0.0))
+    sim = _field_1d(30.0, 27.5, 0.0)
+    during, after = _peak_after_removal(sim)
     assert during > 0 and after > 2.0
-    assert int(np.argmax(_field_1d(30.0, 27.5, 0.0).activation("f"))) >= 0
+    u = sim.activation("f")
+    assert abs(int(np.argmax(u)) - 50) <= 1  # the peak stays where the input was
+    assert u[0] < 0 and u[99] < 0  # and stays localised
 
 
 def test_stabilized_regime_peak_decays_after_input_removal():
