@@ -51,6 +51,7 @@ class Field:
         self.stimulus = np.zeros(self.shape)
 
     def compute_output(self) -> np.ndarray:
+        """sigma(u) as a new array (compiled loop for contiguous activations)."""
         s = self.sigmoid
         if not self.u.flags.c_contiguous:
             return sigmoid(self.u, s.code, s.beta, s.theta)

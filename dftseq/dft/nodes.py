@@ -44,6 +44,7 @@ class NodeGroup:
 
     def add(self, name: str, tau: float, h: float, sig: Sigmoid, self_excitation: float,
             noise: float) -> Node:
+        """Append a node resting at ``h`` (its W row/column zero except self-excitation)."""
         if tau <= 0:
             raise ValueError(f"node {name!r}: tau must be > 0")
         i = len(self.names)
@@ -64,6 +65,7 @@ class NodeGroup:
         return Node(name, i)
 
     def compute_output(self) -> np.ndarray:
+        """sigma_i(u_i) of every node, each with its own sigmoid kind, beta and theta."""
         if len(self.names) == 0:
             return np.zeros(0)
         if np.all(self.kind == LOGISTIC):
@@ -72,6 +74,7 @@ class NodeGroup:
                         sigmoid(self.u, LOGISTIC, self.beta, self.theta))
 
     def reset(self) -> None:
+        """Every node back to its resting level, stimuli cleared."""
         self.u = self.h.copy()
         self.stimulus = np.zeros(len(self.names))
         self.output = self.compute_output()

@@ -76,6 +76,7 @@ class Simulator:
         return node
 
     def element(self, name: str) -> Element:
+        """The field or node handle called ``name`` (KeyError if there is none)."""
         if name in self.fields:
             return self.fields[name]
         if name in self._node_index:
@@ -129,11 +130,13 @@ class Simulator:
 
     # -- reading ----------------------------------------------------------------------------
     def activation(self, name: str) -> np.ndarray | float:
+        """Current activation u of a node (float) or field (the live array)."""
         if name in self._node_index:
             return float(self.nodes.u[self._node_index[name].index])
         return self.fields[name].u
 
     def output(self, name: str) -> np.ndarray | float:
+        """sigma(u) as computed in phase 1 of the last step (what every coupling read)."""
         if name in self._node_index:
             return float(self.nodes.output[self._node_index[name].index])
         return self.fields[name].output
@@ -206,5 +209,6 @@ class Simulator:
         return xi_nodes, xi_fields
 
     def run(self, n_steps: int) -> None:
+        """``n_steps`` calls of :meth:`step`."""
         for _ in range(int(n_steps)):
             self.step()
