@@ -74,7 +74,9 @@ def progress_after(sequence: np.ndarray, progress: int, behaviour: int) -> int:
     """Hidden sequence progress after ``behaviour`` succeeded (plain-Python reference).
 
     The correct next item advances the progress; any other successful behaviour restarts
-    it (at 1 if it is the sequence's first item, else at 0).
+    it (at 1 if it is the sequence's first item, else at 0). For the sequences the spec
+    accepts (every state has one correct successor) this is the exact longest-prefix
+    (KMP) restart: a longer matching prefix would end in the expected item itself.
     """
     if behaviour == sequence[progress]:
         return progress + 1
