@@ -113,6 +113,19 @@ def test_every_command_has_help_with_examples(command):
     assert res.exit_code == 0 and "Examples" in res.stdout
 
 
+def test_help_prose_flows_to_the_terminal_width():
+    """Command summaries are one line; prose paragraphs carry no source line breaks."""
+    import typer.main
+
+    group = typer.main.get_group(app)
+    for name, command in group.commands.items():
+        paragraphs = (command.help or "").split("\n\n")
+        assert "\n" not in paragraphs[0], name
+        for p in paragraphs:
+            lines = p.splitlines()
+            assert len(lines) == 1 or any(line[:1].isspace() for line in lines), (name, p)
+
+
 def test_name_and_status_filter(tmp_path):
     res = cli("train", TASKS / "pick_place.yaml", "--trials", "2", "--transitions", "200",
               "--name", "my exp", "--runs-dir", tmp_path)

@@ -3,7 +3,9 @@ right exit code, no traceback unless --debug, and nothing already written is los
 
 from __future__ import annotations
 
+import errno
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -150,3 +152,23 @@ def test_failed_run_exits_1_and_keeps_its_directory(tmp_path, monkeypatch):
 def test_ls_of_missing_dir(tmp_path):
     res = cli("ls", tmp_path / "none")
     assert res.exit_code == 2 and "no such directory" in error_lines(res)[0]
+
+
+@pytest.mark.parametrize(("errno_", "code"), [(errno.EROFS, 2), (errno.EACCES, 2),
+                                              (errno.EBADF, 1)])
+def test_unwritable_place_is_bad_input_not_internal(tmp_path, monkeypatch, run_dir, errno_,
+                                                    code):
+    import dftseq.analysis.plots as plots
+
+    def refuse(path):
+        raise OSError(errno_, os.strerror(errno_), str(Path(path) / "figures" / "x.png"))
+
+    monkeypatch.setattr(plots, "plot_path", refuse)
+    res = cli("plot", run_dir)
+    assert res.exit_code == code
+    lines = error_lines(res)
+    assert lines[0].startswith("error: ") and "Traceback" not in res.stderr
+    if code == 2:
+        assert "x.png" in lines[0] and lines[1].startswith("hint: ")
+    else:
+        assert "internal error" in lines[0]

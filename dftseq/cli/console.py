@@ -6,10 +6,12 @@ Exit codes (uv / ruff / Click convention): 0 ok, 1 a failed run or an internal e
 
 from __future__ import annotations
 
+import errno
 import sys
 import traceback
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import NoReturn
 
 import typer
 from rich.console import Console
@@ -18,6 +20,8 @@ from rich.markup import escape
 from dftseq.errors import UserError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+# an unwritable or full place is the user's to fix (exit 2), not an internal error
+FILESYSTEM_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC, errno.EDQUOT}
 
 
 class State:
@@ -41,6 +45,17 @@ def out() -> Console:
 def err() -> Console:
     """Console on stderr (progress, errors)."""
     return Console(file=sys.stderr, highlight=False)
+
+
+def reflow(text: str) -> str:
+    """Join the lines of each prose paragraph of a help text, so rich wraps it to the terminal.
+
+    Paragraphs with an indented line (examples) keep their line breaks.
+    """
+    paragraphs = text.strip("\n").split("\n\n")
+    return "\n\n".join(p if any(line[:1].isspace() for line in p.splitlines())
+                       else " ".join(line.strip() for line in p.splitlines())
+                       for p in paragraphs)
 
 
 def print_error(message: str, hint: str | None = None) -> None:
@@ -72,9 +87,22 @@ def guard() -> Iterator[None]:
     except KeyboardInterrupt:
         print_error("interrupted")
         raise typer.Exit(EXIT_INTERRUPTED) from None
+    except OSError as exc:
+        if State.debug:
+            traceback.print_exc()
+        if exc.errno not in FILESYSTEM_ERRNOS:
+            _internal_error(exc)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print_error(f"{where}{exc.strerror}",
+                    "check the path's permissions and free space, or write elsewhere")
+        raise typer.Exit(EXIT_BAD_INPUT) from None
     except Exception as exc:
         if State.debug:
             traceback.print_exc()
-        print_error(f"internal error: {type(exc).__name__}: {exc}",
-                    None if State.debug else "rerun with --debug for the traceback")
-        raise typer.Exit(EXIT_FAILED) from None
+        _internal_error(exc)
+
+
+def _internal_error(exc: Exception) -> NoReturn:
+    print_error(f"internal error: {type(exc).__name__}: {exc}",
+                None if State.debug else "rerun with --debug for the traceback")
+    raise typer.Exit(EXIT_FAILED) from None

@@ -7,6 +7,7 @@ The last line ``train`` and ``compare`` print on stdout is the directory they wr
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import sys
@@ -28,6 +29,7 @@ from dftseq.cli.console import (
     out,
     print_error,
     print_note,
+    reflow,
 )
 from dftseq.cli.progress import RunProgress
 from dftseq.errors import UserError
@@ -323,6 +325,17 @@ def _register_extensions() -> None:
 
 
 _register_extensions()
+
+
+def _reflow_help(typer_app: typer.Typer) -> None:
+    """Help texts flow to the terminal width (rich markup keeps the source's line breaks)."""
+    for info in typer_app.registered_commands:
+        text = info.help or inspect.getdoc(info.callback)
+        if text:
+            info.help = reflow(text)
+
+
+_reflow_help(app)
 
 
 def main() -> None:

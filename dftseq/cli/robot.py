@@ -46,8 +46,11 @@ def calibrate(
     seed: Annotated[int, typer.Option(min=0, help="Root seed of the staged scenes.")] = 0,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing file.")] = False,
 ) -> None:
-    """Measure each behaviour's success rate from each stable state in physics and write
-    the failure model as an abstract task."""
+    """Measure the failure model in physics and write it as an abstract task.
+
+    Each behaviour is attempted from each stable state; the success rates become the
+    abstract task's failure probabilities.
+    """
     with guard():
         out = out or task.with_name(f"{task.stem}_calibrated.yaml")
         if out.exists() and not force:

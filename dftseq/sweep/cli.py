@@ -13,8 +13,9 @@ from rich.console import Console
 from dftseq.cli.console import EXIT_INTERRUPTED, State, guard
 from dftseq.errors import UserError
 
-SWEEP_HELP = """Run a parameter grid: every combination of the --grid values is one cell, a
-normal run directory inside one sweep directory.
+SWEEP_HELP = """Run a parameter grid: each combination of the --grid values is one cell.
+
+Each cell is a normal run directory inside one sweep directory.
 
 Cells run on all local cores by default, or on a Dask cluster with --scheduler.
 Rerunning the same command (or --resume SWEEP_DIR) runs only the cells that are
@@ -24,16 +25,19 @@ missing or unfinished. Every cell uses the same root seed, so a cell equals
 Examples:
 
   dftseq sweep tasks/pick_place.yaml --grid learner.alpha=0.05,0.1 \\
-      --grid reward.shaping.enabled=true,false --grid learner.kind=tlearn,sarsa --trials 100
+      --grid reward.shaping.enabled=true,false \\
+      --grid learner.kind=tlearn,sarsa --trials 100
 
-  dftseq sweep tasks/pick_place.yaml --grid learner.lambda=0,0.5,0.95 --scheduler tcp://head:8786
+  dftseq sweep tasks/pick_place.yaml --grid learner.lambda=0,0.5,0.95 \\
+      --scheduler tcp://head:8786
 
   dftseq sweep --resume sweeps/pick_place-1a2b3c4d
 """
 
-REPRODUCE_HELP = """Run the paper's experiments on the abstract world and write report.md
-with figures: each claim of the paper, the measured figure with its 95 % CI, and
-whether it held.
+REPRODUCE_HELP = """Run the paper's experiments on the abstract world and write report.md.
+
+For each claim of the paper the report gives the claim, the measured figure with its
+95 % CI, and whether it held, with figures.
 
 Examples:
 
@@ -44,18 +48,19 @@ Examples:
 
 
 def sweep(
-    task: Path | None = typer.Argument(None, help="Task YAML (not needed with --resume)."),
+    task: Path | None = typer.Argument(None, metavar="TASK.yaml",
+                                      help="Task YAML (not needed with --resume)."),
     grid: list[str] = typer.Option([], "--grid", "-g", metavar="KEY=V1,V2,...",
                                    help="A swept key path and its values (repeatable)."),
     set_: list[str] = typer.Option([], "--set", "-s", metavar="KEY=VALUE",
                                    help="Override for every cell (repeatable)."),
     trials: int | None = typer.Option(None, help="Trials per cell (run.trials)."),
     seed: int | None = typer.Option(None, help="Root seed of every cell (run.seed)."),
-    workers: int | None = typer.Option(None, help="Local worker processes [all cores]."),
+    workers: int | None = typer.Option(None, help="Local worker processes (default: all cores)."),
     scheduler: str | None = typer.Option(None, metavar="tcp://HOST:8786",
                                             help="Run the cells on this Dask scheduler."),
     sweeps_dir: Path = typer.Option(Path("sweeps"), help="Where sweep directories go."),
-    name: str | None = typer.Option(None, help="Sweep directory name [<task>-<hash>]."),
+    name: str | None = typer.Option(None, help="Sweep directory name (default: <task>-<hash>)."),
     resume: Path | None = typer.Option(None, metavar="SWEEP_DIR",
                                           help="Finish an existing sweep directory."),
 ) -> None:
@@ -111,7 +116,8 @@ def _run(plan, workers, scheduler, display):  # noqa: ANN001, ANN202 - thin glue
 
 def reproduce(
     quick: bool = typer.Option(False, "--quick", help="Fewer trials and shorter runs (< 1 min)."),
-    out: Path | None = typer.Option(None, help="Output directory [a new runs/ directory]."),
+    out: Path | None = typer.Option(
+        None, help="Output directory (default: a new directory under --runs-dir)."),
     runs_dir: Path = typer.Option(Path("runs"), help="Where the new directory goes."),
     seed: int = typer.Option(0, help="Root seed of every experiment."),
 ) -> None:
