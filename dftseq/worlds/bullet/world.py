@@ -80,11 +80,16 @@ class BulletWorld:
         self.bot.reset(tuple(lay.robot), np.array(self.cfg.motion.rest_arm))
         self.sim.step(SETTLE_STEPS)
         self.target_estimate: np.ndarray | None = None
-        self.active: str | None = None
         self.sense(frame=True)
 
     def close(self) -> None:
         self.sim.close()
+
+    @property
+    def active(self) -> str | None:
+        """The EB with the go signal (or being released after its event), else None."""
+        b = self.arch.active
+        return None if b is None else self.behaviours[b]
 
     def attempt(self, behaviour: int) -> Attempt:
         """Run EB ``behaviour`` until its CoS (success) or CoD (failure) is stable."""
@@ -92,7 +97,6 @@ class BulletWorld:
         ctrl = self.controllers[name]
         self.bot.drive(0.0, 0.0, 0.0)
         self.arch.start(name)
-        self.active = name
         ctrl.start(self)
         n = 0
         while True:
@@ -107,7 +111,6 @@ class BulletWorld:
             if event is not None:
                 break
         n += self._relax()
-        self.active = None
         self.bot.drive(0.0, 0.0, 0.0)
         result = Attempt(behaviour, event.success, event.precondition, n)
         if event.success and name == "open_gripper":
