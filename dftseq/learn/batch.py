@@ -43,6 +43,32 @@ N_WVARS = 7
 LOG_FIELDS = ("transition", "time_step", "state", "behaviour", "next_state", "outcome")
 
 
+@numba.njit(cache=True, inline="always")
+def _log_event(log_int, log_reward, log_n, t, n_done, time, s, b, s2, outcome, r):
+    """Append one transition (``LOG_FIELDS`` and its reward) to trial ``t``'s event log."""
+    j = log_n[t]
+    log_int[t, j, 0] = n_done
+    log_int[t, j, 1] = time
+    log_int[t, j, 2] = s
+    log_int[t, j, 3] = b
+    log_int[t, j, 4] = s2
+    log_int[t, j, 5] = outcome
+    log_reward[t, j] = r
+    log_n[t] = j + 1
+
+
+@numba.njit(cache=True, inline="always")
+def _record(values, fvars, w, cum_r, time, t, c, rec_reward, rec_eps, rec_episodes, rec_time,
+            rec_values):
+    """Checkpoint ``c`` of trial ``t``: reward, ε, episodes, time and a copy of the table."""
+    rec_reward[t, c] = cum_r
+    rec_eps[t, c] = fvars[rules.FV_EPS]
+    rec_episodes[t, c] = w[W_EPISODES]
+    rec_time[t, c] = time
+    for i in range(values.shape[0]):
+        rec_values[t, c, i] = values[i]
+
+
 # Speed notes. The rules, the RNG and the world are inlined here (``inline="always"``) and
 # this function is compiled without numba's reference-counting runtime (``_nrt=False``):
 # with NRT on, every inlined call increfs/decrefs its array arguments through the runtime,
@@ -82,26 +108,14 @@ def _advance_trial(
                 w[W_DISC_TRANSITION] = n_done
                 w[W_DISC_TIME] = time
         if cap > 0 and log_n[t] < cap:
-            j = log_n[t]
-            log_int[t, j, 0] = n_done
-            log_int[t, j, 1] = time
-            log_int[t, j, 2] = s
-            log_int[t, j, 3] = b
-            log_int[t, j, 4] = s2
-            log_int[t, j, 5] = outcome
-            log_reward[t, j] = r
-            log_n[t] = j + 1
+            _log_event(log_int, log_reward, log_n, t, n_done, time, s, b, s2, outcome, r)
         s = B if terminal else s2  # the next episode starts in F
         until_record -= 1
         if until_record == 0:
             until_record = every
             rec_corr[t, c] = trial_margins(values, K, B, dec, corr, rec_margin[t, c])
-            rec_reward[t, c] = cum_r
-            rec_eps[t, c] = fvars[rules.FV_EPS]
-            rec_episodes[t, c] = w[W_EPISODES]
-            rec_time[t, c] = time
-            for i in range(values.shape[0]):
-                rec_values[t, c, i] = values[i]
+            _record(values, fvars, w, cum_r, time, t, c, rec_reward, rec_eps, rec_episodes,
+                    rec_time, rec_values)
             c += 1
     w[W_STATE] = s
     w[W_PROGRESS] = progress
