@@ -81,8 +81,15 @@ def abstract_task_yaml(spec: TaskSpec, tallies: dict[tuple[str, str], Tally],
         "world: abstract", "agent: transition", "", "behaviours:",
         *[f"  - {b}" for b in spec.behaviours], "",
         f"sequence: [{', '.join(spec.sequence)}]", "",
-        "failure:", "  default: 1.0", f"  timeout: {spec.failure.timeout}", "  from:",
+        *_failure_lines(spec, tallies), *_precondition_lines(spec, tallies),
+        *_duration_lines(spec, tallies), *_learning_lines(spec),
     ]
+    return "\n".join(lines)
+
+
+def _failure_lines(spec: TaskSpec, tallies: dict[tuple[str, str], Tally]) -> list[str]:
+    """``failure:``: 1 - success rate of every pair that succeeded at least once."""
+    lines = ["failure:", "  default: 1.0", f"  timeout: {spec.failure.timeout}", "  from:"]
     for state in spec.states:
         row = []
         for b in spec.behaviours:
@@ -91,24 +98,38 @@ def abstract_task_yaml(spec: TaskSpec, tallies: dict[tuple[str, str], Tally],
                 row.append(f"{b}: {1.0 - t.successes / t.attempts:.3f}")
         if row:
             lines.append(f"    {state}: {{{', '.join(row)}}}")
+    return lines
+
+
+def _precondition_lines(spec: TaskSpec, tallies: dict[tuple[str, str], Tally]) -> list[str]:
+    """``preconditions:``: a behaviour that failed on an unmet precondition from some states
+    needs one of the others."""
     pre = {}
     for b in spec.behaviours:
         blocked = [s for s in spec.states if tallies[(s, b)].preconditions]
         if blocked:
             pre[b] = [s for s in spec.states if s not in blocked]
-    if pre:
-        lines.append("")
-        lines.append("preconditions:")
-        lines += [f"  {b}: [{', '.join(states)}]" for b, states in pre.items()]
-    lines += ["", "durations:"]
+    if not pre:
+        return []
+    return ["", "preconditions:", *[f"  {b}: [{', '.join(states)}]" for b, states in pre.items()]]
+
+
+def _duration_lines(spec: TaskSpec, tallies: dict[tuple[str, str], Tally]) -> list[str]:
+    """``durations:``: the range of ticks successful attempts took, below the timeout."""
+    lines = ["", "durations:"]
+    top = spec.failure.timeout - 1  # the abstract world needs successes before the CoD
     for b in spec.behaviours:
         ticks = [x for s in spec.states for x in tallies[(s, b)].ticks]
-        top = spec.failure.timeout - 1  # the abstract world needs successes before the CoD
         lo, hi = (int(min(ticks)), int(max(ticks))) if ticks else (1, top)
         lo = min(max(lo, 1), top)
         lines.append(f"  {b}: [{lo}, {min(max(hi, lo), top)}]")
+    return lines
+
+
+def _learning_lines(spec: TaskSpec) -> list[str]:
+    """Reward, learner and exploration copied from the bullet task; a short abstract run."""
     r, lr, ex = spec.reward, spec.learner, spec.exploration
-    lines += [
+    return [
         "", "reward:", f"  final: {r.final}",
         f"  shaping: {{enabled: {str(r.shaping.enabled).lower()}, step: {r.shaping.step}}}", "",
         "learner:", f"  kind: {lr.kind}", f"  alpha: {lr.alpha}", f"  gamma: {lr.gamma}",
@@ -116,7 +137,6 @@ def abstract_task_yaml(spec: TaskSpec, tallies: dict[tuple[str, str], Tally],
         f"  decay: {ex.decay}", "", "run:", "  trials: 20", "  transitions: 5000",
         "  seed: 0", "  checkpoint_every: 100", "",
     ]
-    return "\n".join(lines)
 
 
 def calibrate(task_path: str | Path, attempts: int, out_path: str | Path,
