@@ -249,3 +249,22 @@ def test_the_library_imports_without_typer_rich_or_matplotlib():
             "bad = [m for m in ('typer', 'rich', 'matplotlib') if m in sys.modules]; "
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_convergence_tracker_equals_the_whole_curve_rescan():
+    """The O(trials) per-checkpoint update gives what rescanning the curve gives, also
+    when started from a resumed curve."""
+    from dftseq.record.result import ConvergenceTracker, convergence
+
+    rng = np.random.default_rng(np.random.SeedSequence(5))
+    curve = np.where(rng.random((40, 30)) < 0.7, 1.0, rng.random((40, 30)))
+    curve[:5] = 1.0  # always correct: converged at the first checkpoint
+    x = np.arange(30, dtype=np.int64) * 200
+    fresh = ConvergenceTracker(np.full(40, -1, dtype=np.int64))
+    resumed = ConvergenceTracker.from_curve(curve[:, :12], x[:12])
+    for c in range(30):
+        expected = convergence(curve[:, :c + 1], x[:c + 1])
+        np.testing.assert_array_equal(fresh.update(curve[:, c], int(x[c])), expected)
+        if c >= 12:
+            np.testing.assert_array_equal(resumed.update(curve[:, c], int(x[c])), expected)
+    assert (expected == 0).sum() >= 5 and (expected == -1).any() and (expected > 0).any()

@@ -24,6 +24,29 @@ def convergence(curve: np.ndarray, transitions: np.ndarray) -> np.ndarray:
     return np.asarray(convergence_transition(curve, transitions), dtype=np.int64)
 
 
+class ConvergenceTracker:
+    """Per-trial convergence transition, updated checkpoint by checkpoint in O(trials).
+
+    Always equals :func:`convergence` of the whole curve so far (the transition that
+    starts the final run of fully correct checkpoints, -1 while the latest is not), without
+    rescanning the curve at every checkpoint.
+    """
+
+    def __init__(self, since: np.ndarray):
+        self.since = np.asarray(since, dtype=np.int64)
+
+    @classmethod
+    def from_curve(cls, curve: np.ndarray, transitions: np.ndarray) -> ConvergenceTracker:
+        return cls(convergence(curve, transitions))
+
+    def update(self, pc: np.ndarray, transition: int) -> np.ndarray:
+        """Add the checkpoint ``pc`` (T,) at ``transition``; return the convergence (T,)."""
+        ok = np.asarray(pc) >= 1.0
+        started = np.where(self.since >= 0, self.since, np.int64(transition))
+        self.since = np.where(ok, started, -1).astype(np.int64)
+        return self.since.copy()
+
+
 def result_summary(
     final_pc: np.ndarray,
     discovery: np.ndarray,

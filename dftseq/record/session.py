@@ -29,7 +29,7 @@ from dftseq.errors import RunInterrupted, UserError
 from dftseq.record import manifest as M
 from dftseq.record import provenance
 from dftseq.record import schema as S
-from dftseq.record.result import convergence, result_summary
+from dftseq.record.result import ConvergenceTracker, result_summary
 from dftseq.record.resume import load_resume, save_resume
 from dftseq.record.rundir import create_run_dir
 from dftseq.record.writer import RunWriter, json_attr
@@ -176,8 +176,9 @@ class _Drive:
         self.progress = progress
         self.total = int(spec.run.transitions)
         self.every = int(spec.run.checkpoint_every)
-        self.pc: list[np.ndarray] = []
+        self.last_pc: np.ndarray | None = None  # policy correctness at the last checkpoint
         self.x: list[int] = []
+        self.converged = ConvergenceTracker(np.full(int(runner.n_trials), -1, dtype=np.int64))
         self.chunk = 1
         self.result: dict[str, Any] | None = manifest.data.get("result")
 
@@ -185,8 +186,9 @@ class _Drive:
         """Recover the policy-correctness curve so far (for convergence) from data.h5."""
         c = self.writer.n_checkpoints
         pc = self.writer.f["curves/policy_correctness"][:, :c]
-        self.pc = [pc[:, i] for i in range(c)]
         self.x = [int(t) for t in self.writer.f["checkpoints/transition"][:c]]
+        self.last_pc = pc[:, c - 1] if c else None
+        self.converged = ConvergenceTracker.from_curve(pc, np.asarray(self.x, dtype=np.int64))
 
     def run(self, stop_event: StopEvent | None, handle_signals: bool) -> RunOutcome:
         stop = _Stop(stop_event)
@@ -234,18 +236,17 @@ class _Drive:
     def _checkpoint(self) -> None:
         self._drain_logs()
         cp = self.runner.snapshot()
-        self.pc.append(np.asarray(cp.policy_correctness))
+        self.last_pc = np.asarray(cp.policy_correctness)
         self.x.append(int(cp.transition))
         summary = self.runner.summary()
-        curve = np.stack(self.pc, axis=1)
-        conv = convergence(curve, np.asarray(self.x, dtype=np.int64))
+        conv = self.converged.update(self.last_pc, self.x[-1])
         trial_fields = {
             "discovery_transition": np.asarray(summary.discovery_transition),
             "discovery_time_step": np.asarray(summary.discovery_time_step),
             "convergence_transition": conv,
         }
         self.writer.append_checkpoint(cp, trial_fields)
-        self.result = result_summary(curve[:, -1], trial_fields["discovery_transition"], conv,
+        self.result = result_summary(self.last_pc, trial_fields["discovery_transition"], conv,
                                      int(self.runner.transitions_done), len(self.x))
         self._save_resume()
         self.manifest.heartbeat(result=self.result, progress=self._progress_fields())
@@ -279,7 +280,7 @@ class _Drive:
     def _report(self, at_checkpoint: bool) -> None:
         if self.progress is None:
             return
-        pc = float(np.mean(self.pc[-1])) if self.pc else None
+        pc = float(np.mean(self.last_pc)) if self.last_pc is not None else None
         self.progress(ProgressEvent(int(self.runner.transitions_done), self.total,
                                     int(self.runner.n_trials), pc, at_checkpoint))
 
