@@ -71,7 +71,11 @@ def run_greedy(world: BulletWorld, values: np.ndarray, logic: EpisodeLogic,
     """Execute the greedy policy (ties: lowest index) until the target is deposited."""
     rec = rec or Recording()
     camera = overview_eye(world)
-    world.observers.append(lambda w: record_tick(w, rec, camera))
+
+    def observe(w: BulletWorld) -> None:
+        record_tick(w, rec, camera)
+
+    world.observers.append(observe)
     B = len(world.behaviours)
     state, progress = B, 0
     try:
@@ -90,7 +94,7 @@ def run_greedy(world: BulletWorld, values: np.ndarray, logic: EpisodeLogic,
                 world.reset()
             state = s2
     finally:
-        world.observers.clear()
+        world.observers.remove(observe)  # only ours: a caller's observers stay attached
     return rec
 
 
