@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 from ruamel.yaml import YAML
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
 
 from dftseq.errors import SpecError
 from dftseq.spec import semantics
+from dftseq.spec.keys import allowed_keys
 from dftseq.spec.locate import contains, locate, to_plain
 from dftseq.spec.model import TaskSpec
 from dftseq.spec.overrides import apply_overrides
@@ -137,32 +138,3 @@ def _explain(err: Any) -> tuple[tuple[str | int, ...], str, str | None]:
     if kind == "string_pattern_mismatch":
         hint = "names are letters, digits and '_', and do not start with a digit"
     return loc, message, hint
-
-
-def model_at(path: tuple[str | int, ...]) -> type[BaseModel] | None:
-    """The pydantic model class found at a key path of TaskSpec, or None."""
-    model: type[BaseModel] = TaskSpec
-    for part in path:
-        fld = _field_by_key(model, str(part))
-        if fld is None:
-            return None
-        ann = fld.annotation
-        if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
-            return None
-        model = ann
-    return model
-
-
-def allowed_keys(path: tuple[str | int, ...]) -> list[str]:
-    """The keys accepted at a mapping of TaskSpec (their YAML spelling)."""
-    model = model_at(path)
-    if model is None:
-        return []
-    return [f.alias or name for name, f in model.model_fields.items()]
-
-
-def _field_by_key(model: type[BaseModel], key: str):  # noqa: ANN202 - pydantic FieldInfo
-    for name, fld in model.model_fields.items():
-        if key in (name, fld.alias):
-            return fld
-    return None

@@ -10,6 +10,7 @@ from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError
 
 from dftseq.errors import SpecError
+from dftseq.spec.keys import allowed_keys, model_at
 
 
 def parse_value(text: str, override: str) -> Any:
@@ -55,8 +56,6 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
 
 def _check_path(parts: list[str], override: str) -> None:
     """Every segment that lies inside a model must be one of its keys."""
-    from dftseq.spec.load import allowed_keys, model_at
-
     for depth, part in enumerate(parts):
         prefix = tuple(parts[:depth])
         if model_at(prefix) is None:
