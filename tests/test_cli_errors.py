@@ -172,3 +172,16 @@ def test_unwritable_place_is_bad_input_not_internal(tmp_path, monkeypatch, run_d
         assert "x.png" in lines[0] and lines[1].startswith("hint: ")
     else:
         assert "internal error" in lines[0]
+
+
+def test_ls_lists_an_unreadable_run_and_rejects_an_unknown_status(tmp_path, run_dir):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (runs / "broken").mkdir()
+    (runs / "broken" / "manifest.json").write_text("{truncated")
+    res = cli("ls", runs)
+    assert res.exit_code == 0 and "broken" in res.stdout and "unreadable" in res.stdout
+    res = cli("ls", runs, "--status", "complete")
+    assert res.exit_code == 2
+    lines = error_lines(res)
+    assert lines[0].startswith("error: --status complete") and "completed" in lines[1]

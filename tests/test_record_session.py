@@ -210,9 +210,17 @@ def test_stale_running_manifest_is_dead(tmp_path):
     assert M.effective_status(data) == "dead"  # no such process here
 
 
+def _manifest(path, text):
+    (path / "manifest.json").write_text(text)
+    return path
+
+
 @pytest.mark.parametrize("make, message", [
     (lambda p: p / "nope", "no such directory"),
     (lambda p: p, "not a dftseq run directory"),
+    (lambda p: _manifest(p, "[1, 2]"), "not a dftseq run manifest"),
+    (lambda p: _manifest(p, '{"schema": "other/1"}'), "not a dftseq run manifest"),
+    (lambda p: _manifest(p, "{bad"), "unreadable manifest"),
 ])
 def test_reader_rejects_non_runs(tmp_path, make, message):
     with pytest.raises(UserError, match=message):

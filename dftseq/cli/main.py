@@ -258,7 +258,8 @@ def ls(
     root: Annotated[Path, typer.Argument(metavar="[RUNS_DIR]",
                                          help="Directory to list.")] = Path("runs"),
     status: Annotated[str | None, typer.Option(
-        help="Only runs with this status (completed, running, interrupted, failed, dead).")
+        help="Only runs with this status (completed, running, interrupted, failed, dead, "
+        "unreadable).")
     ] = None,
 ) -> None:
     """List runs with status, task, learner and result.
@@ -266,9 +267,14 @@ def ls(
     A run still marked running whose process is gone or whose heartbeat is stale is
     shown as dead?.
     """
-    from dftseq.record.catalog import find_runs
+    from dftseq.record.catalog import UNREADABLE, find_runs
+    from dftseq.record.manifest import COMPLETED, DEAD, FAILED, INTERRUPTED, RUNNING
 
     with guard():
+        known = (COMPLETED, RUNNING, INTERRUPTED, FAILED, DEAD, UNREADABLE)
+        if status is not None and status not in known:
+            raise UserError(f"--status {status}: unknown status",
+                            hint="one of " + ", ".join(known))
         entries = [e for e in find_runs(root) if status is None or e.status == status]
         if not entries:
             print_note(f"no runs under {root}" + (f" with status {status}" if status else ""))

@@ -11,6 +11,7 @@ from dftseq.errors import UserError
 from dftseq.record.manifest import FILENAME, effective_status, read_manifest
 
 MAX_DEPTH = 3
+UNREADABLE = "unreadable"  # the status listed for a run whose manifest.json cannot be read
 _SKIP = {"figures", "__pycache__"}
 
 
@@ -37,9 +38,10 @@ def _walk(root: Path, here: Path, depth: int, out: list[RunEntry]) -> None:
     if (here / FILENAME).is_file() and here != root:
         try:
             data = read_manifest(here)
-        except UserError:
-            return
-        out.append(RunEntry(here, str(here.relative_to(root)), data, effective_status(data)))
+            status = effective_status(data)
+        except UserError:  # listed, so a damaged run does not silently disappear
+            data, status = {}, UNREADABLE
+        out.append(RunEntry(here, str(here.relative_to(root)), data, status))
         return
     if depth >= MAX_DEPTH:
         return

@@ -127,8 +127,9 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise UserError(f"{path}: unreadable manifest ({exc})") from exc
-    if not isinstance(data, dict) or not str(data.get("schema", "")).startswith("dftseq.run/"):
-        raise UserError(f"{path}: not a dftseq run manifest (schema {data.get('schema')!r})")
+    schema = data.get("schema") if isinstance(data, dict) else None
+    if not str(schema or "").startswith("dftseq.run/"):
+        raise UserError(f"{path}: not a dftseq run manifest (schema {schema!r})")
     return data
 
 
