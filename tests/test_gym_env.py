@@ -65,3 +65,10 @@ def test_from_task_file() -> None:
     assert env.unwrapped.world.behaviours[0] == "visual_search"
     obs, _ = env.reset(seed=0)
     assert obs == env.unwrapped.world.failure_state
+
+
+def test_world_and_task_are_exclusive() -> None:
+    from dftseq.errors import UserError
+
+    with pytest.raises(UserError, match="not both"):
+        gym_env.BehaviourSequenceEnv(world=pick_place(), task="tasks/pick_place.yaml")

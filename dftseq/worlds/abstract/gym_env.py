@@ -52,7 +52,10 @@ class BehaviourSequenceEnv(gym.Env):
     metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(self, world: WorldModel | None = None, task: str | None = None) -> None:
-        if world is None and task is not None:
+        """The given world, the world of a task file, or (neither) the shipped pick_place."""
+        if world is not None and task is not None:
+            raise UserError("give the Gymnasium environment a world or a task, not both")
+        if task is not None:
             world = from_task(task)
         if world is None:
             from dftseq.worlds.abstract.examples import pick_place
@@ -71,6 +74,7 @@ class BehaviourSequenceEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[int, dict[str, Any]]:
+        """Start in the failure state; a ``seed`` reseeds the attempt outcomes."""
         super().reset(seed=seed)
         self._rng[:] = self.np_random.bit_generator.random_raw(4)
         if not self._rng.any():
@@ -80,6 +84,7 @@ class BehaviourSequenceEnv(gym.Env):
         return int(self._state), {"time_steps": 0}
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
+        """Attempt behaviour ``action`` from the current stable state (see the module doc)."""
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (and after an episode ends)")
         b = int(action)
