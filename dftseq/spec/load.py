@@ -36,10 +36,12 @@ class LoadedTask:
 
     @property
     def sha256(self) -> str:
+        """Hash of the file text as read (before overrides)."""
         return hashlib.sha256(self.text.encode()).hexdigest()
 
 
 def _yaml() -> YAML:
+    """ruamel's round-trip loader (YAML 1.2, positions kept, duplicate keys refused)."""
     yaml = YAML(typ="rt")
     yaml.allow_duplicate_keys = False
     return yaml
@@ -96,6 +98,8 @@ def _located(
     filename: str,
     overridden: dict[str, str],
 ) -> SpecError:
+    """The error at key path ``loc``: blamed on the ``--set`` that wrote (or created) it,
+    else on the file's line and column."""
     key = ".".join(str(p) for p in loc)
     for prefix, text in overridden.items():
         set_here = key == prefix or key.startswith(prefix + ".")

@@ -49,6 +49,7 @@ the failure state (also the start and reset state).
 
 
 def _type_name(schema: dict[str, Any]) -> str:
+    """A JSON-schema type as the table shows it: enums, unions, lists, mappings, bounds."""
     if "enum" in schema:
         return " \\| ".join(json.dumps(v) for v in schema["enum"])
     if "const" in schema:
@@ -77,6 +78,7 @@ def _type_name(schema: dict[str, Any]) -> str:
 
 
 def _default(field: Any) -> str:
+    """A field's default as inline JSON, ``**required**``, or ``(section)``."""
     if field.default is not PydanticUndefined:
         value = field.default
     elif field.default_factory is not None:
@@ -106,6 +108,7 @@ def rows(model: type[BaseModel] = TaskSpec, prefix: str = "") -> Iterator[str]:
 
 
 def markdown_reference() -> str:
+    """The whole page: the open-choices table, then one row per key."""
     return INTRO + "\n".join(rows()) + "\n"
 
 
