@@ -56,3 +56,10 @@ def test_unreachable_scheduler_is_a_user_error():
     with pytest.raises(UserError, match="cannot reach the Dask scheduler"):  # noqa: SIM117
         with dask_executor("tcp://127.0.0.1:9", timeout="2s"):
             pass
+
+
+def test_scheduler_address_without_port_is_a_user_error():
+    with pytest.raises(UserError, match="--scheduler head") as info:  # noqa: SIM117
+        with dask_executor("head", timeout="2s"):
+            pass
+    assert "tcp://" in info.value.hint

@@ -47,7 +47,7 @@ def default_workers() -> int:
 @contextmanager
 def local_executor(workers: int | None = None) -> Iterator[Workers]:
     """A process pool of ``workers`` processes (default: all cores)."""
-    n = workers or default_workers()
+    n = default_workers() if workers is None else workers
     if n < 1:
         raise UserError(f"--workers must be at least 1, got {n}")
     ctx = multiprocessing.get_context("spawn")
@@ -72,6 +72,9 @@ def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Workers]:
         ) from None
     try:
         client = Client(scheduler, timeout=timeout)
+    except ValueError as exc:  # e.g. no port: distributed parses the address first
+        raise UserError(f"--scheduler {scheduler}: {exc}",
+                        hint="give the scheduler's address, e.g. tcp://head:8786") from None
     except (OSError, TimeoutError) as exc:
         raise UserError(
             f"cannot reach the Dask scheduler at {scheduler} ({exc})",
