@@ -41,18 +41,22 @@ class WorldModel:
 
     @property
     def n_behaviours(self) -> int:
+        """B, the number of behaviours."""
         return len(self.behaviours)
 
     @property
     def n_states(self) -> int:
+        """S = B + 1 stable states (the CoS of each behaviour, then F)."""
         return len(self.behaviours) + 1
 
     @property
     def failure_state(self) -> int:
+        """F's index, B (also the start and reset state)."""
         return len(self.behaviours)
 
     @property
     def state_names(self) -> tuple[str, ...]:
+        """Behaviour names, then the failure state's."""
         return (*self.behaviours, FAILURE_NAME)
 
     @property
@@ -64,10 +68,6 @@ class WorldModel:
     def correct_choice(self) -> np.ndarray:
         """The correct behaviour in each decision state (aligned with decision_states)."""
         return self.sequence.astype(np.int64).copy()
-
-    @property
-    def goal_state(self) -> int:
-        return int(self.sequence[-1])
 
 
 def progress_after(sequence: np.ndarray, progress: int, behaviour: int) -> int:
