@@ -117,8 +117,8 @@ def test_qlambda_cuts_after_exploratory_choice() -> None:
     # ep2 step1 pending (F,1). step2: max Q(1,·)=0, δ=0-1=-1 → Q(F,1)=.5; b=0 greedy (tie)
     # step3: δ(1,0) = 0 + max Q(0,·) - 0 = 0; goal δ = 8 → Q(0,1) = 4, Q(1,0) += 4, Q(F,1) += 4
     assert Q[0, 1] == 4.0 and Q[1, 0] == 4.0 and Q[F, 1] == 4.5
-    # Now an exploratory step cuts: pending (F,0) while Q(F,·)=(0,1)... choose b=0 at state 0
-    # where Q(0,1)=4 is the max → traces cut after updating (F,0)
+    # Episode 3 takes the non-greedy b=0 in state 0 (Q(0,1)=4 is the max), so the traces
+    # are cut right after the update of the pending (F,0)
     ep3 = [(F, 0, 0, 0.0, False), (0, 0, 0, 0.0, False), (0, 1, 1, 8.0, True)]
     Q3 = run(p, ep1 + ep2 + ep3)
     # (F,0): δ = 0 + max Q(0,·)=4 - 0 = 4 → Q(F,0) = 2, then cut (b=0 not greedy at 0)
