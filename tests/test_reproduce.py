@@ -91,3 +91,29 @@ def test_reproduce_quick_writes_an_honest_report(tmp_path):
                  "figures/discovery_no_shaping.png", "figures/high_failure.png"):
         assert f"]({link})" in report
         assert (out / link).stat().st_size > 5000
+
+
+@pytest.mark.parametrize("make", ["file", "run_dir"])
+def test_reproduce_out_refuses_a_place_it_would_mix_into(tmp_path, make):
+    from dftseq.cli.main import app
+
+    out = tmp_path / "out"
+    if make == "file":
+        out.write_text("keep me")
+    else:
+        out.mkdir()
+        (out / "manifest.json").write_text("{}")
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    res = CliRunner().invoke(app, ["reproduce", "--quick", "--out", str(out)])
+    assert res.exit_code == 2
+    assert res.stderr.startswith(f"error: --out {out}") and "Traceback" not in res.stderr
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+def test_reproduce_out_may_replace_an_earlier_report(tmp_path):
+    from dftseq.analysis.report import _report_dir
+
+    (tmp_path / "report.md").write_text("old")
+    (tmp_path / "figures").mkdir()
+    assert _report_dir(tmp_path) == tmp_path
+    assert _report_dir(tmp_path / "new").is_dir()

@@ -26,6 +26,7 @@ from dftseq.analysis.report_experiments import (
     run_all,
     run_events,
 )
+from dftseq.errors import UserError
 from dftseq.record.atomic import write_text_atomic
 
 REPORT, RESULTS, FIGURES = "report.md", "results.json", "figures"
@@ -37,12 +38,24 @@ MARK = {HELD: "✅ held", NOT_HELD: "❌ not held"}
 
 def _out_dir(out: Path | None, runs_dir: Path, quick: bool) -> Path:
     if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        return out
+        return _report_dir(Path(out))
     from dftseq.record.rundir import create_run_dir
 
     return create_run_dir(Path(runs_dir), "reproduce", "quick" if quick else "full")
+
+
+def _report_dir(out: Path) -> Path:
+    """``--out``: a new or empty directory, or one holding an earlier report (replaced)."""
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: not a directory")
+    foreign = sorted(p.name for p in out.iterdir()
+                     if p.name not in (REPORT, RESULTS, FIGURES)) if out.is_dir() else []
+    if foreign:
+        raise UserError(f"--out {out}: holds other files ({', '.join(foreign[:3])}"
+                        f"{', ...' if len(foreign) > 3 else ''}); the report would mix with them",
+                        hint="give a new or empty directory, or one with an earlier report")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
 
 
 def reproduce(out: Path | None = None, quick: bool = False, runs_dir: Path = Path("runs"),
