@@ -1,12 +1,11 @@
 """``dftseq plot``: the figures of a run directory, written into ``<run>/figures/``.
 
 Also dispatches a comparison directory (its combined curves) and a sweep directory
-(``dftseq.sweep.plot.plot_sweep``, provided by the sweep layer) to their own figures.
+(the metric over each swept key, :mod:`dftseq.analysis.sweep_plots`) to their own figures.
 """
 
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 
 from dftseq.analysis import figures as F
@@ -55,11 +54,9 @@ def plot_run(run_dir: str | Path) -> list[Path]:
 
 def _plot_fields(run: RunRecord, out: Path) -> list[Path]:
     """Neural-dynamics figures (paper Fig. 5), drawn by ``dftseq.analysis.timeline``."""
-    try:
-        timeline = importlib.import_module("dftseq.analysis.timeline")
-    except ModuleNotFoundError:
-        return []
-    return list(timeline.plot_fields(run, out))
+    from dftseq.analysis.timeline import plot_fields
+
+    return list(plot_fields(run, out))
 
 
 def plot_path(path: str | Path) -> list[Path]:
@@ -70,9 +67,7 @@ def plot_path(path: str | Path) -> list[Path]:
 
         return plot_comparison_dir(path)
     if path.is_dir() and (path / SWEEP_FILE).is_file():
-        try:
-            sweep_plot = importlib.import_module("dftseq.sweep.plot")
-        except ModuleNotFoundError as exc:
-            raise UserError(f"{path}: plotting sweeps is not available in this version") from exc
-        return list(sweep_plot.plot_sweep(path))
+        from dftseq.analysis.sweep_plots import plot_sweep
+
+        return list(plot_sweep(path))
     return plot_run(path)

@@ -318,15 +318,10 @@ def schema() -> None:
 
 def _register_extensions() -> None:
     """Commands of other layers: ``sweep``/``reproduce`` and ``demo``/``calibrate``."""
-    try:
-        from dftseq.sweep.cli import register
-    except ModuleNotFoundError as exc:  # only when that layer is absent
-        if exc.name and exc.name.startswith("dftseq.sweep"):
-            return
-        raise
-    register(app)
     from dftseq.cli.robot import register as register_robot
+    from dftseq.sweep.cli import register as register_sweep
 
+    register_sweep(app)
     register_robot(app)
 
 
