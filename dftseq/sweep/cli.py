@@ -4,13 +4,13 @@ report functions. ``register(app)`` adds them to the main typer app."""
 from __future__ import annotations
 
 import signal
-import sys
 from pathlib import Path
 
 import typer
-from rich.console import Console
+from rich.markup import escape
 
-from dftseq.cli.console import EXIT_INTERRUPTED, State, guard
+from dftseq.cli.console import EXIT_INTERRUPTED, State, err, guard
+from dftseq.cli.console import out as out_console
 from dftseq.errors import UserError
 
 SWEEP_HELP = """Run a parameter grid: each combination of the --grid values is one cell.
@@ -77,22 +77,23 @@ def sweep(
                 raise UserError("missing TASK.yaml",
                                 hint="dftseq sweep TASK.yaml --grid KEY=V1,V2")
             plan = plan_sweep(task, grid, set_, trials, seed, sweeps_dir, name)
-    err = Console(stderr=True, highlight=False)
-    display = SweepDisplay(err, plan.grid_keys, enabled=err.is_terminal, quiet=State.quiet)
+    console = err()
+    display = SweepDisplay(console, plan.grid_keys, enabled=console.is_terminal,
+                           quiet=State.quiet)
     try:
         with guard():
             outcome = _run(plan, workers, scheduler, display)
     except typer.Exit as exc:
         if exc.exit_code == EXIT_INTERRUPTED:
-            err.print(f"to finish the sweep: dftseq sweep --resume {plan.path}")
+            console.print(f"to finish the sweep: dftseq sweep --resume {plan.path}")
         raise
-    out = Console(highlight=False, width=max(Console().width, 140))
     title = (f"{plan.config['task']['name']}: {len(outcome.results)} cells, "
              f"{len(outcome.ran)} run now, {len(outcome.reused)} reused, "
              f"{outcome.wall_s:.1f} s")
-    out.print(results_table(outcome.results, plan.grid_keys, title))
+    out_console().print(results_table(outcome.results, plan.grid_keys, title))
     for r in outcome.failed:
-        err.print(f"[red]cell {r['index']} ({r['label']}) {r.get('status')}:[/] {r.get('error')}")
+        console.print(f"[red]cell {r['index']} ({escape(str(r['label']))}) {r.get('status')}:[/] "
+                      f"{escape(str(r.get('error')))}")
     typer.echo(str(plan.path))
     if outcome.failed:
         raise typer.Exit(1)
@@ -123,10 +124,9 @@ def reproduce(
 ) -> None:
     from dftseq.analysis.report import reproduce as run_report
 
-    err = Console(stderr=True, highlight=False)
     with guard():
         path = run_report(out=out, quick=quick, runs_dir=runs_dir, seed=seed,
-                          log=None if State.quiet else err.print)
+                          log=None if State.quiet else err().print)
     typer.echo(str(path))
 
 
@@ -134,13 +134,3 @@ def register(app: typer.Typer) -> None:
     """Add ``sweep`` and ``reproduce`` to ``app``."""
     app.command("sweep", help=SWEEP_HELP)(sweep)
     app.command("reproduce", help=REPRODUCE_HELP)(reproduce)
-
-
-def main() -> None:  # pragma: no cover - for `python -m dftseq.sweep.cli` before main.py exists
-    app = typer.Typer(add_completion=False, no_args_is_help=True)
-    register(app)
-    app(sys.argv[1:])
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()
