@@ -99,14 +99,3 @@ def expand(axes: list[Axis]) -> list[Cell]:
 def grid_mapping(axes: list[Axis]) -> dict[str, list[str]]:
     """The grid as plain data for ``sweep.yaml``: key path -> value texts."""
     return {a.key: list(a.texts) for a in axes}
-
-
-def axes_from_mapping(grid: dict[str, list[Any]]) -> list[Axis]:
-    """Inverse of :func:`grid_mapping` (values may be texts or already-parsed scalars)."""
-    return parse_grid([f"{key}=" + ",".join(_text(v) for v in vals) for key, vals in grid.items()])
-
-
-def _text(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return str(value)
