@@ -152,7 +152,7 @@ def test_cli_sweep_then_resume_and_plot(tmp_path):
     from dftseq.cli.main import app
 
     args = ["sweep", str(TASK), "--grid", "learner.kind=tlearn,sarsa", "--grid",
-            "learner.alpha=0.05,0.1", "--trials", "2", "--set", "run.transitions=600",
+            "learner.alpha=0.05,0.1", "--trials", "2", "--transitions", "600",
             "--set", "run.checkpoint_every=200", "--sweeps-dir", str(tmp_path), "--workers", "2"]
     runner = CliRunner()
     res = runner.invoke(app, args)
@@ -160,6 +160,9 @@ def test_cli_sweep_then_resume_and_plot(tmp_path):
     path = Path(res.output.strip().splitlines()[-1])
     assert layout.is_sweep_dir(path)
     assert "final correctness" in res.output and "4 run now" in res.output
+    cells = sorted((path / layout.RUNS).glob("*/manifest.json"))
+    assert len(cells) == 4
+    assert {json.loads(m.read_text())["transitions"] for m in cells} == {600}
     res = runner.invoke(app, ["sweep", "--resume", str(path)])
     assert res.exit_code == 0, res.output
     assert "0 run now, 4 reused" in res.output

@@ -56,6 +56,8 @@ def sweep(
                                    help="Override for every cell (repeatable)."),
     trials: int | None = typer.Option(None, help="Trials per cell (run.trials)."),
     seed: int | None = typer.Option(None, help="Root seed of every cell (run.seed)."),
+    transitions: int | None = typer.Option(
+        None, help="Transitions per trial of every cell (run.transitions)."),
     workers: int | None = typer.Option(None, help="Local worker processes (default: all cores)."),
     scheduler: str | None = typer.Option(None, metavar="tcp://HOST:8786",
                                             help="Run the cells on this Dask scheduler."),
@@ -69,14 +71,16 @@ def sweep(
 
     with guard():
         if resume is not None:
-            if task is not None or grid or set_:
-                raise UserError("--resume takes the sweep as it is: give no TASK, --grid or --set")
+            if task is not None or grid or set_ or transitions is not None:
+                raise UserError("--resume takes the sweep as it is: give no TASK, --grid, "
+                                "--set or --transitions")
             plan = open_sweep(resume)
         else:
             if task is None:
                 raise UserError("missing TASK.yaml",
                                 hint="dftseq sweep TASK.yaml --grid KEY=V1,V2")
-            plan = plan_sweep(task, grid, set_, trials, seed, sweeps_dir, name)
+            fixed = [*set_, f"run.transitions={transitions}"] if transitions is not None else set_
+            plan = plan_sweep(task, grid, fixed, trials, seed, sweeps_dir, name)
     console = err()
     display = SweepDisplay(console, plan.grid_keys, enabled=console.is_terminal,
                            quiet=State.quiet)
