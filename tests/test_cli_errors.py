@@ -185,3 +185,17 @@ def test_ls_lists_an_unreadable_run_and_rejects_an_unknown_status(tmp_path, run_
     assert res.exit_code == 2
     lines = error_lines(res)
     assert lines[0].startswith("error: --status complete") and "completed" in lines[1]
+
+
+@pytest.mark.parametrize(("args", "text"), [
+    (["train", "x.yaml", "--trials", "abc"], "Invalid value for '--trials'"),
+    (["train", "x.yaml", "--trails", "3"], "No such option: --trails"),
+    (["plot"], "Missing argument"),
+    (["nosuchcommand"], "No such command"),
+])
+def test_usage_errors_are_one_error_line_and_a_hint(args, text):
+    res = cli(*args)
+    assert res.exit_code == 2
+    lines = error_lines(res)
+    assert len(lines) == 2 and lines[0].startswith("error: ") and text in lines[0]
+    assert lines[1].startswith("hint: see `dftseq") and lines[1].endswith("--help`")

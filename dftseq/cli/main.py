@@ -12,10 +12,13 @@ import json
 import os
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
+from typer.core import TyperGroup
 
 import dftseq
 from dftseq.cli import tables
@@ -36,7 +39,37 @@ from dftseq.errors import UserError
 
 DEFAULT_COMPARE_TASK = Path("tasks/pick_place_high_failure.yaml")
 
+# typer vendors click: its usage-error class is the base of the public typer.BadParameter
+_UsageError = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+
+
+@contextmanager
+def _usage_errors() -> Iterator[None]:
+    """Click's usage errors (bad option, missing argument) as one ``error:`` line."""
+    try:
+        yield
+    except _UsageError as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":  # `dftseq` alone: the help is shown
+            raise
+        command = exc.ctx.command_path if exc.ctx is not None else "dftseq"
+        print_error(exc.format_message(), f"see `{command} --help`")
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+
+
+class _Group(TyperGroup):
+    """The command group; usage errors get the same ``error:``/``hint:`` form as others."""
+
+    def make_context(self, *args: Any, **kwargs: Any) -> Any:
+        with _usage_errors():
+            return super().make_context(*args, **kwargs)
+
+    def invoke(self, ctx: Any) -> Any:
+        with _usage_errors():
+            return super().invoke(ctx)
+
+
 app = typer.Typer(
+    cls=_Group,
     name="dftseq",
     help="Learn behaviour sequences with neural dynamics: DFT elementary behaviours chained "
     "by T(lambda) / SARSA(lambda) with shaping rewards.",
