@@ -50,9 +50,9 @@ Examples:
 def sweep(
     task: Path | None = typer.Argument(None, metavar="TASK.yaml",
                                       help="Task YAML (not needed with --resume)."),
-    grid: list[str] = typer.Option([], "--grid", "-g", metavar="KEY=V1,V2,...",
+    grid: list[str] = typer.Option([], "--grid", "-g", metavar="KEY.PATH=V1,V2,...",
                                    help="A swept key path and its values (repeatable)."),
-    set_: list[str] = typer.Option([], "--set", "-s", metavar="KEY=VALUE",
+    set_: list[str] = typer.Option([], "--set", "-s", metavar="KEY.PATH=VALUE",
                                    help="Override for every cell (repeatable)."),
     trials: int | None = typer.Option(None, help="Trials per cell (run.trials)."),
     seed: int | None = typer.Option(None, help="Root seed of every cell (run.seed)."),
