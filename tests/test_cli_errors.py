@@ -199,3 +199,8 @@ def test_usage_errors_are_one_error_line_and_a_hint(args, text):
     lines = error_lines(res)
     assert len(lines) == 2 and lines[0].startswith("error: ") and text in lines[0]
     assert lines[1].startswith("hint: see `dftseq") and lines[1].endswith("--help`")
+
+
+def test_ls_of_a_run_directory_lists_that_run(run_dir):
+    res = cli("ls", run_dir)
+    assert res.exit_code == 0 and run_dir.name in res.stdout and "completed" in res.stdout

@@ -30,12 +30,16 @@ def find_runs(root: Path) -> list[RunEntry]:
         raise UserError(f"{root}: no such directory", hint="run `dftseq train` first, or "
                         "pass the directory that holds your runs")
     entries: list[RunEntry] = []
-    _walk(root, root, 0, entries)
+    _walk(root.parent if _is_run(root) else root, root, 0, entries)  # a run lists itself
     return sorted(entries, key=lambda e: e.name)
 
 
+def _is_run(path: Path) -> bool:
+    return (path / FILENAME).is_file()
+
+
 def _walk(root: Path, here: Path, depth: int, out: list[RunEntry]) -> None:
-    if (here / FILENAME).is_file() and here != root:
+    if _is_run(here) and here != root:
         try:
             data = read_manifest(here)
             status = effective_status(data)
