@@ -11,9 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 
-from dftseq.worlds.bullet.sim import Sim
+from dftseq.worlds.bullet.sim import Sim, pb
 
 ROBOT_URDF = Path(__file__).resolve().parents[3] / "robots" / "youbot.urdf"
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")

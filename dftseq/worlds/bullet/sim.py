@@ -10,8 +10,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import pybullet as pb
-from pybullet_utils.bullet_client import BulletClient
+
+from dftseq.worlds.bullet.quiet import quiet_stdout
+
+with quiet_stdout():
+    import pybullet as pb
+    from pybullet_utils.bullet_client import BulletClient
 
 Colour = tuple[float, float, float, float]
 
@@ -20,7 +24,8 @@ class Sim:
     """A DIRECT BulletClient at ``hz`` with gravity, ``solver_iterations`` and named bodies."""
 
     def __init__(self, hz: int = 240, solver_iterations: int = 50) -> None:
-        self.client = BulletClient(connection_mode=pb.DIRECT)
+        with quiet_stdout():
+            self.client = BulletClient(connection_mode=pb.DIRECT)
         self.hz = int(hz)
         self.dt = 1.0 / self.hz
         self.solver_iterations = int(solver_iterations)
