@@ -143,3 +143,19 @@ def test_sarsa_values_and_failure_ending_episodes(spec):
     snap = r.snapshot()
     assert snap.values.shape == (2, len(s.states), len(s.behaviours))  # Q(s, b)
     assert np.any(snap.values != 0.0)
+
+
+def test_neural_section_defaults_equal_the_eb_defaults() -> None:
+    """The task schema repeats EBParams' node weights (the spec layer cannot import the
+    behaviour layer); the two sets of defaults must stay one."""
+    import dataclasses
+
+    from dftseq.behavior.eb import EBParams
+    from dftseq.spec.neural_section import NeuralSection
+
+    defaults = {f.name: f.default for f in dataclasses.fields(EBParams)}
+    section = NeuralSection()
+    for name, value in section.nodes.model_dump().items():
+        assert defaults[name] == value, name
+    assert (section.tau, section.resting_level, section.beta) == (
+        defaults["tau"], defaults["h"], defaults["beta"])
