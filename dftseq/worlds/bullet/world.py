@@ -56,6 +56,10 @@ class BulletWorld:
         self.behaviours = tuple(spec.behaviours)
         self.timeout = int(spec.failure.timeout)
         self.rng = np.random.default_rng(world_seed)
+        # sensor noise has its own stream, so switching noise on leaves the layouts unchanged
+        self.noise_rng = np.random.default_rng(np.random.SeedSequence(
+            world_seed.entropy, spawn_key=(*world_seed.spawn_key, 7)))
+        self.sensor_noise = sensors.SensorNoise()
         self.sim = Sim(cfg.physics_hz, cfg.solver_iterations)
         self.scene = Scene(self.sim, cfg)
         self.bot = YouBot(self.sim, cfg.robot_urdf, cfg.motion.finger_force,
@@ -156,6 +160,7 @@ class BulletWorld:
         cam = cfg.camera
         if frame or self.active in VISION or self.ticks % cam.idle_every == 0:
             rgb, _ = sensors.camera_image(self.sim, self.bot, cam)
+            rgb = self.sensor_noise.rgb(rgb, self.noise_rng)
             self.rgb = rgb
             counts = hue_histogram(rgb, cfg.perception.hue_bins, cam.min_saturation,
                                    cam.min_value)
@@ -173,4 +178,10 @@ class BulletWorld:
             ignore = {s.uid("container")}
         else:
             ignore = {s.uid(self.scene.target), s.uid(self.scene.target_support)}
-        return sensors.ir_scan(self.sim, self.bot, self.cfg.motion.ir_range, ignore)
+        ranges, angles = sensors.ir_scan(self.sim, self.bot, self.cfg.motion.ir_range, ignore)
+        return self.sensor_noise.ir(ranges, self.cfg.motion.ir_range, self.noise_rng), angles
+
+    @property
+    def holding(self) -> bool:
+        """Finger force feedback says an object is held: both fingers press on something."""
+        return bool(self.grip_forces.min() >= self.cfg.motion.grip_threshold)
