@@ -63,6 +63,7 @@
   <link name="arm_link_0">
     <inertial><origin xyz="0 0 0.035"/><mass value="0.961"/><inertia ixx="0.0013" ixy="0" ixz="0" iyy="0.0013" iyz="0" izz="0.0016"/></inertial>
     <visual><origin xyz="0 0 0.035"/><geometry><cylinder radius="0.06" length="0.07"/></geometry><material name="darkgrey"/></visual>
+    <collision><origin xyz="0 0 0.035"/><geometry><cylinder radius="0.06" length="0.07"/></geometry></collision>
   </link>
 
   <joint name="arm_joint_1" type="revolute">
@@ -73,6 +74,7 @@
   <link name="arm_link_1">
     <inertial><origin xyz="0.015 0 0.035"/><mass value="1.390"/><inertia ixx="0.0029" ixy="0" ixz="0" iyy="0.0036" iyz="0" izz="0.0032"/></inertial>
     <visual><origin xyz="0.015 0 0.035"/><geometry><box size="0.09 0.08 0.07"/></geometry><material name="orange"/></visual>
+    <collision><origin xyz="0.015 0 0.035"/><geometry><box size="0.09 0.08 0.07"/></geometry></collision>
   </link>
 
   <joint name="arm_joint_2" type="revolute">
@@ -83,6 +85,7 @@
   <link name="arm_link_2">
     <inertial><origin xyz="0 0 0.0775"/><mass value="1.318"/><inertia ixx="0.0029" ixy="0" ixz="0" iyy="0.0029" iyz="0" izz="0.0006"/></inertial>
     <visual><origin xyz="0 0 0.0775"/><geometry><box size="0.05 0.07 0.175"/></geometry><material name="orange"/></visual>
+    <collision><origin xyz="0 0 0.0775"/><geometry><box size="0.05 0.07 0.175"/></geometry></collision>
   </link>
 
   <joint name="arm_joint_3" type="revolute">
@@ -93,6 +96,7 @@
   <link name="arm_link_3">
     <inertial><origin xyz="0 0 0.0675"/><mass value="0.821"/><inertia ixx="0.0013" ixy="0" ixz="0" iyy="0.0013" iyz="0" izz="0.0003"/></inertial>
     <visual><origin xyz="0 0 0.0675"/><geometry><box size="0.05 0.06 0.155"/></geometry><material name="orange"/></visual>
+    <collision><origin xyz="0 0 0.0675"/><geometry><box size="0.05 0.06 0.155"/></geometry></collision>
   </link>
 
   <joint name="arm_joint_4" type="revolute">
@@ -103,6 +107,7 @@
   <link name="arm_link_4">
     <inertial><origin xyz="0 0 0.04"/><mass value="0.769"/><inertia ixx="0.0006" ixy="0" ixz="0" iyy="0.0006" iyz="0" izz="0.0003"/></inertial>
     <visual><origin xyz="0 0 0.04"/><geometry><box size="0.05 0.05 0.081"/></geometry><material name="darkgrey"/></visual>
+    <collision><origin xyz="0 0 0.04"/><geometry><box size="0.05 0.05 0.081"/></geometry></collision>
   </link>
 
   <!-- wrist roll, frozen at 0 -->

@@ -69,11 +69,23 @@ def test_precondition_failure_reaches_failure_state_and_resets(runner):
 
 
 def test_timer_cod_reaches_failure_state_and_resets(runner):
-    runner.learners[0] = Forced(runner.learners[0], [SEQ.index("close_gripper")])
-    runner.advance(1)  # nothing between the fingers: the force never rises
+    runner.learners[0] = Forced(runner.learners[0], [SEQ.index("visual_search")])
+    w = runner.worlds[0]
+    w.sim.set_base_pose(w.scene.target, (40.0, 40.0, 0.02))  # nowhere to be seen
+    runner.advance(1)
     row = runner._timeline[-1]
     assert row[-1] == 1  # timer outcome
     assert row[5] - row[4] >= runner.spec.failure.timeout
+    assert runner.counters[0, 0] == F
+    assert_reset(runner)
+
+
+def test_gripper_shut_on_nothing_is_a_sensory_cod_before_the_timer(runner):
+    runner.learners[0] = Forced(runner.learners[0], [SEQ.index("close_gripper")])
+    runner.advance(1)  # nothing between the fingers: they close fully, no force
+    row = runner._timeline[-1]
+    assert row[-1] == 1  # a CoD (not a precondition)
+    assert row[5] - row[4] < runner.spec.failure.timeout / 2
     assert runner.counters[0, 0] == F
     assert_reset(runner)
 

@@ -39,8 +39,11 @@ class Container(StrictModel):
     """The grey deposit container (an open box)."""
 
     position: XY = Field((0.0, -1.4), description="Centre (x, y).")
+    colour: Colour = Field("green", description="Colour by which the camera finds it.")
     inner: Positive = Field(0.22, description="Inner side length of the square opening.")
-    wall_height: Positive = Field(0.07, description="Wall height (below the carried block).")
+    wall_height: Positive = Field(
+        0.13, description="Wall height: above every pedestal top, so a block dragged at "
+        "grasp height cannot get in; the carried block is lifted over it.")
     wall: Positive = Field(0.015, description="Wall thickness.")
 
 
@@ -77,7 +80,7 @@ class Perception(StrictModel):
 class Motion(StrictModel):
     """Gains and limits of the motor dynamics."""
 
-    v_max: Positive = Field(0.5, description="Base speed limit, m/s.")
+    v_max: Positive = Field(0.6, description="Base speed limit, m/s.")
     omega_max: Positive = Field(1.5, description="Base turn-rate limit, rad/s.")
     search_omega: Positive = Field(1.2, description="Turn rate of the default search movement.")
     heading_gain: Positive = Field(3.0, description="Heading attractor strength, 1/s.")
@@ -96,6 +99,9 @@ class Motion(StrictModel):
     reach_damping: Positive = Field(0.05, description="Damped least squares lambda.")
     reach_tolerance: Positive = Field(0.008, description="Reach CoS: TCP position error.")
     reach_above: float = Field(0.005, ge=0.0, le=0.03, description="TCP goal above block centre.")
+    lift: Positive = Field(0.08, description="Carry posture: TCP raised this much above the "
+                           "grasp before transport (approach deposit).")
+    lift_clearance: Positive = Field(0.035, description="Lift reached before the base drives.")
     finger_force: Positive = Field(10.0, description="Finger motor force, N.")
     finger_speed: Positive = Field(0.05, description="Finger speed, m/s.")
     grip_threshold: Positive = Field(3.0, description="Close CoS: contact force per finger, N.")
@@ -154,4 +160,11 @@ class BulletSection(StrictModel):
                              f"block (blocks: {colours})")
         if colours.count(self.target_colour) > 1:
             raise ValueError(f"target_colour {self.target_colour!r} appears on more than one block")
+        if self.container.colour in colours:
+            raise ValueError(f"container colour {self.container.colour!r} is also a block's "
+                             "colour; the camera tells them apart by colour")
+        top = max(b.pedestal_height for b in self.blocks)
+        if self.container.wall_height <= top:
+            raise ValueError(f"container wall_height {self.container.wall_height} must exceed "
+                             f"the highest pedestal top ({top}): the block must be lifted")
         return self

@@ -9,7 +9,18 @@ Everything lives in one two-phase :class:`~dftseq.dft.Simulator` (dt = one behav
   failure node). Visual search has a CoS field over the image columns, fed by the percept's max
   over hue and preshaped by its intention over the central columns, so its CoS ignites only
   when the target is centred. The EBs that need the target (approach, orient, reach) have a
-  precondition on visual search's CoS memory, which the failure node resets.
+  precondition on visual search's CoS memory, which the failure node resets;
+* visual search's **heading intention field** over the body-frame heading direction [-pi, pi):
+  boosted by its intention node, fed by the percept's column output mapped onto the columns'
+  bearings, so its peak (when the target is seen) sets the turning attractor;
+* ``deposit_percept`` (1-D over the image columns): pixels of the container's colour, so
+  approach deposit finds the container as approach target finds the block;
+* one **loss node** per EB, driven by the EB's graded sensory failure evidence (object lost,
+  target lost, collision) together with its intention; it drives the CoD like the timer does.
+
+Motor gating: every motor command of the active EB is multiplied by :meth:`motor_gate`, the
+intention node's sigmoid output rectified at threshold, ``max(0, 2 f(u) - 1)``: exactly zero
+while the intention is below threshold, fading in and out with the node.
 """
 
 from __future__ import annotations
@@ -33,8 +44,20 @@ from dftseq.worlds.bullet.perception import hue_ridge
 
 SEARCH = "visual_search"
 PERCEPT = "percept"
+DEPOSIT = "approach_deposit"
+DEPOSIT_PERCEPT = "deposit_percept"
 PERCEPT_TO_COS_FIELD = 3.0
 MAX_RELAX_TICKS = 50
+DEPOSIT_BOOST = 2.0  # container field: -5 + 2 + colour input (<= 4) > 0 where it is seen
+HEADING_SAMPLES = 72  # heading field resolution: 5 degrees
+HEADING_INPUT = 5.0  # percept column output -> heading field
+LOSS_INPUT = 4.0  # failure evidence (0..1) -> loss node; intention adds +2, threshold needs both
+LOSS_TO_COD = 4.0
+
+
+def heading_angles(n: int = HEADING_SAMPLES) -> np.ndarray:
+    """Body-frame headings (rad, counter-clockwise) of the heading field's samples."""
+    return -np.pi + 2 * np.pi * (np.arange(n) + 0.5) / n
 
 
 @dataclass
@@ -69,12 +92,23 @@ class Architecture:
         preshape = gauss_pattern((width,), ((width - 1) / 2.0,), cfg.cos_sigma)
         ebs = []
         for name in self.behaviours:
-            cos_field = None
+            cos_field = heading = None
             if name == SEARCH:
                 cos_field = FieldSpec((width,), tau=cfg.tau, h=cfg.h, boost=3.0,
                                       preshape=preshape, to_node=2.0)
-            ebs.append(build_eb(sim, name, params, failure, cos_field=cos_field))
+                heading = FieldSpec((HEADING_SAMPLES,), tau=cfg.tau, h=cfg.h, boost=3.0,
+                                    kernel=Kernel((Gauss(4.0, 2.0),), global_inhibition=-0.3))
+            eb = build_eb(sim, name, params, failure, intention_field=heading,
+                          cos_field=cos_field)
+            sim.add_node(f"{name}.loss", params.tau, params.h, params.node_sigmoid)
+            sim.connect(eb.intention, f"{name}.loss", 2.0)
+            sim.connect(f"{name}.loss", eb.cod, LOSS_TO_COD)
+            ebs.append(eb)
+        sim.add_field(DEPOSIT_PERCEPT, (width,), tau=cfg.tau, h=cfg.h,
+                      kernel=Kernel((Gauss(4.0, 1.5),), global_inhibition=-0.05))
         self.system = BehaviourSystem(sim, ebs, failure)
+        if DEPOSIT in self.behaviours:  # the container field is boosted more while intended
+            sim.connect(self.system.eb(DEPOSIT).intention, DEPOSIT_PERCEPT, 1.5)
         if SEARCH in self.behaviours:
             search = self.system.eb(SEARCH)
             sim.connect(PERCEPT, search.cos_field, PERCEPT_TO_COS_FIELD,
@@ -123,9 +157,41 @@ class Architecture:
         """The perceptual field's input: colour-histogram input plus the target-hue ridge."""
         self.sim.set_input(PERCEPT, colour_input + self.ridge)
 
-    def step(self, cos_signal: float) -> Event | None:
-        """One tick: the active EB's sensory CoS evidence (0..1), timers, Euler step."""
+    def set_deposit_percept(self, colour_input: np.ndarray) -> None:
+        """Input of the container field: the container colour's saturating column counts on
+        a resting boost (so the container is noticed whenever it is in view)."""
+        self.sim.set_input(DEPOSIT_PERCEPT, colour_input + DEPOSIT_BOOST)
+
+    def set_heading_input(self, bearings: np.ndarray) -> None:
+        """Project the percept's column output onto the heading field (column -> bearing)."""
+        if SEARCH not in self.index:
+            return
+        prof = self.column_profile()
+        field = self.system.eb(SEARCH).intention_field
+        ang = heading_angles()
+        idx = np.clip(np.searchsorted(ang, bearings), 0, ang.size - 1)
+        x = np.zeros(ang.size)
+        np.maximum.at(x, idx, prof)
+        self.sim.set_input(field, HEADING_INPUT * x)
+
+    def heading_output(self) -> np.ndarray:
+        """Visual search's heading field output over :func:`heading_angles`."""
+        return self.sim.fields[self.system.eb(SEARCH).intention_field].output
+
+    def motor_gate(self) -> float:
+        """The active EB's intention output rectified at threshold: max(0, 2 f(u) - 1)."""
+        if self.active is None:
+            return 0.0
+        f = self.sim.output(self.system.ebs[self.active].intention)
+        return float(max(0.0, 2.0 * f - 1.0))
+
+    def step(self, cos_signal: float, failure_signal: float = 0.0) -> Event | None:
+        """One tick: the active EB's graded sensory CoS and failure evidence (0..1), timers,
+        Euler step."""
         b = self.active
+        for i, eb in enumerate(self.system.ebs):
+            self.sim.set_input(f"{eb.name}.loss",
+                               LOSS_INPUT * failure_signal if i == b else 0.0)
         if b is not None and self.behaviours[b] != SEARCH:
             self.system.ebs[b].set_cos_signal(self.sim, cos_signal)
         self.system.step()
@@ -142,6 +208,10 @@ class Architecture:
     def column_profile(self) -> np.ndarray:
         """The percept's output maximised over hue: where the target is in the image."""
         return self.sim.fields[PERCEPT].output.max(axis=0)
+
+    def deposit_profile(self) -> np.ndarray:
+        """The container field's output: where the container is in the image."""
+        return self.sim.fields[DEPOSIT_PERCEPT].output
 
     @property
     def found(self) -> bool:

@@ -1,157 +1,273 @@
-"""Motor dynamics and sensory CoS evidence of the seven elementary behaviours.
+"""Motor dynamics and graded sensory evidence of the seven elementary behaviours.
 
-Each controller is started when its EB is tasked and ticked once per behaviour tick: it reads
-the world's sensors, sets motor commands (through dynamics, never a script of poses) and returns
-the sensory evidence (0..1) that drives its CoS node. Visual search's CoS comes from the
-``search_cos`` field instead (the preshape over the central image columns).
+Each controller is started when its EB is tasked and ticked once per behaviour tick. It reads
+the robot's senses through the small :class:`Senses` protocol (never the simulator or the
+scene's ground truth) and returns a :class:`Command`: base velocity, arm and finger *rates*
+from its behavioural dynamics, plus graded evidence (0..1) for its CoS node and for its loss
+node (sensory failure: object lost, target lost, collision). The world multiplies every rate
+by the active EB's intention gate before it reaches a motor, so nothing moves below threshold;
+the CoS and CoD nodes decide by their own dynamics (no threshold here decides success).
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
+from dftseq.spec.bullet_section import BulletSection
 from dftseq.worlds.bullet import dynamics as dyn
-from dftseq.worlds.bullet.perception import column_bearing
+from dftseq.worlds.bullet.architecture import heading_angles
 from dftseq.worlds.bullet.robot import ARM_VELOCITY, FINGER_OPEN
 
-if TYPE_CHECKING:
-    from dftseq.worlds.bullet.world import BulletWorld
-
 PLATFORM_X = 0.156  # joint-1 axis ahead of the base centre
+PEDESTAL_RADIUS = 0.085  # half-diagonal of a pedestal: the target goal's extent for the IR fade
+CARRY_SEARCH_OMEGA = 1.5  # rad/s: turning to find the container (the block is held)
+COLLISION_FORCE = 2.0  # N of bumper force that make the collision evidence ~0.76
+# m/s: the finger position command's rate; the motor moves the fingers at finger_speed and
+# presses with finger_force once the command is past the contact
+FINGER_COMMAND_RATE = 0.5
+SPEED_TAU = 0.25  # s: time constant of the base's speed dynamics
+
+
+class Senses(Protocol):
+    """What a controller may read: proprioception, exteroception, percepts, estimates."""
+
+    cfg: BulletSection
+    rng: np.random.Generator
+    tick_dt: float
+    pose: np.ndarray  # odometry (x, y, yaw)
+    arm_q: np.ndarray  # joints 1-4
+    finger_q: np.ndarray  # finger openings
+    grip_forces: np.ndarray  # contact force on each finger pad
+    bumper: float  # contact force on base and arm links (not the finger pads)
+    profile: np.ndarray  # perceptual field output over the image columns
+    target_estimate: np.ndarray | None  # localised target (RGB-D), world frame
+    container_estimate: np.ndarray | None  # localised container (RGB-D), world frame
+
+    def heading_output(self) -> np.ndarray: ...
+
+    def tcp_position(self) -> np.ndarray: ...
+
+    def shoulder_frame(self) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def ir_scan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+
+@dataclass
+class Command:
+    """One tick's motor rates (before the intention gate) and sensory evidence."""
+
+    base: tuple[float, float, float] = (0.0, 0.0, 0.0)  # vx, vy (body frame), omega
+    arm: np.ndarray = field(default_factory=lambda: np.zeros(4))  # joint rates, rad/s
+    fingers: float = 0.0  # opening rate, m/s
+    cos: float = 0.0  # CoS evidence
+    failure: float = 0.0  # sensory failure evidence
+
+    def scaled(self, g: float) -> Command:
+        return Command(tuple(g * v for v in self.base), g * self.arm, g * self.fingers,
+                       self.cos, self.failure)
+
+    def magnitude(self) -> float:
+        return float(np.abs(self.base).sum() + np.abs(self.arm).sum() + abs(self.fingers))
 
 
 class Controller(Protocol):
-    """``start`` when the EB is tasked; ``tick`` sets the motors and returns the CoS evidence."""
+    """``start`` when the EB is tasked; ``tick`` returns the motor rates and evidence."""
 
-    def start(self, w: BulletWorld) -> None: ...
+    def start(self, w: Senses) -> None: ...
 
-    def tick(self, w: BulletWorld) -> float: ...
+    def tick(self, w: Senses) -> Command: ...
+
+
+def below(x: float, tol: float, width: float) -> float:
+    """Graded evidence that ``x`` is below ``tol``: 1 / (1 + exp((x - tol) / width))."""
+    return float(1.0 / (1.0 + np.exp(np.clip((x - tol) / width, -50.0, 50.0))))
+
+
+def gripping(w: Senses) -> float:
+    """Graded evidence that both fingers press (weaker finger's force above the threshold)."""
+    return below(w.cfg.motion.grip_threshold, float(w.grip_forces.min()), 0.5)
+
+
+def collision(w: Senses) -> float:
+    """Graded evidence of a collision of base or arm with anything (bumper force)."""
+    return float(np.tanh(w.bumper / COLLISION_FORCE))
+
+
+def target_lost(w: Senses) -> float:
+    """Graded evidence that the perceptual peak is gone."""
+    return float(1.0 - min(1.0, w.profile.max()))
 
 
 class VisualSearch:
-    """Heading dynamics towards the perceived target; a default turning while nothing is seen."""
+    """Turning set by the heading intention field's output (an attractor at the perceived
+    target's bearing); while the field has no peak, turning in a pseudo-random direction."""
 
-    def start(self, w: BulletWorld) -> None:
+    def start(self, w: Senses) -> None:
         self.direction = 1.0 if w.rng.random() < 0.5 else -1.0
 
-    def tick(self, w: BulletWorld) -> float:
+    def tick(self, w: Senses) -> Command:
         m = w.cfg.motion
-        prof = w.profile
-        if prof.max() > 0.5:
-            cols = np.arange(prof.size)
-            col = float(np.sum(cols * prof) / np.sum(prof))
-            bearing = column_bearing(col, prof.size, w.hfov)
-            omega = float(np.clip(m.heading_gain * bearing, -m.omega_max, m.omega_max))
-        else:
-            omega = self.direction * m.search_omega
-        w.bot.drive(0.0, 0.0, omega)
-        return 0.0
+        out = w.heading_output()
+        ang = heading_angles(out.size)
+        total = float(out.sum())
+        seen = min(total, 1.0)
+        omega = (m.heading_gain * float(np.sum(out * np.sin(ang))) / max(total, 1.0)
+                 + (1.0 - seen) * self.direction * m.search_omega)
+        return Command(base=(0.0, 0.0, float(np.clip(omega, -m.omega_max, m.omega_max))))
+
+
+def arm_plane(w: Senses) -> tuple[float, float]:
+    """The TCP's radial distance and height relative to the shoulder, in the arm's plane."""
+    shoulder, u = w.shoulder_frame()
+    d = w.tcp_position() - shoulder
+    return float(d @ u), float(d[2])
+
+
+def plane_rates(w: Senses, dr: float, dz: float) -> np.ndarray:
+    """Resolved rates of joints 2-4 for a TCP error (dr, dz) in the arm plane, pointing down."""
+    m = w.cfg.motion
+    q = w.arm_q[1:]
+    err = np.array([dr, dz, np.pi - dyn.planar_fk(q)[2]])
+    rates = dyn.dls_rates(q, err, m.reach_gain, m.reach_damping)
+    return np.clip(rates, -ARM_VELOCITY, ARM_VELOCITY)
+
+
+def reach_rates(w: Senses, goal: np.ndarray) -> tuple[np.ndarray, float]:
+    """Resolved rates moving the TCP to world point ``goal``; and the TCP's distance to it."""
+    shoulder, u = w.shoulder_frame()
+    tcp = w.tcp_position()
+    rates = plane_rates(w, float((goal - tcp) @ u), float(goal[2] - tcp[2]))
+    return rates, float(np.linalg.norm(goal - tcp))
 
 
 class Approach:
-    """Bring a body-fixed point onto a goal: heading attractor + speed dynamics + IR forcelets."""
+    """Bring a body-fixed point onto a goal: heading attractor + speed dynamics + IR forcelets
+    that fade where the IR sees the goal itself. Approach deposit first lifts the held block
+    into the carry posture (the base's speed is gated by the lift) and turns to find the
+    container while it has not been localised."""
 
     def __init__(self, deposit: bool) -> None:
         self.deposit = deposit
 
-    def start(self, w: BulletWorld) -> None:
-        if self.deposit:
-            self.point = dyn.world_to_body(w.pose, w.bot.tcp_position())
+    def start(self, w: Senses) -> None:
+        self.direction = 1.0 if w.rng.random() < 0.5 else -1.0
+        self.velocity = np.zeros(3)  # speed dynamics state: body (vx, vy, omega)
+        if self.deposit:  # the carry posture: the grasp's reach, lifted
+            self.point = dyn.world_to_body(w.pose, w.tcp_position())
+            self.r0, self.z0 = arm_plane(w)
         else:
             self.point = np.array([w.cfg.motion.grasp_distance, 0.0])
 
-    def goal(self, w: BulletWorld) -> np.ndarray | None:
+    def goal(self, w: Senses) -> tuple[np.ndarray | None, float]:
         if self.deposit:
-            return w.scene.layout.container
-        return None if w.target_estimate is None else w.target_estimate[:2]
+            k = w.cfg.container
+            est = w.container_estimate
+            return (None if est is None else est[:2]), 1.2 * (k.inner / 2 + k.wall)
+        est = w.target_estimate
+        return (None if est is None else est[:2]), PEDESTAL_RADIUS
 
-    def tick(self, w: BulletWorld) -> float:
+    def tick(self, w: Senses) -> Command:
         m = w.cfg.motion
-        goal = self.goal(w)
-        if goal is None:
-            w.bot.drive(0.0, 0.0, 0.0)
-            return 0.0
+        arm = np.zeros(4)
+        lifted = 1.0
+        if self.deposit:
+            r, z = arm_plane(w)
+            arm[1:] = plane_rates(w, self.r0 - r, self.z0 + m.lift - z)
+            lifted = float(np.clip((z - self.z0 - m.lift_clearance) / 0.01, 0.0, 1.0))
+        goal, radius = self.goal(w)
+        failure = self.failure(w)
+        if goal is None:  # not localised (the container): turn to find it
+            omega = lifted * self.direction * CARRY_SEARCH_OMEGA
+            return Command(base=self.relax(w, (0.0, 0.0, omega)), arm=arm, failure=failure)
         vx, vy, omega = dyn.approach_command(w.pose, self.point, goal, m.v_max, m.heading_gain,
                                              m.speed_distance)
-        ranges, angles = w.ir_scan(deposit=self.deposit)
+        ranges, angles, origins = w.ir_scan()
+        fade = dyn.goal_fade(ranges, angles, origins, dyn.world_to_body(w.pose, goal), radius)
         omega += dyn.ir_forcelets(ranges, angles, m.ir_range, m.ir_strength, m.ir_decay,
-                                  m.ir_sigma)
-        w.bot.drive(vx, vy, float(np.clip(omega, -m.omega_max, m.omega_max)))
-        err = np.linalg.norm(dyn.body_point_world(w.pose, self.point) - goal)
-        return 1.0 if err < m.approach_tolerance else 0.0
+                                  m.ir_sigma, fade)
+        omega = float(np.clip(omega, -m.omega_max, m.omega_max))
+        err = float(np.linalg.norm(dyn.body_point_world(w.pose, self.point) - goal))
+        cos = lifted * below(err, m.approach_tolerance, 0.2 * m.approach_tolerance)
+        return Command(base=self.relax(w, (lifted * vx, lifted * vy, omega)), arm=arm, cos=cos,
+                       failure=failure)
+
+    def relax(self, w: Senses, desired: tuple[float, float, float]) -> tuple[float, ...]:
+        """Speed dynamics: tau dv/dt = -(v - v_desired), so the base never jerks the arm."""
+        self.velocity += (np.asarray(desired) - self.velocity) * (w.tick_dt / SPEED_TAU)
+        return tuple(float(v) for v in self.velocity)
+
+    def failure(self, w: Senses) -> float:
+        # approach deposit: the block slipped out of the fingers; approach target: the target
+        # left the perceptual field
+        lost = 1.0 - gripping(w) if self.deposit else target_lost(w)
+        return max(lost, collision(w))
 
 
 class TargetArm:
-    """Base of the arm EBs that act on the localised target: the base holds still, and there is
-    no CoS evidence (nor motion) while the target is unknown."""
+    """Base of the arm EBs that act on the localised target: no motion and no CoS evidence
+    while the target is unknown; a collision of the arm is failure evidence."""
 
-    def start(self, w: BulletWorld) -> None:
+    def start(self, w: Senses) -> None:
         pass
 
-    def tick(self, w: BulletWorld) -> float:
-        w.bot.drive(0.0, 0.0, 0.0)
+    def tick(self, w: Senses) -> Command:
         if w.target_estimate is None:
-            return 0.0
-        return self.act(w, w.target_estimate)
+            return Command(failure=collision(w))
+        cmd = self.act(w, w.target_estimate)
+        cmd.failure = collision(w)
+        return cmd
 
-    def act(self, w: BulletWorld, target: np.ndarray) -> float:
-        """Set the arm commands towards world point ``target``; return the CoS evidence."""
+    def act(self, w: Senses, target: np.ndarray) -> Command:
         raise NotImplementedError
 
 
 class OrientArm(TargetArm):
     """Arm-platform attractor: joint 1 turns until base-gripper and base-target align."""
 
-    def act(self, w: BulletWorld, target: np.ndarray) -> float:
+    def act(self, w: Senses, target: np.ndarray) -> Command:
         m = w.cfg.motion
         p = dyn.world_to_body(w.pose, target)
         err = float(dyn.wrap(np.arctan2(p[1], p[0] - PLATFORM_X) - w.arm_q[0]))
-        w.bot.q_cmd[0] += dyn.platform_rate(err, m.arm_gain, ARM_VELOCITY) * w.tick_dt
-        return 1.0 if abs(err) < m.orient_tolerance else 0.0
+        arm = np.zeros(4)
+        arm[0] = dyn.platform_rate(err, m.arm_gain, ARM_VELOCITY)
+        tol = m.orient_tolerance
+        return Command(arm=arm, cos=below(abs(err), tol, 0.2 * tol))
 
 
 class Reach(TargetArm):
     """Resolved-rate reaching of joints 2-4: the TCP to just above the target, pointing down."""
 
-    def act(self, w: BulletWorld, target: np.ndarray) -> float:
+    def act(self, w: Senses, target: np.ndarray) -> Command:
         m = w.cfg.motion
-        goal = target + np.array([0.0, 0.0, m.reach_above])
-        shoulder, rot = w.bot.link_pose(w.bot.link["arm_link_2"])
-        u = rot[:, 0].copy()  # the arm plane's horizontal direction
-        u[2] = 0.0
-        u /= np.linalg.norm(u)
-        tcp = w.bot.tcp_position()
-        q = w.arm_q[1:]
-        pitch = dyn.planar_fk(q)[2]
-        err = np.array([(goal - shoulder) @ u - (tcp - shoulder) @ u,
-                        (goal[2] - shoulder[2]) - (tcp[2] - shoulder[2]), np.pi - pitch])
-        rates = dyn.dls_rates(q, err, m.reach_gain, m.reach_damping)
-        w.bot.q_cmd[1:] += np.clip(rates, -ARM_VELOCITY, ARM_VELOCITY) * w.tick_dt
-        return 1.0 if np.linalg.norm(goal - tcp) < m.reach_tolerance else 0.0
+        arm = np.zeros(4)
+        arm[1:], err = reach_rates(w, target + np.array([0.0, 0.0, m.reach_above]))
+        return Command(arm=arm, cos=below(err, m.reach_tolerance, 0.2 * m.reach_tolerance))
 
 
 class Gripper:
-    """Fingers driven to ``closed`` (0) or open (the joint limit) at limited speed and force.
+    """Fingers driven closed or open: the position command moves (gated) towards the end,
+    the motor follows at limited speed and force.
 
-    CoS evidence: closing, once the weaker finger's contact force passes the threshold;
-    opening, once both fingers are at the limit.
+    CoS evidence: closing, the weaker finger's contact force above the threshold; opening,
+    both fingers at the limit. Failure evidence when closing: fingers shut on nothing.
     """
 
     def __init__(self, close: bool) -> None:
         self.close = close
-        self.command = 0.0 if close else FINGER_OPEN
 
-    def start(self, w: BulletWorld) -> None:
-        w.bot.finger_cmd = self.command
+    def start(self, w: Senses) -> None:
+        pass
 
-    def tick(self, w: BulletWorld) -> float:
-        w.bot.drive(0.0, 0.0, 0.0)
-        w.bot.finger_cmd = self.command
+    def tick(self, w: Senses) -> Command:
         if self.close:
-            return 1.0 if w.grip_forces.min() > w.cfg.motion.grip_threshold else 0.0
-        return 1.0 if w.finger_q.min() >= FINGER_OPEN - 0.0005 else 0.0
+            grip = gripping(w)
+            empty = below(float(w.finger_q.max()), 0.002, 0.0005) * (1.0 - grip)
+            return Command(fingers=-FINGER_COMMAND_RATE, cos=grip, failure=max(empty, collision(w)))
+        gap = FINGER_OPEN - float(w.finger_q.min())
+        return Command(fingers=FINGER_COMMAND_RATE, cos=below(gap, 0.0008, 0.0002))
 
 
 def controllers() -> dict[str, Controller]:

@@ -27,14 +27,36 @@ def heading_attractor(bearing: float, gain: float) -> float:
 
 
 def ir_forcelets(ranges: np.ndarray, angles: np.ndarray, max_range: float, strength: float,
-                 decay: float, sigma: float) -> float:
-    """Sum of repulsive forcelets of obstacles seen at ``angles`` (body frame) and ``ranges``."""
+                 decay: float, sigma: float, weights: np.ndarray | None = None) -> float:
+    """Sum of repulsive forcelets of obstacles seen at ``angles`` (body frame) and ``ranges``,
+    each scaled by ``weights`` (see :func:`goal_fade`)."""
     seen = ranges < max_range
     if not np.any(seen):
         return 0.0
     psi = angles[seen]
     lam = strength * np.exp(-ranges[seen] / decay)
+    if weights is not None:
+        lam = lam * weights[seen]
     return float(np.sum(lam * (0.0 - psi) * np.exp(-(psi**2) / (2 * sigma**2))))
+
+
+def goal_fade(ranges: np.ndarray, angles: np.ndarray, origins: np.ndarray, goal: np.ndarray,
+              radius: float, margin: float = 0.03, width: float = 0.01) -> np.ndarray:
+    """Forcelet weights (0..1) that fade a ray's repulsion where it sees the goal itself.
+
+    A ray that points at the goal (within the goal's angular extent ``radius`` seen from the
+    ray's origin) and hits something no nearer than the goal's near side minus ``margin``
+    sees the goal, an obstacle that the robot must reach: its forcelet fades smoothly
+    (Bicho et al. 2000 weight obstacles by distance; here the goal distance bounds them).
+    ``origins`` (n, 2) and ``goal`` (2,) are in the body frame.
+    """
+    d = goal[None, :] - origins
+    dist = np.hypot(d[:, 0], d[:, 1])
+    off = np.abs(wrap(np.arctan2(d[:, 1], d[:, 0]) - angles))
+    extent = np.arctan2(radius, np.maximum(dist, 1e-6)) + 0.15
+    towards = np.exp(-0.5 * (off / extent) ** 2)
+    beyond = 1.0 / (1.0 + np.exp(np.clip(-(ranges - (dist - radius - margin)) / width, -50, 50)))
+    return 1.0 - towards * beyond
 
 
 def approach_command(pose: np.ndarray, point: np.ndarray, goal: np.ndarray, v_max: float,

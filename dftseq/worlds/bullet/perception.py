@@ -69,3 +69,22 @@ def column_bearing(column: float, width: int, hfov: float) -> float:
 def horizontal_fov(vfov_deg: float, width: int, height: int) -> float:
     """Horizontal field of view (rad) of a camera with vertical FOV ``vfov_deg``."""
     return float(2.0 * np.arctan(np.tan(np.radians(vfov_deg) / 2.0) * width / height))
+
+
+def hue_band(counts: np.ndarray, hue: float, half_width: int = 1) -> np.ndarray:
+    """Column counts (width,) of the hue bins within ``half_width`` bins of ``hue``."""
+    n = counts.shape[0]
+    centre = int(round(hue * n)) % n
+    rows = [(centre + k) % n for k in range(-half_width, half_width + 1)]
+    return counts[rows].sum(axis=0)
+
+
+def colour_mask(rgb: np.ndarray, hue: float, hue_bins: int, min_saturation: float,
+                min_value: float, half_width: int = 1) -> np.ndarray:
+    """Pixels (h, w) whose hue bin lies within ``half_width`` bins of ``hue`` (coloured ones)."""
+    h, s, v = rgb_to_hsv(rgb)
+    ok = (s >= min_saturation) & (v >= min_value) & (s > 0)
+    bins = np.minimum((h * hue_bins + 0.5).astype(np.int64) % hue_bins, hue_bins - 1)
+    centre = int(round(hue * hue_bins)) % hue_bins
+    diff = (bins - centre + hue_bins // 2) % hue_bins - hue_bins // 2
+    return ok & (np.abs(diff) <= half_width)

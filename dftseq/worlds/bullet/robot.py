@@ -127,6 +127,18 @@ class YouBot:
     def tcp_position(self) -> np.ndarray:
         return self.link_pose(self.tcp)[0]
 
+    def bumper(self) -> float:
+        """Contact-normal force on base and arm links (not the finger pads) from other bodies:
+        the robot's collision sense."""
+        return self.sim.contact_normal_sum(self.uid, None, self.uid, skip_links=self.fingers)
+
+    def shoulder_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        """Shoulder (joint 2) position and the arm plane's horizontal unit direction."""
+        pos, rot = self.link_pose(self.link["arm_link_2"])
+        u = rot[:, 0].copy()
+        u[2] = 0.0
+        return pos, u / np.linalg.norm(u)
+
     def grip_forces(self) -> np.ndarray:
         """Contact-normal force on each finger from anything but the robot itself."""
         return np.array([self.sim.contact_normal_sum(self.uid, f, self.uid) for f in self.fingers])

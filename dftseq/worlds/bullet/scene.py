@@ -1,5 +1,8 @@
 """The find-pick-and-place scene: floor, coloured blocks on pedestals, obstacles, a container.
 
+Ground truth (``layout``, ``target_position``, body ids) is read only by the reset, by the
+reward (``target_in_container``), by metrics and by tests; the robot's controllers perceive.
+
 Built once from the task's ``bullet:`` section; :meth:`Scene.reset` re-poses every body (the
 paper: "after failure ... the environment's state" is reset), optionally jittered by the trial's
 random generator, so no ``resetSimulation`` is needed.
@@ -23,7 +26,6 @@ RGB = {
 FLOOR = (0.55, 0.55, 0.52, 1.0)
 PEDESTAL = (0.85, 0.85, 0.85, 1.0)
 OBSTACLE = (0.25, 0.25, 0.27, 1.0)
-CONTAINER = (0.50, 0.50, 0.50, 1.0)
 
 
 def hue_of(colour: str) -> float:
@@ -58,7 +60,7 @@ class Scene:
                                 OBSTACLE)
         k = cfg.container
         sim.create_open_box("container", (*k.position, 0.0), k.inner, k.wall, k.wall_height,
-                            CONTAINER)
+                            (*RGB[k.colour], 1.0))
         self.target_index = [b.colour for b in cfg.blocks].index(cfg.target_colour)
         self.layout = self.nominal()
 
@@ -80,11 +82,13 @@ class Scene:
             robot=np.array(cfg.robot_start, dtype=np.float64))
 
     def draw_layout(self, rng: np.random.Generator | None) -> Layout:
-        """The nominal layout, jittered by ``rng`` if the task asks for randomisation."""
+        """The nominal layout, randomised by ``rng`` if the task asks for it: the blocks swap
+        their sites at random, then every position is jittered."""
         lay = self.nominal()
         if rng is None or not self.cfg.randomise:
             return lay
         j = self.cfg.jitter
+        lay.blocks = lay.blocks[rng.permutation(len(lay.blocks))]  # which colour on which box
         lay.blocks += rng.uniform(-j, j, lay.blocks.shape)
         lay.obstacles += rng.uniform(-j, j, lay.obstacles.shape)
         lay.container += rng.uniform(-j, j, 2)
@@ -106,6 +110,7 @@ class Scene:
         self.layout = lay
         return lay
 
+    # ----- ground truth: for reset, rewards, metrics and tests only --------------------------
     def target_position(self) -> np.ndarray:
         return self.sim.base_position(self.target)
 

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from dftseq.worlds.bullet.localise import RGBD, gl_matrix
 from dftseq.worlds.bullet.quiet import quiet_stdout
 
 with quiet_stdout():
@@ -54,7 +55,11 @@ class Sim:
 
     def load_urdf(self, name: str, path: str, position: Sequence[float] = (0, 0, 0),
                   fixed: bool = True) -> int:
-        uid = self.client.loadURDF(str(path), basePosition=list(position), useFixedBase=fixed)
+        """Load with the URDF's inertias and self-collision between non-adjacent links."""
+        flags = (pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_SELF_COLLISION
+                 | pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT)
+        uid = self.client.loadURDF(str(path), basePosition=list(position), useFixedBase=fixed,
+                                   flags=flags)
         self.bodies[name] = uid
         return uid
 
@@ -136,14 +141,29 @@ class Sim:
         hits = self.client.rayTestBatch(starts.tolist(), ends.tolist())
         return [(h[0], h[2]) for h in hits]
 
-    def contact_normal_sum(self, body_a: int, link_a: int, exclude: int) -> float:
-        """Sum of contact-normal forces on ``link_a`` of ``body_a`` from bodies other than
-        ``exclude`` (reference section 7: the best graded grip signal)."""
-        total = 0.0
-        for cp in self.client.getContactPoints(bodyA=body_a, linkIndexA=link_a):
-            if cp[2] != exclude:
-                total += cp[9]
-        return total
+    def contact_normal_sum(self, body_a: int, link_a: int | None, exclude: int,
+                           skip_links: Sequence[int] = ()) -> float:
+        """Sum of contact-normal forces on ``link_a`` (None: every link but ``skip_links``) of
+        ``body_a`` from bodies other than ``exclude`` (reference section 7: the best graded
+        grip signal)."""
+        c = self.client
+        cps = (c.getContactPoints(bodyA=body_a) if link_a is None
+               else c.getContactPoints(bodyA=body_a, linkIndexA=link_a))
+        return float(sum(cp[9] for cp in cps if cp[2] != exclude and cp[3] not in skip_links))
+
+    def rgbd(self, eye: Sequence[float], target: Sequence[float], up: Sequence[float],
+             width: int, height: int, fov: float, near: float = 0.02,
+             far: float = 6.0) -> RGBD:
+        """One RGB-D frame (TinyRenderer, no shadow, no segmentation) with its matrices."""
+        c = self.client
+        view = c.computeViewMatrix(list(eye), list(target), list(up))
+        proj = c.computeProjectionMatrixFOV(fov, width / height, near, far)
+        _, _, rgba, depth, _ = c.getCameraImage(width, height, view, proj, shadow=0,
+                                               renderer=pb.ER_TINY_RENDERER,
+                                               flags=pb.ER_NO_SEGMENTATION_MASK)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+        zbuf = np.asarray(depth, dtype=np.float64).reshape(height, width)
+        return RGBD(rgb, zbuf, gl_matrix(view), gl_matrix(proj), near, far)
 
     def render(self, eye: Sequence[float], target: Sequence[float], up: Sequence[float],
                width: int, height: int, fov: float, near: float = 0.02,

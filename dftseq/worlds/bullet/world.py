@@ -18,15 +18,25 @@ from dftseq.errors import UserError
 from dftseq.spec.model import TaskSpec
 from dftseq.worlds.bullet import sensors
 from dftseq.worlds.bullet.architecture import MAX_RELAX_TICKS, Architecture
-from dftseq.worlds.bullet.behaviours import NEEDS_TARGET, controllers
-from dftseq.worlds.bullet.perception import colour_input, horizontal_fov, hue_histogram
-from dftseq.worlds.bullet.robot import YouBot
+from dftseq.worlds.bullet.behaviours import NEEDS_TARGET, Command, controllers
+from dftseq.worlds.bullet.localise import locate
+from dftseq.worlds.bullet.perception import (
+    colour_input,
+    colour_mask,
+    column_bearing,
+    horizontal_fov,
+    hue_band,
+    hue_histogram,
+)
+from dftseq.worlds.bullet.robot import FINGER_OPEN, YouBot
 from dftseq.worlds.bullet.scene import Scene, hue_of
 from dftseq.worlds.bullet.sim import Sim
 
 KNOWN = tuple(controllers())  # the behaviours this world has controllers for, in sequence order
 SETTLE_STEPS = 24  # physics steps after a reset before the first tick
 VISION = {"visual_search", "approach_target"}  # EBs driven by the perceptual field
+DEPOSIT = "approach_deposit"  # driven by the container field
+CONTAINER_MIN_RANGE = 0.55  # m from the camera: nearer, the container is not re-localised
 
 
 @dataclass
@@ -66,6 +76,10 @@ class BulletWorld:
                           cfg.motion.finger_speed)
         cam = cfg.camera
         self.hfov = horizontal_fov(cam.fov, cam.width, cam.height)
+        self.bearings = np.array([column_bearing(c, cam.width, self.hfov)
+                                  for c in range(cam.width)])
+        self.target_hue = hue_of(cfg.target_colour)
+        self.container_hue = hue_of(cfg.container.colour)
         self.arch = Architecture(self.behaviours, NEEDS_TARGET & set(self.behaviours), cam.width,
                                  hue_of(cfg.target_colour), cfg.perception, self.timeout,
                                  noise_seed)
@@ -81,9 +95,11 @@ class BulletWorld:
         """Robot pose, arm, gripper and every scene body back to a (jittered) start layout."""
         self.arch.forget()
         lay = self.scene.reset(self.rng)
-        self.bot.reset(tuple(lay.robot), np.array(self.cfg.motion.rest_arm))
+        self.bot.reset(tuple(lay.robot), np.array(self.cfg.motion.rest_arm))  # ground truth
         self.sim.step(SETTLE_STEPS)
         self.target_estimate: np.ndarray | None = None
+        self.container_estimate: np.ndarray | None = None
+        self.command = Command()
         self.sense(frame=True)
 
     def close(self) -> None:
@@ -99,7 +115,6 @@ class BulletWorld:
         """Run EB ``behaviour`` until its CoS (success) or CoD (failure) is stable."""
         name = self.behaviours[behaviour]
         ctrl = self.controllers[name]
-        self.bot.drive(0.0, 0.0, 0.0)
         self.arch.start(name)
         ctrl.start(self)
         n = 0
@@ -107,22 +122,32 @@ class BulletWorld:
             if n > 3 * self.timeout + 100:  # the CoD timer guarantees an end; guard anyway
                 raise RuntimeError(f"{name}: neither CoS nor CoD after {n} ticks")
             self.sense()
-            signal = ctrl.tick(self)
-            self.bot.apply()
-            event = self.arch.step(signal)
+            cmd = ctrl.tick(self)
+            self.actuate(cmd)
+            event = self.arch.step(cmd.cos, cmd.failure)
             self._physics()
             n += 1
             if event is not None:
                 break
         n += self._relax()
-        self.bot.drive(0.0, 0.0, 0.0)
         result = Attempt(behaviour, event.success, event.precondition, n)
         if event.success and name == "open_gripper":
             for _ in range(self.cfg.settle_ticks):
                 self.idle_tick()
             result.ticks += self.cfg.settle_ticks
-            result.deposited = self.scene.target_in_container()
+            result.deposited = self.scene.target_in_container()  # the reward: ground truth
         return result
+
+    def actuate(self, cmd: Command) -> None:
+        """The EB's motor rates, scaled by its intention gate, into the motors."""
+        g = self.arch.motor_gate()
+        self.command = cmd.scaled(g)
+        c = self.command
+        self.bot.drive(*c.base)
+        self.bot.q_cmd = self.bot.q_cmd + c.arm * self.tick_dt
+        self.bot.finger_cmd = float(np.clip(self.bot.finger_cmd + c.fingers * self.tick_dt,
+                                            0.0, FINGER_OPEN))
+        self.bot.apply()
 
     def _relax(self) -> int:
         """Go off; idle ticks until the EB's CoS/CoD is below threshold again (its memory
@@ -138,7 +163,7 @@ class BulletWorld:
     def idle_tick(self) -> None:
         """A tick without motor commands from an EB (the motors hold, the fields evolve)."""
         self.sense()
-        self.bot.apply()
+        self.actuate(Command())
         self.arch.step(0.0)
         self._physics()
 
@@ -150,36 +175,78 @@ class BulletWorld:
 
     # ----- sensing ------------------------------------------------------------------------
     def sense(self, frame: bool = False) -> None:
-        """Odometry, joints, grip force, camera -> perceptual-field input, target localisation.
+        """Odometry, joints, grip force, bumper, camera -> perceptual fields, localisation.
 
         The camera renders every tick while a vision EB is active (or if ``frame``), else every
-        ``camera.idle_every`` ticks."""
+        ``camera.idle_every`` ticks; depth is converted only while localising (visual search,
+        approach target: the target and, when in view, the container; approach deposit: the
+        container). Estimates are kept in the world frame (odometry) until the next reset."""
         cfg = self.cfg
         self.pose, self.arm_q, self.finger_q = self.bot.joint_positions()
         self.grip_forces = self.bot.grip_forces()
+        self.bumper = self.bot.bumper()
         cam = cfg.camera
-        if frame or self.active in VISION or self.ticks % cam.idle_every == 0:
-            rgb, _ = sensors.camera_image(self.sim, self.bot, cam)
-            rgb = self.sensor_noise.rgb(rgb, self.noise_rng)
-            self.rgb = rgb
-            counts = hue_histogram(rgb, cfg.perception.hue_bins, cam.min_saturation,
+        active = self.active
+        if frame or active in VISION or active == DEPOSIT or self.ticks % cam.idle_every == 0:
+            self.frame, self.eye = sensors.camera_image(self.sim, self.bot, cam)
+            self.frame.rgb = self.sensor_noise.rgb(self.frame.rgb, self.noise_rng)
+            self.rgb = self.frame.rgb
+            counts = hue_histogram(self.rgb, cfg.perception.hue_bins, cam.min_saturation,
                                    cam.min_value)
-            self.arch.set_percept(colour_input(counts, cfg.perception.input_gain,
-                                               cfg.perception.saturation_count))
+            p = cfg.perception
+            self.arch.set_percept(colour_input(counts, p.input_gain, p.saturation_count))
+            self.arch.set_deposit_percept(colour_input(
+                hue_band(counts, self.container_hue), p.input_gain, p.saturation_count))
+            self.arch.set_heading_input(self.bearings)
+            if active in VISION:
+                self._localise_target()
+            if active in VISION or active == DEPOSIT:
+                self._localise_container()
         self.profile = self.arch.column_profile()
-        if self.profile.max() > 0.5:
-            # the RGB-D camera localises the object its perceptual peak stands for (idealised)
-            self.target_estimate = self.scene.target_position()
 
-    def ir_scan(self, deposit: bool) -> tuple[np.ndarray, np.ndarray]:
-        """IR ranges and angles; the current goal (target + pedestal, or container) is free."""
-        s = self.sim
-        if deposit:
-            ignore = {s.uid("container")}
-        else:
-            ignore = {s.uid(self.scene.target), s.uid(self.scene.target_support)}
-        ranges, angles = sensors.ir_scan(self.sim, self.bot, self.cfg.motion.ir_range, ignore)
-        return self.sensor_noise.ir(ranges, self.cfg.motion.ir_range, self.noise_rng), angles
+    def _metric_depth(self) -> np.ndarray:
+        z = self.frame.metric_depth()
+        return self.sensor_noise.depth(z, self.noise_rng)
+
+    def _localise(self, profile: np.ndarray, hue: float, behind: float) -> np.ndarray | None:
+        """World point of the object of colour ``hue`` in the columns of ``profile``'s peak."""
+        cols = np.nonzero(profile > 0.5)[0]
+        if cols.size == 0:
+            return None
+        cam = self.cfg.camera
+        mask = colour_mask(self.rgb, hue, self.cfg.perception.hue_bins, cam.min_saturation,
+                           cam.min_value)
+        depth = self._metric_depth() if self.sensor_noise.depth_std > 0 else None
+        return locate(self.frame, mask, cols, self.eye, depth, behind)
+
+    def _localise_target(self) -> None:
+        p = self._localise(self.arch.column_profile(), self.target_hue, self.cfg.block_size / 2)
+        if p is not None:
+            self.target_estimate = p
+
+    def _localise_container(self) -> None:
+        """The container's centre from its near wall; only from afar, where the whole box is
+        in view (close up the wall fills the image), so the estimate is kept in memory."""
+        k = self.cfg.container
+        p = self._localise(self.arch.deposit_profile(), self.container_hue,
+                           k.inner / 2 + k.wall / 2)
+        if p is not None and np.hypot(*(p[:2] - self.eye[:2])) > CONTAINER_MIN_RANGE:
+            self.container_estimate = p
+
+    def heading_output(self) -> np.ndarray:
+        return self.arch.heading_output()
+
+    def tcp_position(self) -> np.ndarray:
+        return self.bot.tcp_position()
+
+    def shoulder_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.bot.shoulder_frame()
+
+    def ir_scan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """IR ranges, body-frame angles and body-frame origins of the rays (every body)."""
+        ranges, angles = sensors.ir_scan(self.sim, self.bot, self.cfg.motion.ir_range)
+        ranges = self.sensor_noise.ir(ranges, self.cfg.motion.ir_range, self.noise_rng)
+        return ranges, angles, sensors.IR_ORIGINS
 
     @property
     def holding(self) -> bool:

@@ -1,0 +1,77 @@
+"""RGB-D localisation: image pixels -> 3-D points in the world frame (pure numpy).
+
+The depth buffer d in [0, 1] of an OpenGL-style camera (pybullet's TinyRenderer) is turned back
+into world points through the inverse of projection x view (reference perception-motor.md
+section 1): pixel (row v, column u) of an H x W image has NDC x = 2u/W - 1, y = 1 - 2(v+1)/H,
+z = 2d - 1, and X_h = (P V)^-1 [x, y, z, 1], X = X_h[:3] / X_h[3]. The object that a perceptual
+peak stands for is located from the pixels of its colour in the peak's image columns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class RGBD:
+    """One camera frame: colour, raw depth buffer and the matrices that made it."""
+
+    rgb: np.ndarray  # (H, W, 3) uint8
+    depth: np.ndarray  # (H, W) depth buffer in [0, 1] (1 = background)
+    view: np.ndarray  # (4, 4) view matrix (numpy row-major)
+    proj: np.ndarray  # (4, 4) projection matrix
+    near: float
+    far: float
+
+    def metric_depth(self) -> np.ndarray:
+        """Planar depth along the optical axis in metres: z = f n / (f - (f - n) d)."""
+        n, f = self.near, self.far
+        return f * n / (f - (f - n) * self.depth)
+
+
+def gl_matrix(m: tuple[float, ...] | list[float]) -> np.ndarray:
+    """A 16-float column-major OpenGL matrix as a numpy (4, 4) array."""
+    return np.reshape(np.asarray(m, dtype=np.float64), (4, 4), order="F")
+
+
+def buffer_from_metric(z: np.ndarray, near: float, far: float) -> np.ndarray:
+    """The depth buffer value of metric planar depth ``z`` (inverse of ``metric_depth``)."""
+    return (far - far * near / np.maximum(z, 1e-9)) / (far - near)
+
+
+def backproject(frame: RGBD, rows: np.ndarray, cols: np.ndarray,
+                depth: np.ndarray | None = None) -> np.ndarray:
+    """World points (n, 3) of pixels (rows, cols); ``depth`` overrides the buffer (metric)."""
+    h, w = frame.depth.shape
+    d = frame.depth[rows, cols] if depth is None else buffer_from_metric(
+        depth[rows, cols], frame.near, frame.far)
+    inv = np.linalg.inv(frame.proj @ frame.view)
+    ndc = np.stack([2.0 * cols / w - 1.0, 1.0 - 2.0 * (rows + 1.0) / h, 2.0 * d - 1.0,
+                    np.ones(rows.size)], axis=-1)
+    x = ndc @ inv.T
+    return x[:, :3] / x[:, 3:]
+
+
+def locate(frame: RGBD, mask: np.ndarray, columns: np.ndarray, eye: np.ndarray,
+           depth: np.ndarray | None = None, behind: float = 0.0,
+           min_pixels: int = 2) -> np.ndarray | None:
+    """World (x, y, z) of the object whose pixels are ``mask`` within image ``columns``.
+
+    The median of the back-projected pixels (the visible surface), pushed ``behind`` metres
+    further along the horizontal viewing direction (a cube's centre lies half an edge behind
+    its front face). None if fewer than ``min_pixels`` pixels qualify.
+    """
+    sel = np.zeros_like(mask)
+    sel[:, columns] = mask[:, columns]
+    sel &= frame.depth < 1.0
+    rows, cols = np.nonzero(sel)
+    if rows.size < min_pixels:
+        return None
+    p = np.median(backproject(frame, rows, cols, depth), axis=0)
+    ray = p[:2] - eye[:2]
+    norm = float(np.hypot(*ray))
+    if behind and norm > 1e-6:
+        p[:2] += behind * ray / norm
+    return p
