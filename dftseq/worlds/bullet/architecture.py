@@ -182,8 +182,9 @@ class Architecture:
         """The active EB's intention output rectified at threshold: max(0, 2 f(u) - 1)."""
         if self.active is None:
             return 0.0
-        f = self.sim.output(self.system.ebs[self.active].intention)
-        return float(max(0.0, 2.0 * f - 1.0))
+        eb = self.system.ebs[self.active]
+        f = float(eb.params.node_sigmoid(self.sim.activation(eb.intention)))
+        return max(0.0, 2.0 * f - 1.0)
 
     def step(self, cos_signal: float, failure_signal: float = 0.0) -> Event | None:
         """One tick: the active EB's graded sensory CoS and failure evidence (0..1), timers,
