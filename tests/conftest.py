@@ -119,7 +119,7 @@ class FakeRunner:
 
 
 def fake_factory(**kwargs):
-    """A runner factory for ``session.train(..., runner_factory=...)``."""
+    """A runner factory for ``dftseq.run.train(..., runner_factory=...)``."""
 
     def make(spec, trial_ids):
         return FakeRunner(spec, trial_ids, **kwargs)

@@ -45,14 +45,14 @@ def test_correct_sequence_deposits_in_at_least_9_of_10_random_layouts():
 def test_demo_replays_the_learned_policy(tmp_path):
     import h5py
 
-    from dftseq.record import session
+    from dftseq import run as orchestration
     from dftseq.spec import load_task
     from dftseq.worlds.bullet import demo
     from dftseq.worlds.bullet.runner import BulletRunner
 
     loaded = load_task(ROOT_TASK, ["run.transitions=1", "run.checkpoint_every=1",
                                    "exploration.epsilon0=0.0"])
-    outcome = session.train(
+    outcome = orchestration.train(
         loaded, tmp_path, handle_signals=False,
         runner_factory=lambda spec, ids: BulletRunner(spec, ids, init_values=correct_values()))
     gif = demo(outcome.path)

@@ -21,7 +21,7 @@ from typer.testing import CliRunner
 
 from dftseq.cli.main import app
 from dftseq.record.reader import read_run
-from dftseq.record.session import train
+from dftseq.run import train
 from dftseq.spec import load_task
 
 pytestmark = pytest.mark.slow

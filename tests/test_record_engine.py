@@ -8,7 +8,7 @@ import numpy as np
 from conftest import TASKS
 
 from dftseq.record.reader import read_events, read_run
-from dftseq.record.session import resume, train
+from dftseq.run import resume, train
 from dftseq.spec import load_task
 
 OVERRIDES = ["run.trials=4", "run.transitions=9000", "run.checkpoint_every=2000",
@@ -35,7 +35,7 @@ def contents(path) -> dict[str, np.ndarray]:
 
 def test_interrupted_and_resumed_run_equals_the_uninterrupted_one(tmp_path, monkeypatch):
     from dftseq.build import make_runner
-    from dftseq.record import session
+    from dftseq.run import driver
 
     loaded = load_task(TASKS / "pick_place.yaml", OVERRIDES)
     whole = train(loaded, tmp_path / "a", handle_signals=False)
@@ -45,7 +45,7 @@ def test_interrupted_and_resumed_run_equals_the_uninterrupted_one(tmp_path, monk
         stop.runner = make_runner(spec, ids)
         return stop.runner
 
-    monkeypatch.setattr(session, "TARGET_CALL_S", 0.0)  # one transition per call: the stop
+    monkeypatch.setattr(driver, "TARGET_CALL_S", 0.0)  # one transition per call: the stop
     cut = train(loaded, tmp_path / "b", stop_event=stop, handle_signals=False,  # lands at 5000
                 runner_factory=factory)
     assert cut.status == "interrupted"
@@ -67,7 +67,7 @@ def test_interrupted_and_resumed_run_equals_the_uninterrupted_one(tmp_path, monk
 
 def test_neural_agent_interrupt_and_resume_keep_fields_identical(tmp_path, monkeypatch):
     from dftseq.build import make_runner
-    from dftseq.record import session
+    from dftseq.run import driver
 
     loaded = load_task(TASKS / "pick_place.yaml", ["agent=neural", "run.trials=2",
                                                    "run.transitions=600",
@@ -79,7 +79,7 @@ def test_neural_agent_interrupt_and_resume_keep_fields_identical(tmp_path, monke
         stop.runner = make_runner(spec, ids)
         return stop.runner
 
-    monkeypatch.setattr(session, "TARGET_CALL_S", 0.0)
+    monkeypatch.setattr(driver, "TARGET_CALL_S", 0.0)
     cut = train(loaded, tmp_path / "b", stop_event=stop, handle_signals=False,
                 runner_factory=factory)
     monkeypatch.undo()

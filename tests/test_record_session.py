@@ -13,7 +13,7 @@ from conftest import fake_factory
 from dftseq.errors import UserError
 from dftseq.record import manifest as M
 from dftseq.record.reader import read_events, read_run
-from dftseq.record.session import resume, train
+from dftseq.run import resume, train
 
 
 def h5_contents(path) -> dict[str, np.ndarray]:
@@ -40,9 +40,9 @@ class StopAfter:
 @pytest.fixture
 def one_step_calls(monkeypatch):
     """Make the driver advance one transition per call (so a stop lands mid-interval)."""
-    from dftseq.record import session
+    from dftseq.run import driver
 
-    monkeypatch.setattr(session, "TARGET_CALL_S", 0.0)
+    monkeypatch.setattr(driver, "TARGET_CALL_S", 0.0)
 
 
 def capturing_factory(holder: dict, **kwargs):
@@ -253,7 +253,7 @@ def test_the_library_imports_without_typer_rich_or_matplotlib():
     import subprocess
     import sys
 
-    code = ("import sys, dftseq.record, dftseq.record.session; "
+    code = ("import sys, dftseq.record, dftseq.run; "
             "bad = [m for m in ('typer', 'rich', 'matplotlib') if m in sys.modules]; "
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)

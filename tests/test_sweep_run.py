@@ -13,7 +13,7 @@ import pytest
 from typer.testing import CliRunner
 
 from dftseq.record.reader import read_run
-from dftseq.record.session import train
+from dftseq.run import train
 from dftseq.spec import load_task
 from dftseq.sweep import layout
 from dftseq.sweep.runner import SweepPlan, open_sweep, plan_sweep, run_sweep

@@ -36,7 +36,7 @@ def _finish(out_dir: Path, manifest: dict[str, Any], members: Sequence[Path]) ->
 def compare_learners(learners: Sequence[str], task: Path, overrides: list[str],
                      runs_dir: Path, argv: list[str], show_progress: bool) -> CompareResult:
     """Run each learner on ``task`` with the same seeds, then compare the runs."""
-    from dftseq.record import session
+    from dftseq import run as orchestration
     from dftseq.spec import load_task
 
     if len(set(learners)) != len(learners):
@@ -50,7 +50,7 @@ def compare_learners(learners: Sequence[str], task: Path, overrides: list[str],
     for lt in loaded:
         label = lt.spec.learner.kind
         with RunProgress(err(), label, show_progress) as bar:
-            outcome = session.train(lt, out_dir, argv=argv, progress=bar)
+            outcome = orchestration.train(lt, out_dir, argv=argv, progress=bar)
         members.append(outcome.path)
         manifest["runs"] = [C.relative_path(p, out_dir) for p in members]
         C.save_compare_manifest(out_dir, manifest)

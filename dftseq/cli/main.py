@@ -152,7 +152,7 @@ def train(
     Ctrl-C (or SIGTERM) stops within a second with everything up to the last
     checkpoint saved; `--resume` continues to exactly the uninterrupted result.
     """
-    from dftseq.record import session
+    from dftseq import run as orchestration
 
     with guard():
         t0 = time.perf_counter()
@@ -163,7 +163,7 @@ def train(
                                 "TASK, --set, --trials, --seed, --transitions, --name or "
                                 "--init-from")
             with RunProgress(err(), "resume", not State.quiet) as bar:
-                outcome = session.resume(resume_dir, argv=_argv(), progress=bar)
+                outcome = orchestration.resume(resume_dir, argv=_argv(), progress=bar)
         else:
             if task is None:
                 raise UserError("missing TASK.yaml",
@@ -175,7 +175,7 @@ def train(
                                 hint="abstract tasks always start from initial_value")
             label = loaded.spec.learner.kind
             with RunProgress(err(), label, not State.quiet) as bar:
-                outcome = session.train(loaded, runs_dir, name=name, argv=_argv(),
+                outcome = orchestration.train(loaded, runs_dir, name=name, argv=_argv(),
                                         progress=bar)
         out().print(tables.run_summary(outcome.path.name, outcome.status, outcome.result,
                                        time.perf_counter() - t0))

@@ -1,4 +1,4 @@
-"""A rich progress bar for :class:`dftseq.record.session.ProgressEvent` callbacks.
+"""A rich progress bar for :class:`dftseq.run.events.ProgressEvent` callbacks.
 
 Shows transitions done per trial (all trials advance in lock step), the rate in agent
 transitions per second over all trials, the ETA and the current mean policy
@@ -20,7 +20,7 @@ from rich.progress import (
 )
 from rich.text import Text
 
-from dftseq.record.session import ProgressEvent
+from dftseq.run.events import ProgressEvent
 
 
 class AgentRateColumn(ProgressColumn):
@@ -38,7 +38,7 @@ class AgentRateColumn(ProgressColumn):
 
 
 class RunProgress:
-    """Context manager whose instance is a session ``progress`` callback."""
+    """Context manager whose instance is a run's ``progress`` callback."""
 
     def __init__(self, console: Console, label: str, enabled: bool = True):
         self.label = label

@@ -1,13 +1,10 @@
-"""Run directories, manifest, the data.h5 writer and reader, resume state.
+"""Run directories, manifest, the data.h5 writer and reader, resume state: storage only.
 
-Entry points: :func:`train` / :func:`resume` (run a task into a run directory, from
-:mod:`dftseq.record.session`) and :func:`read_run` (read one back, from
-:mod:`dftseq.record.reader`). Importing this package does not import typer, rich or
-matplotlib.
+Entry point: :func:`read_run` (read a run back, from :mod:`dftseq.record.reader`).
+Running a task into a run directory is :mod:`dftseq.run`'s; this package starts nothing
+and imports no layer above it. Importing it does not import typer, rich or matplotlib.
 """
 
 from dftseq.record.reader import RunRecord, read_events, read_run
-from dftseq.record.session import ProgressEvent, RunOutcome, resume, train
 
-__all__ = ["ProgressEvent", "RunOutcome", "RunRecord", "read_events", "read_run", "resume",
-           "train"]
+__all__ = ["RunRecord", "read_events", "read_run"]

@@ -83,7 +83,7 @@ def _run_cell(job: CellJob) -> dict[str, Any]:
     if _STOP is not None and _STOP.is_set():
         return {**base, "status": "cancelled", "run_dir": None, "wall_s": 0.0, "error": None}
     try:
-        from dftseq.record.session import train
+        from dftseq.run import train
         from dftseq.spec.load import LoadedTask, spec_from_text
 
         spec = spec_from_text(job.task_text, job.task_path, list(job.overrides))

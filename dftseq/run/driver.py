@@ -1,0 +1,150 @@
+"""The run loop: advance a runner checkpoint by checkpoint, recording into data.h5.
+
+After every checkpoint the rows are flushed to ``data.h5``, a resume point is saved and
+the manifest's heartbeat carries progress and result. A stop (signal or the caller's
+event) is honoured between ``advance`` calls, which are sized to take about
+``TARGET_CALL_S`` of wall time.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from typing import Any
+
+import numpy as np
+
+from dftseq.errors import RunInterrupted
+from dftseq.record import manifest as M
+from dftseq.record.result import ConvergenceTracker, result_summary
+from dftseq.record.resume import save_resume
+from dftseq.record.writer import RunWriter
+from dftseq.run.block import BlockStep, checkpoint_step
+from dftseq.run.events import ProgressEvent, ProgressFn, RunOutcome, StopEvent
+from dftseq.run.stopping import Stop, stop_on_signals
+
+TARGET_CALL_S = 0.1  # wall time per runner.advance call: bounds the reaction to a stop
+
+
+def error_record(exc: BaseException) -> dict[str, Any]:
+    """The manifest's ``error`` field for an exception."""
+    return {"type": type(exc).__name__, "message": str(exc),
+            "traceback": "".join(traceback.format_exception(exc))}
+
+
+class Driver:
+    """Advance a runner checkpoint by checkpoint, recording as it goes."""
+
+    def __init__(self, runner: Any, writer: RunWriter, manifest: M.Manifest, spec: Any,
+                 progress: ProgressFn | None):
+        self.runner, self.writer, self.manifest, self.spec = runner, writer, manifest, spec
+        self.progress = progress
+        self.total = int(spec.run.transitions)
+        self.every = int(spec.run.checkpoint_every)
+        self.last_pc: np.ndarray | None = None  # policy correctness at the last checkpoint
+        self.x: list[int] = []
+        self.converged = ConvergenceTracker(np.full(int(runner.n_trials), -1, dtype=np.int64))
+        self.chunk = 1
+        self.result: dict[str, Any] | None = manifest.data.get("result")
+
+    def load_curves(self) -> None:
+        """Recover the policy-correctness curve so far (for convergence) from data.h5."""
+        c = self.writer.n_checkpoints
+        pc = self.writer.f["curves/policy_correctness"][:, :c]
+        self.x = [int(t) for t in self.writer.f["checkpoints/transition"][:c]]
+        self.last_pc = pc[:, c - 1] if c else None
+        self.converged = ConvergenceTracker.from_curve(pc, np.asarray(self.x, dtype=np.int64))
+
+    def run(self, stop_event: StopEvent | None, handle_signals: bool) -> RunOutcome:
+        stop = Stop(stop_event)
+        try:
+            with stop_on_signals(stop, handle_signals), self.manifest.beating():
+                finished = self._loop(stop)
+        except (KeyboardInterrupt, RunInterrupted):
+            return self._end(M.INTERRUPTED)
+        except Exception as exc:  # recorded, not swallowed: the caller reports it
+            return self._end(M.FAILED, error_record(exc))
+        if not finished:
+            # The resume point stays at the last checkpoint: the partial interval since
+            # then is dropped (and recomputed on resume), so logs drained per interval
+            # come out exactly as in an uninterrupted run.
+            return self._end(M.INTERRUPTED)
+        return self._end(M.COMPLETED)
+
+    def _loop(self, stop: Stop) -> bool:
+        if self.writer.n_checkpoints == 0 and self.runner.transitions_done == 0:
+            self._checkpoint()
+        self._report(False)  # show the bar at once (the first call may compile kernels)
+        while self.runner.transitions_done < self.total:
+            if stop.is_set():
+                return False
+            done = int(self.runner.transitions_done)
+            target = min(self.total, (done // self.every + 1) * self.every)
+            n = min(self.chunk, target - done)
+            t0 = time.perf_counter()
+            self.runner.advance(n)
+            self._adapt(n, time.perf_counter() - t0)
+            at_checkpoint = int(self.runner.transitions_done) == target
+            if at_checkpoint:
+                self._checkpoint()
+            self.manifest.heartbeat(progress=self._progress_fields())
+            self._report(at_checkpoint)
+        return True
+
+    def _adapt(self, n: int, elapsed: float) -> None:
+        if elapsed <= 0:
+            self.chunk = max(self.chunk, n) * 8
+        else:
+            scale = min(8.0, max(0.25, TARGET_CALL_S / elapsed))
+            self.chunk = max(1, int(n * scale))
+
+    def _checkpoint(self) -> None:
+        self._record(checkpoint_step(self.runner))
+        self._save_resume()
+        self.manifest.heartbeat(result=self.result, progress=self._progress_fields())
+
+    def _record(self, step: BlockStep) -> None:
+        """Write one checkpoint's logs, rows and per-trial summaries into data.h5."""
+        if step.events is not None:
+            self.writer.append_events(step.events)
+        if step.field_log is not None:
+            from dftseq.record.fields import write_field_log
+
+            write_field_log(self.writer, step.field_log)
+        cp = step.checkpoint
+        self.last_pc = np.asarray(cp.policy_correctness)
+        self.x.append(int(cp.transition))
+        conv = self.converged.update(self.last_pc, self.x[-1])
+        trial_fields = {
+            "discovery_transition": np.asarray(step.summary.discovery_transition),
+            "discovery_time_step": np.asarray(step.summary.discovery_time_step),
+            "convergence_transition": conv,
+        }
+        self.writer.append_checkpoint(cp, trial_fields)
+        self.result = result_summary(self.last_pc, trial_fields["discovery_transition"], conv,
+                                     int(self.runner.transitions_done), len(self.x))
+
+    def _save_resume(self) -> None:
+        """Save the resume point: the runner now, and data.h5 as just flushed."""
+        save_resume(self.manifest.path.parent, self.runner.state_dict(), self.writer.lengths())
+
+    def _progress_fields(self, final: bool = False) -> dict[str, int]:
+        done = int(self.runner.transitions_done)
+        if final and self.x:  # an interrupted run resumes from its last checkpoint
+            done = self.x[-1]
+        return {"transitions_done": done, "checkpoints": self.writer.n_checkpoints}
+
+    def _report(self, at_checkpoint: bool) -> None:
+        if self.progress is None:
+            return
+        pc = float(np.mean(self.last_pc)) if self.last_pc is not None else None
+        self.progress(ProgressEvent(int(self.runner.transitions_done), self.total,
+                                    int(self.runner.n_trials), pc, at_checkpoint))
+
+    def _end(self, status: str, error: dict[str, Any] | None = None) -> RunOutcome:
+        try:
+            self.writer.close()
+        finally:
+            self.manifest.finish(status, error=error, result=self.result,
+                                 progress=self._progress_fields(final=True))
+        return RunOutcome(self.manifest.path.parent, status, self.result, error)
