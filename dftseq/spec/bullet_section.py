@@ -7,14 +7,14 @@ named otherwise. The CoD timer is the task's ``failure.timeout`` (in behaviour t
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, StrictBool, model_validator
 
-from dftseq.spec.base import Positive, StrictModel
+from dftseq.spec.base import AsTuple, Positive, StrictModel
 
 Colour = Literal["yellow", "red", "blue", "green", "orange", "cyan", "magenta"]
-XY = tuple[float, float]
+XY = Annotated[tuple[float, float], AsTuple]
 
 
 class Block(StrictModel):
@@ -99,7 +99,7 @@ class Motion(StrictModel):
     finger_force: Positive = Field(10.0, description="Finger motor force, N.")
     finger_speed: Positive = Field(0.05, description="Finger speed, m/s.")
     grip_threshold: Positive = Field(3.0, description="Close CoS: contact force per finger, N.")
-    rest_arm: tuple[float, float, float, float] = Field(
+    rest_arm: Annotated[tuple[float, float, float, float], AsTuple] = Field(
         (1.3, 0.0, -0.77, -1.21), description="Arm joints 1-4 at reset (platform turned aside)."
     )
 
@@ -126,7 +126,7 @@ class BulletSection(StrictModel):
         description="Cylindrical obstacles.",
     )
     container: Container = Field(default_factory=Container)
-    robot_start: tuple[float, float, float] = Field(
+    robot_start: Annotated[tuple[float, float, float], AsTuple] = Field(
         (0.0, 0.0, 0.0), description="Base pose (x, y, yaw) at reset."
     )
     randomise: StrictBool = Field(True, description="Jitter the layout at each reset (trial seed).")

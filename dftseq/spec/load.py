@@ -20,7 +20,8 @@ from ruamel.yaml.error import MarkedYAMLError, YAMLError
 from dftseq.errors import SpecError
 from dftseq.spec import semantics
 from dftseq.spec.keys import allowed_keys
-from dftseq.spec.locate import contains, locate, to_plain
+from dftseq.spec.limits import check_flow_depth, check_overridden, plain_tree, read_task_text
+from dftseq.spec.locate import contains, locate
 from dftseq.spec.model import TaskSpec
 from dftseq.spec.overrides import apply_overrides
 
@@ -49,6 +50,7 @@ def _yaml() -> YAML:
 
 def parse_yaml(text: str, filename: str) -> Any:
     """Parse YAML text (round-trip, positions kept); syntax errors become SpecError."""
+    check_flow_depth(text, filename)
     try:
         return _yaml().load(text)
     except MarkedYAMLError as exc:
@@ -59,17 +61,14 @@ def parse_yaml(text: str, filename: str) -> Any:
         raise SpecError(f"invalid YAML: {problem}", file=filename, line=line, col=col) from None
     except YAMLError as exc:
         raise SpecError(f"invalid YAML: {exc}", file=filename) from None
+    except RecursionError:
+        raise SpecError("invalid YAML: nested too deeply", file=filename) from None
 
 
 def load_task(path: str | Path, overrides: list[str] | None = None) -> LoadedTask:
     """Read, override and validate a task file; raise :class:`SpecError` on any problem."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SpecError(f"task file not found: {path}", hint="check the path") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise SpecError(f"cannot read task file {path}: {exc}") from None
+    text = read_task_text(path)
     spec = spec_from_text(text, str(path), overrides or [])
     return LoadedTask(spec=spec, path=path, text=text, overrides=list(overrides or []))
 
@@ -79,10 +78,11 @@ def spec_from_text(text: str, filename: str, overrides: list[str] | None = None)
     doc = parse_yaml(text, filename)
     if not isinstance(doc, dict):
         raise SpecError("a task file must be a YAML mapping of keys to values", file=filename)
-    data = apply_overrides(to_plain(doc), overrides or [])
+    data = apply_overrides(plain_tree(doc, filename), overrides or [])
+    check_overridden(data, filename)
     overridden = {o.split("=", 1)[0].strip(): o for o in overrides or []}
-    try:
-        spec = TaskSpec.model_validate(data)
+    try:  # by alias only: `lambda_:` or `from_:` in a file is an unknown key
+        spec = TaskSpec.model_validate(data, by_alias=True, by_name=False)
     except ValidationError as exc:
         raise _first_error(exc, doc, filename, overridden) from None
     for loc, message, hint in semantics.problems(spec):

@@ -12,12 +12,15 @@ from typing import Annotated, Literal
 
 from pydantic import Field, StrictBool
 
-from dftseq.spec.base import Probability, StrictModel
+from dftseq.spec.base import AsTuple, Probability, StrictModel
 from dftseq.spec.bullet_section import BulletSection
 from dftseq.spec.neural_section import NeuralSection
 
 Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
-DurationRange = tuple[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]]
+DurationRange = Annotated[tuple[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]],
+                          AsTuple]
+MAX_SEED = 2**63 - 1  # seeds are int64 in the engine and in HDF5 attributes
+MAX_COUNT = 10**12  # transitions, checkpoint intervals: far beyond any run, within int64
 
 FAILURE_STATE = "failure"
 DEFAULT_DURATION = (20, 120)  # time steps of a success when ``durations`` has no entry
@@ -82,12 +85,13 @@ class Run(StrictModel):
     """How long and how many: trials are independent learners with their own streams."""
 
     trials: int = Field(100, ge=1, description="Independent learning trials.")
-    transitions: int = Field(20_000, ge=1, description="Behavioural transitions per trial.")
+    transitions: int = Field(20_000, ge=1, le=MAX_COUNT,
+                             description="Behavioural transitions per trial.")
     seed: int = Field(
-        0, ge=0, description="Root seed; trial i uses SeedSequence(seed, spawn_key=(i,))."
+        0, ge=0, le=MAX_SEED, description="Root seed; trial i uses SeedSequence(seed, spawn_key=(i,))."
     )
     checkpoint_every: int = Field(
-        200, ge=1, description="Transitions between metric checkpoints (and resume points)."
+        200, ge=1, le=MAX_COUNT, description="Transitions between metric checkpoints (and resume points)."
     )
 
 
