@@ -7,7 +7,15 @@ tracebacks.
 
 from __future__ import annotations
 
+import errno
+import os
+import re
 from dataclasses import dataclass
+
+# an unwritable or full place is the user's to fix (exit 2), not an internal error
+FILESYSTEM_ERRNOS = frozenset({errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC,
+                               errno.EDQUOT, errno.EFBIG})
+_H5_ERRNO = re.compile(r"errno = (\d+)")
 
 
 class DftseqError(Exception):
@@ -48,6 +56,37 @@ class SpecError(UserError):
             where += ": "
         key = f"{self.key}: " if self.key else ""
         return f"{where}{key}{self.message}"
+
+
+def os_errno(exc: BaseException) -> int | None:
+    """The errno of an OSError, also when h5py only names it in its message."""
+    if not isinstance(exc, OSError):
+        return None
+    if exc.errno is not None:
+        return exc.errno
+    match = _H5_ERRNO.search(str(exc))
+    return int(match.group(1)) if match else None
+
+
+def is_filesystem_error(exc: BaseException) -> bool:
+    """A full disk, a quota, a size limit, no permission, a read-only file system."""
+    return os_errno(exc) in FILESYSTEM_ERRNOS
+
+
+@dataclass(eq=False)
+class StorageError(UserError):
+    """Writing failed for a reason of the file system (``path: errno text``): exit 2."""
+
+    @classmethod
+    def from_os_error(cls, exc: OSError, path: str | os.PathLike[str] | None = None
+                      ) -> UserError:
+        """``path: strerror`` for a file-system error; a plain UserError otherwise."""
+        code = os_errno(exc)
+        where = path or exc.filename
+        text = exc.strerror or (os.strerror(code) if code is not None else str(exc))
+        message = f"{where}: {text}" if where else text
+        return cls(message, hint="check the free space and permissions there, or write "
+                   "elsewhere")
 
 
 class RunInterrupted(DftseqError):

@@ -6,7 +6,6 @@ Exit codes (uv / ruff / Click convention): 0 ok, 1 a failed run or an internal e
 
 from __future__ import annotations
 
-import errno
 import sys
 import traceback
 from collections.abc import Iterator
@@ -17,11 +16,9 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from dftseq.errors import UserError
+from dftseq.errors import StorageError, UserError, is_filesystem_error
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
-# an unwritable or full place is the user's to fix (exit 2), not an internal error
-FILESYSTEM_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC, errno.EDQUOT}
 
 
 class State:
@@ -90,11 +87,10 @@ def guard() -> Iterator[None]:
     except OSError as exc:
         if State.debug:
             traceback.print_exc()
-        if exc.errno not in FILESYSTEM_ERRNOS:
+        if not is_filesystem_error(exc):
             _internal_error(exc)
-        where = f"{exc.filename}: " if exc.filename else ""
-        print_error(f"{where}{exc.strerror}",
-                    "check the path's permissions and free space, or write elsewhere")
+        storage = StorageError.from_os_error(exc)
+        print_error(str(storage), storage.hint)
         raise typer.Exit(EXIT_BAD_INPUT) from None
     except Exception as exc:
         if State.debug:

@@ -196,6 +196,10 @@ def _finish(outcome) -> None:
         raise typer.Exit(EXIT_INTERRUPTED)
     if outcome.status == "failed":
         error = outcome.error or {}
+        if error.get("storage"):  # disk full, no permission: the user's to fix
+            print_error(error["storage"], f"the run is marked failed; what it flushed is "
+                        f"kept in {outcome.path}")
+            raise typer.Exit(EXIT_BAD_INPUT)
         print_error(f"run failed: {error.get('type')}: {error.get('message')}",
                     f"details in {outcome.path / 'manifest.json'}")
         if State.debug and error.get("traceback"):
@@ -325,12 +329,14 @@ def show(
 ) -> None:
     """Show a run: status, command, seed, versions and the result summary."""
     from dftseq.record.manifest import effective_status, read_manifest
+    from dftseq.record.reader import with_recorded_result
 
     with guard():
         m = read_manifest(run_dir)
         if as_json:
             typer.echo(json.dumps(m, indent=2))
             return
+        m = with_recorded_result(run_dir, m)  # progress and result as data.h5 holds them
         console = out()
         console.print(tables.run_summary(m.get("run_id", run_dir.name), effective_status(m),
                                          m.get("result"), m.get("duration_s")))

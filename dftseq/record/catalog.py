@@ -1,5 +1,6 @@
 """Find run directories under a root (``dftseq ls``): runs, runs inside comparison and
-sweep directories, each with its manifest and effective status."""
+sweep directories, each with its manifest and effective status (progress and result
+recomputed from data.h5, which the manifest's copies can lag behind)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from typing import Any
 
 from dftseq.errors import UserError
 from dftseq.record.manifest import FILENAME, effective_status, read_manifest
+from dftseq.record.reader import with_recorded_result
 
 MAX_DEPTH = 3
 UNREADABLE = "unreadable"  # the status listed for a run whose manifest.json cannot be read
@@ -43,6 +45,7 @@ def _walk(root: Path, here: Path, depth: int, out: list[RunEntry]) -> None:
         try:
             data = read_manifest(here)
             status = effective_status(data)
+            data = with_recorded_result(here, data)
         except UserError:  # listed, so a damaged run does not silently disappear
             data, status = {}, UNREADABLE
         out.append(RunEntry(here, str(here.relative_to(root)), data, status))

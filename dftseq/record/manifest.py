@@ -130,7 +130,66 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
     schema = data.get("schema") if isinstance(data, dict) else None
     if not str(schema or "").startswith("dftseq.run/"):
         raise UserError(f"{path}: not a dftseq run manifest (schema {schema!r})")
+    problem = manifest_problem(data)
+    if problem:
+        raise UserError(f"{path}: damaged manifest: {problem}",
+                        hint="the run's data.h5 is not affected; restore manifest.json "
+                        "from a copy, or rerun")
     return data
+
+
+_MAX_INT = 2**63  # pids, counts and seeds are int64 everywhere else
+_MAPS = ("host", "progress", "result", "error", "seed", "spec", "git", "versions")
+_STRING_LISTS = ("command", "overrides")
+_STRINGS = ("run_id", "status", "task", "learner", "agent", "world", "cwd")
+_COUNTS = ("n_trials", "transitions", "checkpoint_every")
+_TIMES = ("started_utc", "heartbeat_utc", "stopped_utc")
+_NESTED = {("host", "pid"): "count", ("host", "hostname"): "str",
+           ("progress", "transitions_done"): "count", ("progress", "checkpoints"): "count",
+           ("spec", "path"): "str", ("spec", "sha256"): "str", ("git", "commit"): "str",
+           ("error", "type"): "str", ("error", "message"): "str", ("seed", "root"): "count"}
+
+
+def _is_count(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and 0 <= value < _MAX_INT
+
+
+def _type_problem(kind: str, value: Any) -> str | None:
+    ok = {"count": _is_count, "str": lambda v: isinstance(v, str),
+          "map": lambda v: isinstance(v, dict),
+          "strings": lambda v: isinstance(v, list) and all(isinstance(s, str) for s in v),
+          "list": lambda v: isinstance(v, list),
+          "number": lambda v: isinstance(v, int | float) and not isinstance(v, bool)}[kind]
+    if ok(value):
+        return None
+    want = {"count": "an integer in [0, 2^63)", "str": "a string", "map": "a mapping",
+            "strings": "a list of strings", "list": "a list", "number": "a number"}[kind]
+    return f"expected {want}, got {json.dumps(value)[:60]}"
+
+
+def manifest_problem(data: dict[str, Any]) -> str | None:
+    """What is wrong with the fields of a manifest that readers rely on (``None``: fine)."""
+    checks: list[tuple[str, str, Any]] = [(k, "map", data.get(k)) for k in _MAPS]
+    checks += [(k, "strings", data.get(k)) for k in _STRING_LISTS]
+    checks += [("resumes", "list", data.get("resumes"))]
+    checks += [(k, "str", data.get(k)) for k in _STRINGS]
+    checks += [(k, "count", data.get(k)) for k in _COUNTS]
+    checks += [("duration_s", "number", data.get("duration_s"))]
+    checks += [(k, "str", data.get(k)) for k in _TIMES]
+    for (outer, inner), kind in _NESTED.items():
+        if isinstance(data.get(outer), dict):
+            checks.append((f"{outer}.{inner}", kind, data[outer].get(inner)))
+    for key, kind, value in checks:
+        problem = None if value is None else _type_problem(kind, value)
+        if problem:
+            return f"{key}: {problem}"
+    for key in _TIMES:
+        if data.get(key) is not None:
+            try:
+                parse_utc(data[key])
+            except ValueError:
+                return f"{key}: expected a UTC time like 2026-01-31T12:00:00Z, got {data[key]!r}"
+    return None
 
 
 def load_manifest(run_dir: Path) -> Manifest:

@@ -180,3 +180,39 @@ def read_events(run_dir: str | Path) -> np.ndarray | None:
     """The transition event log (structured array) or ``None`` if it was not recorded."""
     with open_h5(Path(run_dir)) as f:
         return f["events/transitions"][()] if "events/transitions" in f else None
+
+
+def recorded_result(run_dir: str | Path) -> tuple[dict[str, int], dict[str, Any] | None]:
+    """Progress and result summary recomputed from what ``data.h5`` holds.
+
+    The manifest's copies can lag behind (a kill right after a checkpoint, before the next
+    heartbeat) or be missing; data.h5's flushed checkpoints are the record. Discovery
+    counts only up to the last flushed checkpoint; convergence is rederived from the curve.
+    """
+    from dftseq.record.result import convergence, result_summary
+
+    with open_h5(Path(run_dir)) as f:
+        try:
+            c = int(f.attrs["n_checkpoints"])
+            x = f["checkpoints/transition"][:c]
+            pc = f["curves/policy_correctness"][:, :c].astype(np.float64)
+            discovery = np.asarray(f["trials/discovery_transition"][()], dtype=np.int64)
+        except (KeyError, OSError, ValueError) as exc:
+            raise UserError(f"{Path(run_dir) / S.FILENAME}: corrupt or incomplete data "
+                            f"({_short(exc)})") from exc
+    done = int(x[-1]) if c else 0
+    progress = {"transitions_done": done, "checkpoints": c}
+    if c == 0:
+        return progress, None
+    discovery = np.where((discovery >= 0) & (discovery <= done), discovery, -1)
+    conv = convergence(pc, np.asarray(x, dtype=np.int64))
+    return progress, result_summary(pc[:, -1], discovery, conv, done, c)
+
+
+def with_recorded_result(run_dir: Path, manifest: dict[str, Any]) -> dict[str, Any]:
+    """``manifest`` with ``progress`` and ``result`` taken from data.h5 when it is readable."""
+    try:
+        progress, result = recorded_result(run_dir)
+    except UserError:
+        return manifest
+    return {**manifest, "progress": progress, "result": result}

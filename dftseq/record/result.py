@@ -47,6 +47,12 @@ class ConvergenceTracker:
         return self.since.copy()
 
 
+def recorded_precision(pc: np.ndarray) -> np.ndarray:
+    """Policy correctness as data.h5 stores it (float32), so a result recomputed from the
+    file equals the one computed while running."""
+    return np.asarray(pc, dtype=np.float32).astype(np.float64)
+
+
 def result_summary(
     final_pc: np.ndarray,
     discovery: np.ndarray,
@@ -59,6 +65,7 @@ def result_summary(
     ``discovery`` and ``converged`` hold a transition per trial, -1 for never;
     medians and quartiles are over the trials that did discover / converge.
     """
+    final_pc = recorded_precision(final_pc)
     found = discovery[discovery >= 0]
     conv = converged[converged >= 0]
     n = max(len(discovery), 1)

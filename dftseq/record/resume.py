@@ -23,6 +23,7 @@ from dftseq.record.atomic import write_bytes_atomic
 FILENAME = "resume.npz"
 _RUNNER = "runner/"
 _LENGTH = "length/"
+_RUN_ID = "meta/run_id"
 
 
 @dataclass
@@ -31,13 +32,16 @@ class ResumePoint:
 
     runner_state: dict[str, np.ndarray]
     lengths: dict[str, int]
+    run_id: str | None = None  # the run that saved it (None: written by dftseq < 0.2)
 
 
 def save_resume(run_dir: Path, runner_state: dict[str, np.ndarray],
-                lengths: dict[str, int]) -> None:
+                lengths: dict[str, int], run_id: str | None = None) -> None:
     """Atomically replace ``run_dir/resume.npz``."""
     arrays = {_RUNNER + k: np.asarray(v) for k, v in runner_state.items()}
     arrays.update({_LENGTH + k: np.int64(v) for k, v in lengths.items()})
+    if run_id is not None:
+        arrays[_RUN_ID] = np.array(run_id)
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     write_bytes_atomic(Path(run_dir) / FILENAME, buf.getvalue())
@@ -55,8 +59,15 @@ def load_resume(run_dir: Path) -> ResumePoint:
     try:
         with np.load(path, allow_pickle=False) as npz:
             items = {k: npz[k] for k in npz.files}
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise UserError(f"{path}: unreadable resume state ({exc})") from exc
-    runner = {k[len(_RUNNER):]: v for k, v in items.items() if k.startswith(_RUNNER)}
-    lengths = {k[len(_LENGTH):]: int(v) for k, v in items.items() if k.startswith(_LENGTH)}
-    return ResumePoint(runner, lengths)
+    try:
+        runner = {k[len(_RUNNER):]: v for k, v in items.items() if k.startswith(_RUNNER)}
+        lengths = {k[len(_LENGTH):]: int(v) for k, v in items.items()
+                   if k.startswith(_LENGTH)}
+        run_id = str(items[_RUN_ID]) if _RUN_ID in items else None
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"{path}: damaged resume state ({exc})") from exc
+    if "n_checkpoints" not in lengths:
+        raise UserError(f"{path}: damaged resume state (no checkpoint count)")
+    return ResumePoint(runner, lengths, run_id)

@@ -269,9 +269,21 @@ class RunWriter:
         self.f.flush()
 
     def close(self) -> None:
-        if self.f.id.valid:
+        """Flush and close; the file is closed even when the flush fails (disk full), and
+        the first error is raised after that."""
+        if not self.f.id.valid:
+            return
+        error: OSError | None = None
+        try:
             self.f.flush()
+        except OSError as exc:
+            error = exc
+        try:
             self.f.close()
+        except OSError as exc:
+            error = error or exc
+        if error is not None:
+            raise error
 
     def __enter__(self) -> RunWriter:
         return self

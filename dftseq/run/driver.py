@@ -14,8 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from dftseq.errors import RunInterrupted
+from dftseq.errors import RunInterrupted, StorageError, is_filesystem_error, os_errno
 from dftseq.record import manifest as M
+from dftseq.record.lock import RunLock
 from dftseq.record.result import ConvergenceTracker, result_summary
 from dftseq.record.resume import save_resume
 from dftseq.record.writer import RunWriter
@@ -27,33 +28,47 @@ TARGET_CALL_S = 0.1  # wall time per runner.advance call: bounds the reaction to
 
 
 def error_record(exc: BaseException) -> dict[str, Any]:
-    """The manifest's ``error`` field for an exception."""
-    return {"type": type(exc).__name__, "message": str(exc),
-            "traceback": "".join(traceback.format_exception(exc))}
+    """The manifest's ``error`` field for an exception (file-system errors: with the
+    errno and a one-line ``path: errno text`` message, which the CLI shows)."""
+    record = {"type": type(exc).__name__, "message": str(exc),
+              "traceback": "".join(traceback.format_exception(exc))}
+    if is_filesystem_error(exc):
+        record.update(errno=os_errno(exc), storage=str(StorageError.from_os_error(exc)))
+    return record
 
 
 class Driver:
     """Advance a runner checkpoint by checkpoint, recording as it goes."""
 
     def __init__(self, runner: Any, writer: RunWriter, manifest: M.Manifest, spec: Any,
-                 progress: ProgressFn | None):
+                 progress: ProgressFn | None, lock: RunLock | None = None):
         self.runner, self.writer, self.manifest, self.spec = runner, writer, manifest, spec
         self.progress = progress
+        self.lock = lock  # released when the run ends
         self.total = int(spec.run.transitions)
         self.every = int(spec.run.checkpoint_every)
         self.last_pc: np.ndarray | None = None  # policy correctness at the last checkpoint
         self.x: list[int] = []
         self.converged = ConvergenceTracker(np.full(int(runner.n_trials), -1, dtype=np.int64))
         self.chunk = 1
-        self.result: dict[str, Any] | None = manifest.data.get("result")
+        self.result: dict[str, Any] | None = None
 
     def load_curves(self) -> None:
-        """Recover the policy-correctness curve so far (for convergence) from data.h5."""
+        """Recover the curve so far (for convergence) from data.h5 and recompute the result
+        from it and the restored runner, never from the manifest (which can lag)."""
         c = self.writer.n_checkpoints
-        pc = self.writer.f["curves/policy_correctness"][:, :c]
+        pc = self.writer.f["curves/policy_correctness"][:, :c].astype(np.float64)
         self.x = [int(t) for t in self.writer.f["checkpoints/transition"][:c]]
         self.last_pc = pc[:, c - 1] if c else None
         self.converged = ConvergenceTracker.from_curve(pc, np.asarray(self.x, dtype=np.int64))
+        if self.last_pc is not None:
+            discovery = np.asarray(self.runner.summary().discovery_transition)
+            self.result = result_summary(self.last_pc, discovery, self.converged.since,
+                                         int(self.runner.transitions_done), c)
+
+    def fail_at_start(self, exc: BaseException) -> RunOutcome:
+        """End a run that could not start (e.g. its manifest could not be rewritten)."""
+        return self._end(M.FAILED, error_record(exc))
 
     def run(self, stop_event: StopEvent | None, handle_signals: bool) -> RunOutcome:
         stop = Stop(stop_event)
@@ -126,7 +141,8 @@ class Driver:
 
     def _save_resume(self) -> None:
         """Save the resume point: the runner now, and data.h5 as just flushed."""
-        save_resume(self.manifest.path.parent, self.runner.state_dict(), self.writer.lengths())
+        save_resume(self.manifest.path.parent, self.runner.state_dict(), self.writer.lengths(),
+                    run_id=self.manifest.data.get("run_id"))
 
     def _progress_fields(self, final: bool = False) -> dict[str, int]:
         done = int(self.runner.transitions_done)
@@ -142,9 +158,19 @@ class Driver:
                                     int(self.runner.n_trials), pc, at_checkpoint))
 
     def _end(self, status: str, error: dict[str, Any] | None = None) -> RunOutcome:
+        """Close data.h5 and record the end; on a full disk each step that still can."""
         try:
             self.writer.close()
-        finally:
+        except OSError as exc:
+            if status != M.FAILED:
+                status, error = M.FAILED, error_record(exc)
+        try:
             self.manifest.finish(status, error=error, result=self.result,
                                  progress=self._progress_fields(final=True))
+        except OSError as exc:  # the manifest keeps its last version (status running: dead)
+            if error is None or not is_filesystem_error(exc):
+                status, error = M.FAILED, error_record(exc)
+        finally:
+            if self.lock is not None:
+                self.lock.release()
         return RunOutcome(self.manifest.path.parent, status, self.result, error)

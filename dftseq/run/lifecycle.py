@@ -1,11 +1,16 @@
 """Run a task into a new run directory, and resume an interrupted one.
 
 :func:`train` is what ``dftseq train`` and the sweep workers call: it builds the runner,
-claims a fresh run directory, records the spec and manifest, then hands over to the
+prepares the run directory under a hidden staging name (spec, manifest, an empty
+data.h5), renames it into place and hands over to the
 :class:`~dftseq.run.driver.Driver`. SIGINT/SIGTERM (or ``stop_event``) stop it within
 about a second with status ``interrupted``, keeping everything up to the last
 checkpoint; :func:`resume` continues such a run (or a killed one) from that checkpoint
 to exactly the result an uninterrupted run gives.
+
+Everything is validated before anything is written: a resume checks the run's lock,
+spec, trial ids, resume point and data.h5 against each other and only then cuts data.h5
+back to the resume point. The process writing a run holds its ``run.lock``.
 """
 
 from __future__ import annotations
@@ -16,16 +21,19 @@ from typing import Any
 
 import numpy as np
 
-from dftseq.errors import UserError
+from dftseq.errors import StorageError, UserError
 from dftseq.record import manifest as M
 from dftseq.record import provenance
 from dftseq.record import schema as S
-from dftseq.record.resume import load_resume
-from dftseq.record.rundir import create_run_dir
+from dftseq.record.lock import RunLock
+from dftseq.record.resume import ResumePoint, load_resume
+from dftseq.record.rundir import discard_staging, publish_run_dir, stage_run_dir
 from dftseq.record.writer import RunWriter
-from dftseq.run.driver import Driver, error_record
+from dftseq.run.driver import Driver
 from dftseq.run.events import ProgressFn, RunnerFactory, RunOutcome, StopEvent
+from dftseq.run.limits import check_memory
 from dftseq.run.metadata import h5_attrs, new_manifest
+from dftseq.run.validate import check_resumable
 
 
 def _default_factory(spec: Any, trial_ids: np.ndarray) -> Any:
@@ -47,37 +55,56 @@ def train(
 ) -> RunOutcome:
     """Run ``loaded`` (a :class:`dftseq.spec.LoadedTask`) into a new run directory.
 
-    Bad input raises :class:`UserError` before anything is written. A run that starts
-    always returns a :class:`RunOutcome`; a failure is recorded in the manifest.
+    Bad input raises :class:`UserError` before anything is written (a full disk while
+    the directory is prepared: :class:`StorageError`, and no directory is left). A run
+    that starts always returns a :class:`RunOutcome`; a failure is recorded in the
+    manifest.
     """
+    spec = loaded.spec
+    check_memory(spec)
+    trial_ids = np.arange(spec.run.trials, dtype=np.int64)
+    runner = (runner_factory or _default_factory)(spec, trial_ids)
+    staging, final = stage_run_dir(Path(runs_dir), name or spec.name, spec.learner.kind)
+    lock = RunLock(staging)
+    try:
+        lock.acquire()
+        manifest, writer = _prepare(staging, final, loaded, trial_ids, argv)
+        publish_run_dir(staging, final)
+    except BaseException as exc:
+        lock.release()
+        discard_staging(staging)
+        if isinstance(exc, OSError):
+            raise StorageError.from_os_error(exc) from None
+        raise
+    manifest.path = final / M.FILENAME
+    return Driver(runner, writer, manifest, spec, progress, lock).run(stop_event,
+                                                                      handle_signals)
+
+
+def _prepare(staging: Path, final: Path, loaded: Any, trial_ids: np.ndarray,
+             argv: list[str] | None) -> tuple[M.Manifest, RunWriter]:
+    """Write spec, provenance, manifest and the empty data.h5 into the staging directory."""
     from dftseq.spec import dump_resolved
 
     spec = loaded.spec
-    trial_ids = np.arange(spec.run.trials, dtype=np.int64)
-    runner = (runner_factory or _default_factory)(spec, trial_ids)
-    run_dir = create_run_dir(Path(runs_dir), name or spec.name, spec.learner.kind)
-    (run_dir / "spec.yaml").write_text(loaded.text, encoding="utf-8")
+    (staging / "spec.yaml").write_text(loaded.text, encoding="utf-8")
     resolved = dump_resolved(spec)
-    (run_dir / "spec.resolved.yaml").write_text(resolved, encoding="utf-8")
-    (run_dir / "environment.txt").write_text(provenance.environment_text(), encoding="utf-8")
+    (staging / "spec.resolved.yaml").write_text(resolved, encoding="utf-8")
+    (staging / "environment.txt").write_text(provenance.environment_text(), encoding="utf-8")
     git, diff = provenance.git_info()
     if diff:
-        (run_dir / "git.diff").write_text(diff, encoding="utf-8")
-    manifest = M.Manifest(run_dir / M.FILENAME, new_manifest(run_dir, loaded, argv, git))
+        (staging / "git.diff").write_text(diff, encoding="utf-8")
+    manifest = M.Manifest(staging / M.FILENAME, new_manifest(final, loaded, argv, git))
     manifest.save()
-    try:
-        writer = RunWriter.create(
-            run_dir / S.FILENAME,
-            trial_ids=trial_ids,
-            names=_names(spec),
-            value_shape=_value_shape(spec) if spec.log.values else None,
-            events=spec.log.events,
-            attrs=h5_attrs(manifest.data, resolved, git),
-        )
-    except Exception as exc:
-        manifest.finish(M.FAILED, error=error_record(exc))
-        raise
-    return Driver(runner, writer, manifest, spec, progress).run(stop_event, handle_signals)
+    writer = RunWriter.create(
+        staging / S.FILENAME,
+        trial_ids=trial_ids,
+        names=_names(spec),
+        value_shape=_value_shape(spec) if spec.log.values else None,
+        events=spec.log.events,
+        attrs=h5_attrs(manifest.data, resolved, git),
+    )
+    return manifest, writer
 
 
 def resume(
@@ -90,39 +117,70 @@ def resume(
     runner_factory: RunnerFactory | None = None,
 ) -> RunOutcome:
     """Continue an interrupted (or killed, or failed) run from its last resume point."""
-    from dftseq.spec import load_task
-
     run_dir = Path(run_dir)
-    manifest = M.load_manifest(run_dir)
-    status = M.effective_status(manifest.data)
-    if status == M.COMPLETED:
-        raise UserError(f"{run_dir}: the run is already completed; nothing to resume")
-    if status == M.RUNNING:
-        pid = manifest.data.get("host", {}).get("pid")
-        raise UserError(f"{run_dir}: the run is still running (pid {pid})",
-                        hint="wait for it, or stop it first")
-    point = load_resume(run_dir)
-    loaded = load_task(run_dir / "spec.resolved.yaml")
-    spec = loaded.spec
+    _check_status(M.load_manifest(run_dir), run_dir)
+    lock = RunLock(run_dir).acquire()
     try:
-        writer = RunWriter.reopen(run_dir / S.FILENAME, point.lengths)
-    except (OSError, KeyError) as exc:
-        raise UserError(f"{run_dir / S.FILENAME}: cannot reopen for resuming ({exc})") from exc
-    try:
-        trial_ids = writer.f["trials/index"][()]
-        runner = (runner_factory or _default_factory)(spec, trial_ids)
-        runner.load_state_dict(point.runner_state)
+        manifest = M.load_manifest(run_dir)  # again, now that no one else writes it
+        _check_status(manifest, run_dir)
+        point = load_resume(run_dir)
+        spec, runner = _restore(run_dir, manifest, point, runner_factory or _default_factory)
+        writer = _reopen(run_dir, point)
     except BaseException:
-        writer.close()
+        lock.release()
         raise
     resumes = [*manifest.data.get("resumes", []),
                {"utc": M.utc_now(), "command": list(argv if argv is not None else sys.argv),
                 "from_transition": int(runner.transitions_done)}]
-    manifest.update(status=M.RUNNING, stopped_utc=None, duration_s=None, error=None,
-                    host=provenance.host_info(), resumes=resumes, heartbeat_utc=M.utc_now())
-    driver = Driver(runner, writer, manifest, spec, progress)
+    driver = Driver(runner, writer, manifest, spec, progress, lock)
     driver.load_curves()
+    try:
+        manifest.update(status=M.RUNNING, stopped_utc=None, duration_s=None, error=None,
+                        host=provenance.host_info(), resumes=resumes,
+                        heartbeat_utc=M.utc_now())
+    except OSError as exc:
+        return driver.fail_at_start(exc)
     return driver.run(stop_event, handle_signals)
+
+
+def _check_status(manifest: M.Manifest, run_dir: Path) -> None:
+    status = M.effective_status(manifest.data)
+    if status == M.COMPLETED:
+        raise UserError(f"{run_dir}: the run is already completed; nothing to resume")
+    if status == M.RUNNING:
+        pid = (manifest.data.get("host") or {}).get("pid")
+        raise UserError(f"{run_dir}: the run is still running (pid {pid})",
+                        hint="wait for it, or stop it first")
+
+
+def _restore(run_dir: Path, manifest: M.Manifest, point: ResumePoint,
+             factory: RunnerFactory) -> tuple[Any, Any]:
+    """The spec and a runner in the state of the resume point, all checked read-only."""
+    from dftseq.spec import load_task
+
+    loaded = load_task(run_dir / "spec.resolved.yaml")
+    spec = loaded.spec
+    check_memory(spec)
+    trial_ids, expected = check_resumable(run_dir, manifest.data, point, loaded.text)
+    runner = factory(spec, trial_ids)
+    try:
+        runner.load_state_dict(point.runner_state)
+    except (KeyError, ValueError, TypeError) as exc:
+        raise UserError(f"{run_dir / 'resume.npz'}: does not belong to this run ({exc})",
+                        hint="resume.npz must be the one this run saved") from None
+    done = int(runner.transitions_done)
+    if done != expected:
+        raise UserError(f"{run_dir / 'resume.npz'}: runner state at transition {done}, but "
+                        f"its checkpoint is at {expected}")
+    return spec, runner
+
+
+def _reopen(run_dir: Path, point: ResumePoint) -> RunWriter:
+    try:
+        return RunWriter.reopen(run_dir / S.FILENAME, point.lengths)
+    except OSError as exc:
+        raise UserError(f"{run_dir / S.FILENAME}: cannot reopen for resuming "
+                        f"({str(exc).splitlines()[0] if str(exc) else exc})") from None
 
 
 def _names(spec: Any) -> dict[str, list[str]]:

@@ -88,10 +88,12 @@ class Run(StrictModel):
     transitions: int = Field(20_000, ge=1, le=MAX_COUNT,
                              description="Behavioural transitions per trial.")
     seed: int = Field(
-        0, ge=0, le=MAX_SEED, description="Root seed; trial i uses SeedSequence(seed, spawn_key=(i,))."
+        0, ge=0, le=MAX_SEED,
+        description="Root seed; trial i uses SeedSequence(seed, spawn_key=(i,)).",
     )
     checkpoint_every: int = Field(
-        200, ge=1, le=MAX_COUNT, description="Transitions between metric checkpoints (and resume points)."
+        200, ge=1, le=MAX_COUNT,
+        description="Transitions between metric checkpoints (and resume points).",
     )
 
 
