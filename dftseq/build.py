@@ -111,9 +111,9 @@ def make_runner(spec: TaskSpec, trial_ids: np.ndarray) -> Any:
         return make_bullet_runner(spec, trial_ids)
     world, params = world_model(spec), learner_params(spec)
     if spec.agent == "neural":
-        from dftseq.behavior.neural_agent import make_neural_runner
+        from dftseq.behavior.batched import make_batched_runner
 
-        return make_neural_runner(spec, world, params, trial_ids)
+        return make_batched_runner(spec, world, params, trial_ids)
     from dftseq.learn.engine import TrialBatch
 
     return TrialBatch(world, params, spec.run.seed, trial_ids, log_events=spec.log.events)

@@ -28,15 +28,18 @@ def _dispatchers(modules: list[ModuleType]) -> list[Dispatcher]:
     return found
 
 
-def refresh_if_sources_changed(modules: list[ModuleType]) -> bool:
+def refresh_if_sources_changed(modules: list[ModuleType],
+                               sources: list[ModuleType] | None = None) -> bool:
     """Flush the cached machine code of ``modules`` if any of their sources changed.
 
+    ``sources``: further modules whose source is hashed too but whose caches are left
+    alone (code compiled into ``modules``' kernels from modules another refresh owns).
     Returns True if caches were flushed. Errors (read-only installs, numba internals
     changing) are ignored: the cost is at worst a stale developer cache, as without this.
     """
     try:
         digest = hashlib.sha256()
-        for mod in modules:
+        for mod in [*modules, *(sources or [])]:
             digest.update(Path(inspect.getfile(mod)).read_bytes())
         dispatchers = [d for d in _dispatchers(modules) if d._cache is not None]
         cache_dirs = {Path(d._cache._cache_path) for d in dispatchers}
