@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from dftseq import build
+from dftseq.behavior.batched import BatchedNeuralRunner
 from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
 from dftseq.behavior.neural_agent import NeuralRunner, make_neural_runner
 from dftseq.learn.engine import TrialBatch
@@ -105,7 +106,8 @@ def test_node_log_windows_and_decimation(spec):
 def test_make_neural_runner_uses_the_spec_section(spec):
     s = spec.model_copy(update={"agent": "neural"})
     runner = build.make_runner(s, np.array([0, 1]))
-    assert isinstance(runner, NeuralRunner)
+    assert isinstance(runner, BatchedNeuralRunner)  # the reference is tested against it
+    assert runner.section == s.neural
     assert runner.total_transitions == spec.run.transitions
     assert isinstance(make_neural_runner(s, build.world_model(s), build.learner_params(s),
                                          np.array([0])), NeuralRunner)
