@@ -1,4 +1,5 @@
-"""``dftseq demo`` and ``dftseq calibrate``: the youBot world's commands (thin wrappers).
+"""``dftseq demo``, ``dftseq evaluate`` and ``dftseq calibrate``: the youBot world's commands
+(thin wrappers).
 
 pybullet is imported only when one of these runs (inside ``dftseq.worlds.bullet``).
 """
@@ -9,12 +10,18 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.table import Table
 
-from dftseq.cli.console import guard, print_note
+from dftseq.cli.console import State, err, guard, out, print_note
 from dftseq.errors import UserError
 
 DEMO_EPILOG = (
     "Examples\n\n  dftseq demo runs/<id>\n\n  dftseq demo runs/<id> --out demo/ --seed 3"
+)
+EVALUATE_EPILOG = (
+    "Examples\n\n  dftseq evaluate runs/<id>\n\n"
+    "  dftseq evaluate runs/<id> --perturb all --episodes 50 --seed 1\n\n"
+    "  dftseq evaluate tasks/pick_place_bullet.yaml --scripted --episodes 10"
 )
 CALIBRATE_EPILOG = (
     "Examples\n\n  dftseq calibrate tasks/pick_place_bullet.yaml\n\n"
@@ -36,6 +43,98 @@ def demo(
         gif = run_demo(run_dir, out=out, seed=seed)
         print_note(f"wrote {gif}")
         typer.echo(str(gif))
+
+
+def evaluate(
+    run_dir: Annotated[Path, typer.Argument(
+        metavar="RUN_DIR", help="A physics run directory (or, with --scripted, a task file).")],
+    episodes: Annotated[int, typer.Option(help="Episodes, each on a fresh random scene.")] = 50,
+    perturb: Annotated[str, typer.Option(
+        help="none, push (the block moves during approach), drop (the block is pulled out "
+        "during transport), noise (camera, depth and IR noise) or all.")] = "none",
+    seed: Annotated[int, typer.Option(min=0, help="Root seed of the episodes' scenes.")] = 0,
+    scripted: Annotated[bool, typer.Option(
+        "--scripted", help="Run the task's sequence instead of a learned policy.")] = False,
+    max_restarts: Annotated[int, typer.Option(
+        min=0, help="Restarts (failure, reset, start again) allowed per episode.")] = 3,
+    out_dir: Annotated[Path | None, typer.Option(
+        "--out", help="Where the evaluate/ results go (default: RUN_DIR/evaluate, or "
+        "./evaluate for a task file).")] = None,
+) -> None:
+    """Measure a policy's robustness in physics: deposit rate, episode time, failures and
+    recoveries, with Wilson 95 % intervals; writes summary.json and events.h5."""
+    with guard():
+        from dftseq.worlds.bullet.evaluate import evaluate as run_evaluation
+
+        with EpisodeProgress(episodes) as bar:
+            path, summary = run_evaluation(run_dir, episodes, perturb, seed, scripted,
+                                           out_dir, max_restarts, progress=bar)
+        out().print(evaluation_table(summary))
+        print_note(f"wrote {path}")
+        typer.echo(str(path))
+
+
+class EpisodeProgress:
+    """Episodes done (with deposits so far) on stderr, when it is a terminal."""
+
+    def __init__(self, total: int) -> None:
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+        )
+
+        console = err()
+        self.bar = Progress(TextColumn("[bold]evaluate"), BarColumn(bar_width=24),
+                            MofNCompleteColumn(), TimeElapsedColumn(),
+                            TextColumn("deposits [bold]{task.fields[dep]}"), console=console,
+                            disable=State.quiet or not console.is_terminal)
+        self.task = self.bar.add_task("evaluate", total=total, dep=0)
+        self.deposits = 0
+
+    def __enter__(self) -> EpisodeProgress:
+        self.bar.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.bar.stop()
+
+    def __call__(self, episode) -> None:
+        self.deposits += int(episode.deposited)
+        self.bar.update(self.task, advance=1, dep=self.deposits)
+
+
+def _rate(r: dict) -> str:
+    if r["rate"] is None:
+        return "-"
+    lo, hi = r["ci95"]
+    return f"{r['count']}/{r['of']} = {100 * r['rate']:.0f} %  [{100 * lo:.0f}, {100 * hi:.0f}]"
+
+
+def evaluation_table(s: dict) -> Table:
+    """The figures of one evaluation (rates with Wilson 95 % intervals)."""
+    title = (f"evaluate {s['policy']} policy, perturb {s['perturb']}, {s['episodes']} "
+             f"episodes, seed {s['seed']}")
+    table = Table(title=title, show_header=False, title_justify="left")
+    table.add_column("", style="bold")
+    table.add_column("")
+    n = s["max_restarts"]
+    table.add_row(f"deposit within {n} restarts [95 % CI]", _rate(s["deposit"]))
+    table.add_row("deposit without restart", _rate(s["deposit_without_restart"]))
+    t = s["episode_time_s"]
+    table.add_row("episode time (simulated, mean ± sd)", f"{t['mean']:.1f} ± {t['sd']:.1f} s")
+    f = s["failures"]
+    table.add_row("failures occurred (episodes)",
+                  f"{f['occurred']} ({f['episodes_with_failure']} episodes)")
+    table.add_row("episodes recovered after a failure", _rate(f["recovered"]))
+    r = s["restarts"]
+    table.add_row("restarts (total, max per episode)", f"{r['total']}, {r['max']}")
+    applied = ", ".join(f"{k} {v}" for k, v in s["perturbations_applied"].items() if v)
+    table.add_row("perturbations applied", applied or "-")
+    table.add_row("wall / CPU time", f"{s['wall_s']:.0f} s / {s['cpu_s']:.0f} s")
+    return table
 
 
 def calibrate(
@@ -63,6 +162,7 @@ def calibrate(
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``demo`` and ``calibrate`` to ``app``."""
+    """Add ``demo``, ``evaluate`` and ``calibrate`` to ``app``."""
     app.command("demo", epilog=DEMO_EPILOG)(demo)
+    app.command("evaluate", epilog=EVALUATE_EPILOG)(evaluate)
     app.command("calibrate", epilog=CALIBRATE_EPILOG)(calibrate)
