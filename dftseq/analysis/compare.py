@@ -22,8 +22,9 @@ from matplotlib.figure import Figure
 
 from dftseq.analysis import figures as F
 from dftseq.analysis import stats
-from dftseq.analysis.plots import COMPARE_FILE, FIGURES
-from dftseq.analysis.style import save
+from dftseq.analysis.layout import COMPARE_FILE, FIGURES
+from dftseq.analysis.names import learner_name, task_title
+from dftseq.analysis.style import Output, save
 from dftseq.errors import UserError
 from dftseq.record.atomic import write_json_atomic
 from dftseq.record.manifest import utc_now
@@ -111,13 +112,20 @@ def run_stats(run: RunRecord, label: str) -> RunStats:
     )
 
 
-def labels_for(runs: Sequence[RunRecord]) -> list[str]:
-    """Learner names, qualified by task and then numbered when they would clash."""
+def labels_for(runs: Sequence[RunRecord], display: bool = False) -> list[str]:
+    """Learner names, qualified by task and then numbered when they would clash.
+
+    ``display``: as a paper writes them (``T(λ)``, task titles) for figures.
+    """
+    learner = learner_name if display else str
+    task = task_title if display else str
     tasks = {r.task for r in runs}
-    base = [r.learner if len(tasks) == 1 else f"{r.task}/{r.learner}" for r in runs]
+    sep, num = (", ", " #") if display else ("/", "#")
+    base = [learner(r.learner) if len(tasks) == 1 else f"{task(r.task)}{sep}{learner(r.learner)}"
+            for r in runs]
     out = []
     for i, label in enumerate(base):
-        out.append(label if base.count(label) == 1 else f"{label}#{base[:i + 1].count(label)}")
+        out.append(label if base.count(label) == 1 else f"{label}{num}{base[:i + 1].count(label)}")
     return out
 
 
@@ -134,30 +142,56 @@ def compare_runs(runs: Sequence[RunRecord]) -> Comparison:
     for (i, a), (j, b) in itertools.combinations(enumerate(runs), 2):
         pa, pb = _final_pc(a), _final_pc(b)
         mw = stats.mann_whitney(pa, pb)
-        pairs.append(PairStats(labels[i], labels[j], "final policy correctness",
-                               stats.probability_of_improvement(pa, pb), mw.u, mw.p))
+        pairs.append(PairStats(labels[i], labels[j], "final policy correctness", mw.prob,
+                               mw.u, mw.p))
         da, db = _discovery_censored(a), _discovery_censored(b)
-        mw = stats.mann_whitney(da, db)
+        mw = stats.mann_whitney(da, db)  # lower is better: A better = A's U below half
         pairs.append(PairStats(labels[i], labels[j], "transitions to discovery",
-                               stats.probability_of_improvement(-da, -db), mw.u, mw.p))
+                               1.0 - mw.prob, mw.u, mw.p))
     return Comparison(list(runs), rows, pairs)
 
 
+def p_text(p: float) -> str:
+    """A p-value as a reader wants it: ``p < 0.001``, ``p = 0.03``, or why there is none."""
+    if p != p:
+        return "no test: all values equal"
+    return "p < 0.001" if p < 0.001 else f"p = {p:.3f}" if p < 0.01 else f"p = {p:.2f}"
+
+
+def result_note(comparison: Comparison, metric: str = "final policy correctness") -> str | None:
+    """The pairwise tests on ``metric`` as legend text (at most three pairs)."""
+    display = dict(zip((r.label for r in comparison.rows), labels_for(comparison.runs, True),
+                       strict=True))
+    pairs = [p for p in comparison.pairs if p.metric == metric]
+    if not pairs:
+        return None
+    lines = [f"{metric}, two-sided Mann–Whitney U:"]
+    lines += [f"P({display[p.a]} better than {display[p.b]}) = {p.prob_a_better:.2f}, "
+              f"{p_text(p.p)}" for p in pairs[:3]]
+    if len(pairs) > 3:
+        lines.append(f"(+{len(pairs) - 3} more pairs in compare.json)")
+    return "\n".join(lines)
+
+
 def curves_of(comparison: Comparison, title: str) -> Figure:
-    sets = [F.CurveSet(row.label, run.transitions, run.policy_correctness)
-            for row, run in zip(comparison.rows, comparison.runs, strict=True)]
-    return F.curves_figure(sets, title, faint=False)
+    sets = [F.CurveSet(label, run.transitions, run.policy_correctness)
+            for label, run in zip(labels_for(comparison.runs, True), comparison.runs,
+                                  strict=True)]
+    return F.curves_figure(sets, title, faint=False, note=result_note(comparison))
 
 
 def _title(runs: Sequence[RunRecord]) -> str:
-    tasks = sorted({r.task for r in runs})
-    return f"{', '.join(tasks)}: policy correctness"
+    tasks = sorted({task_title(r.task) for r in runs})
+    trials = sorted({r.n_trials for r in runs})
+    each = f", {trials[0]:,} trials each" if len(trials) == 1 else ""
+    return f"{'; '.join(tasks)}: policy correctness{each}"
 
 
-def write_comparison(comparison: Comparison, out_dir: Path) -> list[Path]:
+def write_comparison(comparison: Comparison, out_dir: Path,
+                     output: Output | None = None) -> list[Path]:
     """Draw the combined curves into ``out_dir/figures/``."""
     fig = curves_of(comparison, _title(comparison.runs))
-    return save(fig, out_dir / FIGURES, "compare_policy_correctness")
+    return save(fig, out_dir / FIGURES, "compare_policy_correctness", output)
 
 
 # ----------------------------------------------------------------- comparison dirs
@@ -195,7 +229,7 @@ def read_comparison_dir(path: Path) -> tuple[dict[str, Any], list[RunRecord]]:
     return data, runs
 
 
-def plot_comparison_dir(path: Path) -> list[Path]:
+def plot_comparison_dir(path: Path, output: Output | None = None) -> list[Path]:
     """``dftseq plot`` on a comparison directory: the combined curves figure."""
     _, runs = read_comparison_dir(Path(path))
-    return write_comparison(compare_runs(runs), Path(path))
+    return write_comparison(compare_runs(runs), Path(path), output)

@@ -4,16 +4,24 @@ heat map and discovery histogram. Each function takes plain arrays and returns a
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.colors import Normalize, SymLogNorm
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.ticker import FuncFormatter
 
+from dftseq.analysis.names import state_label
 from dftseq.analysis.stats import bootstrap_band
-from dftseq.analysis.style import PALETTE, new_figure, style
+from dftseq.analysis.style import PALETTE, new_figure, style, thousands
 
 MAX_FAINT_TRIALS = 100
+SEQUENCE_COLOUR, OTHER_COLOUR = PALETTE[1], "0.6"
+LEGEND_WEIGHTS = (0.1, 0.25, 0.5)
 
 
 @dataclass(frozen=True)
@@ -25,16 +33,21 @@ class CurveSet:
     curves: np.ndarray
 
 
-def _fmt_transitions(ax) -> None:
+def _fmt_transitions(ax: Axes) -> None:
     ax.set_xlabel("behavioural transitions")
-    ax.ticklabel_format(axis="x", style="plain")
+    thousands(ax.xaxis)
 
 
-def curves_figure(sets: Sequence[CurveSet], title: str, faint: bool = True) -> Figure:
-    """Mean policy correctness with a 95 % bootstrap band per set; single trials faint."""
+def curves_figure(sets: Sequence[CurveSet], title: str, faint: bool = True,
+                  note: str | None = None) -> Figure:
+    """Mean policy correctness with a 95 % bootstrap band per set; single trials faint.
+
+    ``note`` (e.g. a test's result) is written under the legend.
+    """
     fig = new_figure(6.4, 3.6)
     with style():
         ax = fig.add_subplot()
+        means: list[np.ndarray] = []
         for i, cs in enumerate(sets):
             color = PALETTE[i % len(PALETTE)]
             x, y = np.asarray(cs.transitions), np.asarray(cs.curves, dtype=np.float64)
@@ -45,13 +58,23 @@ def curves_figure(sets: Sequence[CurveSet], title: str, faint: bool = True) -> F
                     ax.plot(x, row, color=color, alpha=0.08, linewidth=0.6)
             lo, hi = bootstrap_band(y)
             ax.fill_between(x, lo, hi, color=color, alpha=0.25, linewidth=0)
-            ax.plot(x, y.mean(axis=0), color=color, linewidth=1.8,
-                    label=f"{cs.label} (mean of {y.shape[0]}, 95 % CI)")
+            mean = y.mean(axis=0)
+            same = next((j for j, m in enumerate(means) if np.array_equal(m, mean)), None)
+            means.append(mean)
+            label = f"{cs.label} (mean of {y.shape[0]:,}, 95 % CI)"
+            if same is not None:  # a line that would hide an earlier one: dashed, on top
+                label += f"\n  identical to {sets[same].label}"
+            ax.plot(x, mean, color=color, linewidth=1.8, label=label, zorder=3 + i,
+                    linestyle="-" if same is None else (0, (3, 3)))
+        if faint and sets:
+            ax.plot([], [], color="0.3", alpha=0.3, linewidth=0.6, label="single trials")
         ax.set_ylim(-0.02, 1.02)
         ax.set_ylabel("policy correctness")
         _fmt_transitions(ax)
         ax.set_title(title)
-        ax.legend(loc="lower right", frameon=False)
+        legend = ax.legend(loc="lower right", frameon=False, title=note,
+                           title_fontsize=7, alignment="right")
+        legend.set_zorder(5)
     return fig
 
 
@@ -71,70 +94,130 @@ def adjacency(values: np.ndarray, n_states: int) -> np.ndarray:
     return np.divide(a, sums, out=np.zeros_like(a), where=sums > 0)
 
 
-def _short(name: str) -> str:
-    return name.replace("_", "\n")
+def edge_weights(values: np.ndarray, n_states: int) -> np.ndarray:
+    """Edge weight between i and j in [0, 1]: the mean of the two row-normalised directions."""
+    a = adjacency(np.asarray(values, dtype=np.float64), n_states)
+    return (a + a.T) / 2.0
 
 
-def value_graph_figure(values: np.ndarray, states: Sequence[str], sequence: Sequence[str],
-                       title: str, min_weight: float = 0.02) -> Figure:
-    """Nodes = stable states on a circle; edge width by the row-normalised weight.
+def _edge_width(weight: float) -> float:
+    return 0.3 + 10.0 * weight
 
-    The edge weight between i and j is the mean of the two row-normalised directions;
-    edges of the rewarding sequence (from the failure/start state on) are coloured.
-    """
+
+def _node_label(name: str, start: bool) -> str:
+    label = state_label(name).replace(" ", "\n")
+    return f"{label}\n(start)" if start else label
+
+
+def draw_value_graph(ax: Axes, values: np.ndarray, states: Sequence[str],
+                     sequence: Sequence[str], title: str, min_weight: float = 0.02) -> None:
+    """Nodes = stable states on a circle (the last one, failure, is the start state); edge
+    width by weight (:func:`edge_weights`, the same scale in every panel); edges of the
+    rewarding sequence in red."""
     n = len(states)
-    a = adjacency(np.asarray(values, dtype=np.float64), n)
-    weight = (a + a.T) / 2.0
+    weight = edge_weights(values, n)
     angle = np.pi / 2 - 2 * np.pi * np.arange(n) / n
     pos = np.stack([np.cos(angle), np.sin(angle)], axis=1)
     chain = [states[-1], *sequence]
     on_path = {frozenset((chain[i], chain[i + 1])) for i in range(len(chain) - 1)}
-    top = weight.max() if weight.max() > 0 else 1.0
-    fig = new_figure(5.0, 5.0)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if weight[i, j] < min_weight:
+                continue
+            seq = frozenset((states[i], states[j])) in on_path
+            ax.plot(*pos[[i, j]].T, color=SEQUENCE_COLOUR if seq else OTHER_COLOUR,
+                    linewidth=_edge_width(weight[i, j]), alpha=0.9, solid_capstyle="round",
+                    zorder=1)
+    ax.scatter(pos[:, 0], pos[:, 1], s=1400, color="white", edgecolors="0.2", zorder=2)
+    for k, ((x, y), name) in enumerate(zip(pos, states, strict=True)):
+        ax.text(x, y, _node_label(name, k == n - 1), ha="center", va="center", fontsize=6,
+                zorder=3)
+    ax.set_xlim(-1.3, 1.3)
+    ax.set_ylim(-1.3, 1.3)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    ax.set_title(title, fontsize=9)
+
+
+def value_graph_legend(fig: Figure, ncols: int = 3, min_weight: float = 0.02) -> None:
+    """Legend of the value graph's encodings: edge colour and edge width."""
+    handles = [Line2D([], [], color=SEQUENCE_COLOUR, linewidth=3,
+                      label="transition of the rewarding sequence"),
+               Line2D([], [], color=OTHER_COLOUR, linewidth=3, label="any other transition")]
+    handles += [Line2D([], [], color="0.35", linewidth=_edge_width(w),
+                       label=f"edge weight {w:g}") for w in LEGEND_WEIGHTS]
+    fig.legend(handles=handles, loc="outside lower center", ncols=ncols, frameon=False,
+               fontsize=7, title=f"edge weight: symmetric, row-normalised value (weights "
+               f"< {min_weight:g} not drawn)", title_fontsize=7)
+
+
+def value_graph_figure(panels: Sequence[tuple[np.ndarray, str]], states: Sequence[str],
+                       sequence: Sequence[str], title: str) -> Figure:
+    """One value graph per (values, subtitle) panel, side by side, with one legend."""
+    n = max(len(panels), 1)
+    fig = new_figure(max(5.6, 4.2 * n + 0.6), 5.8)
     with style():
-        ax = fig.add_subplot()
-        for i in range(n):
-            for j in range(i + 1, n):
-                if weight[i, j] < min_weight:
-                    continue
-                seq = frozenset((states[i], states[j])) in on_path
-                ax.plot(*pos[[i, j]].T, color=PALETTE[1] if seq else "0.55",
-                        linewidth=0.4 + 7.0 * weight[i, j] / top, alpha=0.9,
-                        solid_capstyle="round", zorder=1)
-        ax.scatter(pos[:, 0], pos[:, 1], s=1400, color="white", edgecolors="0.2", zorder=2)
-        for (x, y), name in zip(pos, states, strict=True):
-            ax.text(x, y, _short(name), ha="center", va="center", fontsize=6, zorder=3)
-        ax.set_xlim(-1.35, 1.35)
-        ax.set_ylim(-1.35, 1.35)
-        ax.set_aspect("equal")
-        ax.axis("off")
-        ax.set_title(title)
+        axes = fig.subplots(1, n, squeeze=False)[0]
+        for ax, (values, subtitle) in zip(axes, panels, strict=True):
+            draw_value_graph(ax, values, states, sequence, subtitle)
+        value_graph_legend(fig, ncols=3 if n > 1 else 2)
+        fig.suptitle(title)
     return fig
+
+
+def cell_text(v: float) -> str:
+    """A heat-map cell: ``1,234``, ``12.3``, ``0.52``, ``<0.01``; never an exponent."""
+    a = abs(v)
+    if v == 0:
+        return "0"
+    if a >= 100:
+        return f"{v:,.0f}"
+    if a >= 10:
+        return f"{v:.1f}"
+    if a >= 0.01:
+        return f"{v:.2f}"
+    return "<0.01" if v > 0 else ">-0.01"
+
+
+def heatmap_norm(v: np.ndarray) -> tuple[Normalize, list[float], bool]:
+    """A symmetric-log colour scale up to the next power of ten, linear below a thousandth
+    of it, so one large cell does not swamp the small ones; its colour-bar ticks (0 and
+    powers of ten); whether it diverges (there are negatives)."""
+    finite = v[np.isfinite(v)]
+    lim = float(np.abs(finite).max()) if finite.size else 0.0
+    top = 10.0 ** math.ceil(math.log10(lim)) if lim > 0 else 1.0
+    negative = bool((finite < 0).any())
+    norm = SymLogNorm(linthresh=top / 1000.0, linscale=0.5, vmin=-top if negative else 0.0,
+                      vmax=top, base=10)
+    powers = [top / 10.0 ** k for k in range(3)][::-1]
+    ticks = [*(-p for p in powers[::-1])] if negative else []
+    return norm, [*ticks, 0.0, *powers], negative
 
 
 def value_heatmap_figure(values: np.ndarray, rows: Sequence[str], cols: Sequence[str],
                          title: str, value_name: str) -> Figure:
     """Heat map of a mean value table with state / target names and annotated cells."""
     v = np.asarray(values, dtype=np.float64)
-    fig = new_figure(1.6 + 0.62 * len(cols), 1.3 + 0.45 * len(rows))
+    fig = new_figure(2.0 + 0.62 * len(cols), 1.5 + 0.45 * len(rows))
     with style():
         ax = fig.add_subplot()
-        lim = float(np.nanmax(np.abs(v))) if v.size and np.isfinite(v).any() else 1.0
-        lim = lim or 1.0
-        negative = bool((v < 0).any())
-        im = ax.imshow(v, cmap="RdBu_r" if negative else "viridis",
-                       vmin=-lim if negative else 0.0, vmax=lim, aspect="auto")
-        ax.set_xticks(range(len(cols)), [c.replace("_", " ") for c in cols], rotation=40,
+        norm, ticks, negative = heatmap_norm(v)
+        cmap = "RdBu_r" if negative else "viridis"
+        im = ax.imshow(v, cmap=cmap, norm=norm, aspect="auto")
+        ax.set_xticks(range(len(cols)), [state_label(c) for c in cols], rotation=40,
                       ha="right")
-        ax.set_yticks(range(len(rows)), [r.replace("_", " ") for r in rows])
+        ax.set_yticks(range(len(rows)), [state_label(r) for r in rows])
         ax.set_xlabel("target (next stable state)" if value_name.startswith("T")
                       else "behaviour")
         ax.set_ylabel("stable state")
         if v.size <= 144:
             for (i, j), val in np.ndenumerate(v):
-                ax.text(j, i, f"{val:.2g}", ha="center", va="center", fontsize=6,
-                        color="white" if (not negative and val < 0.5 * lim) else "black")
-        fig.colorbar(im, ax=ax, label=value_name, shrink=0.8)
+                dark = (not negative) and norm(val) < 0.6
+                ax.text(j, i, cell_text(val), ha="center", va="center", fontsize=6,
+                        color="white" if dark else "black")
+        bar = fig.colorbar(im, ax=ax, shrink=0.8, ticks=ticks)
+        bar.set_label(f"{value_name} (symmetric log scale)")
+        bar.ax.yaxis.set_major_formatter(FuncFormatter(lambda x, _p: f"{x:,.3g}"))
         ax.set_title(title)
         ax.spines[:].set_visible(False)
     return fig
@@ -150,11 +233,11 @@ def discovery_histogram_figure(discovery: np.ndarray, total: int, title: str) ->
         bins = np.linspace(0, max(int(total), 1), 31)
         ax.hist(found, bins=bins, color=PALETTE[0], edgecolor="white", linewidth=0.5)
         never = int((d < 0).sum())
-        text = f"{len(found)} of {len(d)} trials discovered the sequence"
+        text = f"{len(found):,} of {len(d):,} trials discovered the sequence"
         if len(found):
             text += f"\nmedian {np.median(found):,.0f} transitions"
         if never:
-            text += f"\n{never} never did"
+            text += f"\n{never:,} never did"
         ax.text(0.98, 0.95, text, transform=ax.transAxes, ha="right", va="top")
         ax.set_ylabel("trials")
         _fmt_transitions(ax)

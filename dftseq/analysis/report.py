@@ -26,6 +26,7 @@ from dftseq.analysis.report_experiments import (
     run_all,
     run_events,
 )
+from dftseq.analysis.style import Output, first_existing
 from dftseq.errors import UserError
 from dftseq.record.atomic import write_text_atomic
 
@@ -59,7 +60,8 @@ def _report_dir(out: Path) -> Path:
 
 
 def reproduce(out: Path | None = None, quick: bool = False, runs_dir: Path = Path("runs"),
-              seed: int = 0, log: Callable[[str], None] | None = None) -> Path:
+              seed: int = 0, log: Callable[[str], None] | None = None,
+              output: Output | None = None) -> Path:
     """Run every condition, check every claim, write the report; returns the directory."""
     from dftseq.analysis.report_experiments import tasks_dir
 
@@ -70,7 +72,7 @@ def reproduce(out: Path | None = None, quick: bool = False, runs_dir: Path = Pat
     events = run_events(events_condition(quick), seed)
     claims = all_claims(outcomes, events)
     fig_dir = path / FIGURES
-    figures = _figures(outcomes, fig_dir)
+    figures = _figures(outcomes, fig_dir, output)
     wall = time.perf_counter() - t0
     meta = _meta(quick, seed, wall)
     write_text_atomic(path / REPORT, render(claims, outcomes, figures, meta, path,
@@ -82,13 +84,16 @@ def reproduce(out: Path | None = None, quick: bool = False, runs_dir: Path = Pat
     return path
 
 
-def _figures(out: dict[str, Outcome], fig_dir: Path) -> dict[str, Any]:
+def _figures(out: dict[str, Outcome], fig_dir: Path, output: Output | None
+             ) -> dict[str, Any]:
+    """Draw every figure; the file each Markdown link shows (the PNG when there is one)."""
     return {
-        "fig3": {t: RF.fig3(out, t, fig_dir) for t in ("random", "first")},
-        "pick_place": RF.pick_place(out, fig_dir),
-        "discovery": RF.discovery(out, fig_dir),
-        "high_failure": RF.high_failure(out, fig_dir),
-        "fig4": RF.fig4(out, fig_dir),
+        "fig3": {t: first_existing(RF.fig3(out, t, fig_dir, output))
+                 for t in ("random", "first")},
+        "pick_place": first_existing(RF.pick_place(out, fig_dir, output)),
+        "discovery": first_existing(RF.discovery(out, fig_dir, output)),
+        "high_failure": first_existing(RF.high_failure(out, fig_dir, output)),
+        "fig4": first_existing(RF.fig4(out, fig_dir, output)),
     }
 
 
@@ -222,19 +227,19 @@ def _fig3_notes(out: dict[str, Outcome]) -> dict[str, str]:
 def _figures_section(figures: dict[str, Any], base: Path, notes: dict[str, str]) -> list[str]:
     lines = ["## Figures", ""]
     for ties, p in figures["fig3"].items():
-        lines += [f"Fig. 3, ties {ties}: mean policy correctness over behavioural transitions "
-                  f"(95 % bootstrap band).{notes.get(ties, '')}", "",
+        lines += [f"Fig. 3, ties {ties}: mean policy correctness of the four conditions over "
+                  f"behavioural transitions (95 % bootstrap band).{notes.get(ties, '')}", "",
                   f"![Fig. 3, ties {ties}]({_rel(p, base)})", ""]
     for key, text in (("pick_place", "Seven behaviours with shaping, with and without trace."),
                       ("discovery", "Time to the first completion of the sequence with shaping "
                        "and without (long runs, both tie-breaking rules)."),
-                      ("high_failure", "High failure: T(λ) against SARSA(λ).")):
+                      ("high_failure", "High failure: T(λ) against SARSA(λ); the legend gives the "
+                       "Mann–Whitney test of the final policy correctness.")):
         lines += [text, "", f"![{key}]({_rel(figures[key], base)})", ""]
-    lines += ["Fig. 4: value graphs (mean value table over trials; symmetric, row-normalised "
-              "adjacency, edge width by weight; edges of the rewarding sequence in red).", "",
-              "| | | |", "|---|---|---|"]
-    cells = [f"![({letter}) {cap}]({_rel(p, base)})" for letter, cap, p in figures["fig4"]]
-    for i in range(0, len(cells), 3):
-        lines.append("| " + " | ".join(cells[i:i + 3]) + " |")
-    lines.append("")
+    lines += ["Fig. 4 (a)–(f): value graphs. Each panel is one trial's value table, the median "
+              "trial when the trials are ranked by policy correctness (then by robustness "
+              "margin), so a condition in which most trials fail shows a failing trial; its "
+              "caption gives how many trials are fully correct. Edges: symmetric, "
+              "row-normalised adjacency, width by weight; edges of the rewarding sequence in "
+              "red.", "", f"![Fig. 4]({_rel(figures['fig4'], base)})", ""]
     return lines

@@ -15,8 +15,11 @@ import numpy as np
 from scipy import stats as sps
 
 from dftseq.analysis.report_experiments import EVENTS_AT, EventShares, Outcome
-from dftseq.analysis.stats import bootstrap_mean_ci, mann_whitney, probability_of_improvement
-from dftseq.sweep.summary import wilson
+from dftseq.analysis.stats import (
+    bootstrap_mean_ci,
+    mann_whitney,
+    wilson_interval,
+)
 
 HELD, PARTLY, NOT_HELD = "held", "partly held", "not held"
 ALPHA = 0.05
@@ -43,7 +46,7 @@ class Claim:
 def rate(mask: np.ndarray) -> tuple[float, tuple[float, float], str]:
     """A proportion, its Wilson interval and a text like ``35 % [18, 57] (7/20)``."""
     k, n = int(np.sum(mask)), int(np.size(mask))
-    lo, hi = wilson(k, n)
+    lo, hi = wilson_interval(k, n)
     return k / n, (lo, hi), f"{100 * k / n:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] ({k}/{n})"
 
 
@@ -65,8 +68,8 @@ def _p(p: float) -> str:
 
 def compare(x: np.ndarray, y: np.ndarray) -> tuple[float, float, str]:
     """P(X > Y) and the Mann–Whitney p-value, as numbers and text."""
-    poi = probability_of_improvement(x, y)
-    p = mann_whitney(x, y).p
+    mw = mann_whitney(x, y)
+    poi, p = mw.prob, mw.p
     return poi, p, f"P(improvement) {poi:.2f}, Mann–Whitney {_p(p)}"
 
 

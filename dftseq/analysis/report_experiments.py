@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dftseq.analysis.names import learner_name
 from dftseq.errors import UserError
 from dftseq.learn.engine import Results
 from dftseq.learn.metrics import first_correct_transition, robustness
@@ -146,7 +147,7 @@ def alpha_conditions(scale: Scale) -> list[Condition]:
                                f"reward.shaping.enabled={'true' if shaping else 'false'}",
                                f"learner.ties={ties}"),
                     trials=scale.fig3_trials, transitions=5000, checkpoint_every=50,
-                    label=f"alpha {alpha}, {'shaping' if shaping else 'no shaping'}"))
+                    label=f"α {alpha}, {'shaping' if shaping else 'no shaping'}"))
     return out
 
 
@@ -157,10 +158,10 @@ def pick_place_conditions(scale: Scale) -> list[Condition]:
     out = []
     for kind in ("tlearn", "sarsa"):
         out.append(Condition(f"pp_{kind}_trace", PICK, (f"learner.kind={kind}",), n, 20_000, 200,
-                             f"{kind}, shaping + trace"))
+                             f"{learner_name(kind)}, shaping + trace"))
         out.append(Condition(f"pp_{kind}_notrace", PICK, (f"learner.kind={kind}",
                                                           "learner.lambda=0"),
-                             n, 20_000, 200, f"{kind}, shaping, no trace"))
+                             n, 20_000, 200, f"{learner_name(kind)}, shaping, no trace"))
     for ties in TIES:
         for kind, lam in (("tlearn", "0.95"), ("sarsa", "0.95"), ("tlearn", "0")):
             trace = "trace" if lam != "0" else "no trace"
@@ -168,16 +169,16 @@ def pick_place_conditions(scale: Scale) -> list[Condition]:
                 f"pp_noshaping_{kind}_{'trace' if lam != '0' else 'notrace'}_{ties}", PICK,
                 (f"learner.kind={kind}", f"learner.lambda={lam}",
                  "reward.shaping.enabled=false", f"learner.ties={ties}"),
-                n, 150_000, 1000, f"{kind}, no shaping, {trace}, ties {ties}"))
+                n, 150_000, 1000, f"{learner_name(kind)}, no shaping, {trace}, ties {ties}"))
     for ties in TIES:
         out.append(Condition(f"pp_noshaping_long_{ties}", PICK,
                              ("learner.kind=tlearn", "reward.shaping.enabled=false",
                               f"learner.ties={ties}"),
                              scale.long_trials, scale.long_transitions, 5000,
-                             f"tlearn, no shaping, trace, ties {ties} (long run)"))
+                             f"T(λ), no shaping, trace, ties {ties} (long run)"))
     for kind in ("tlearn", "sarsa"):
         out.append(Condition(f"hf_{kind}", HIGH, (f"learner.kind={kind}",), n, 150_000, 1000,
-                             f"{kind}, high failure"))
+                             f"{learner_name(kind)}, high failure"))
     return out
 
 
@@ -227,7 +228,7 @@ class EventShares:
 def events_condition(quick: bool) -> Condition:
     n = 20 if quick else 50
     return Condition("pp_tlearn_trace_events", PICK, ("learner.kind=tlearn", "log.events=true"),
-                     n, EVENTS_AT, 1000, "tlearn, shaping + trace, event log")
+                     n, EVENTS_AT, 1000, "T(λ), shaping + trace, event log")
 
 
 def run_events(cond: Condition, seed: int) -> EventShares:

@@ -1,5 +1,5 @@
 """Statistics over trials: bootstrap confidence intervals, probability of improvement,
-Mann-Whitney U, medians with quartiles.
+Mann-Whitney U, Wilson intervals, medians with quartiles.
 
 Bootstraps use ``scipy.stats.bootstrap`` (percentile method, which stays defined when
 every trial has the same value) with a fixed seed, so tables and figures are the same
@@ -49,31 +49,43 @@ def bootstrap_band(curves: np.ndarray, confidence: float = CONFIDENCE,
 
 
 def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> float:
-    """P(X > Y) + P(X = Y) / 2 for a random trial of each (higher = x better)."""
-    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
-    if x.size == 0 or y.size == 0:
-        return float("nan")
-    greater = (x[:, None] > y[None, :]).mean()
-    equal = (x[:, None] == y[None, :]).mean()
-    return float(greater + 0.5 * equal)
+    """P(X > Y) + P(X = Y) / 2 for a random trial of each (higher = x better): the
+    Mann-Whitney U of x divided by n·m."""
+    return mann_whitney(x, y).prob
 
 
 @dataclass(frozen=True)
 class MannWhitney:
-    """Two-sided Mann-Whitney U test of x against y."""
+    """Two-sided Mann-Whitney U test of x against y, and U / (n·m) = P(X > Y) + P(X = Y)/2."""
 
     u: float
     p: float
+    prob: float
 
 
 def mann_whitney(x: np.ndarray, y: np.ndarray) -> MannWhitney:
-    """Two-sided Mann-Whitney U (``nan`` when a sample is empty or all values are equal)."""
+    """Two-sided Mann-Whitney U; ``u`` and ``p`` are ``nan`` when a sample is empty or all
+    values are equal (``prob`` is then 0.5, or ``nan`` for an empty sample)."""
     x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if x.size == 0 or y.size == 0:
+        return MannWhitney(float("nan"), float("nan"), float("nan"))
     both = np.concatenate([x, y])
-    if x.size == 0 or y.size == 0 or np.all(both == both[0]):
-        return MannWhitney(float("nan"), float("nan"))
+    if np.all(both == both[0]):
+        return MannWhitney(float("nan"), float("nan"), 0.5)
     res = stats.mannwhitneyu(x, y, alternative="two-sided")
-    return MannWhitney(float(res.statistic), float(res.pvalue))
+    u = float(res.statistic)
+    return MannWhitney(u, float(res.pvalue), u / (x.size * y.size))
+
+
+def wilson_interval(successes: int, n: int, confidence: float = CONFIDENCE
+                    ) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (``scipy.stats.binomtest``);
+    ``nan`` when there are no trials."""
+    if n <= 0:
+        return (float("nan"), float("nan"))
+    ci = stats.binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence,
+                                                                method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
 def median_iqr(x: np.ndarray) -> tuple[float, float, float] | None:

@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from dftseq.analysis.style import PALETTE, new_figure, save, style
+from dftseq.analysis.names import task_title
+from dftseq.analysis.style import PALETTE, Output, new_figure, save, style
 from dftseq.errors import UserError
 from dftseq.sweep import layout
 from dftseq.sweep.grid import short_names
@@ -96,7 +97,7 @@ def sweep_figure(results: list[dict[str, Any]], grid: dict[str, list[str]], key:
     return fig
 
 
-def plot_sweep(sweep_dir: str | Path) -> list[Path]:
+def plot_sweep(sweep_dir: str | Path, output: Output | None = None) -> list[Path]:
     """Write ``figures/sweep_<key>.png|svg`` for each swept key; returns the paths."""
     path = Path(sweep_dir)
     config = layout.read_config(path)
@@ -112,8 +113,8 @@ def plot_sweep(sweep_dir: str | Path) -> list[Path]:
     paths: list[Path] = []
     short = short_names(list(grid))
     for key in grid:
-        title = (f"{task}: metrics over {key} ({trials} trials per cell, "
+        title = (f"{task_title(task)}: metrics over {key} ({trials} trials per cell, "
                  f"{len(done)} of {len(config['cells'])} cells finished, 95 % CIs)")
         fig = sweep_figure(done, grid, key, title)
-        paths += save(fig, out, f"sweep_{short[key].replace('.', '_')}")
+        paths += save(fig, out, f"sweep_{short[key].replace('.', '_')}", output)
     return paths

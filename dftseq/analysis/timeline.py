@@ -21,7 +21,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from dftseq.analysis.style import PALETTE, new_figure, save, style
+from dftseq.analysis.names import task_title
+from dftseq.analysis.style import PALETTE, Output, new_figure, save, style
 
 OUTCOME_COLOURS = {"success": "#2ca02c", "timer": "#d62728", "precondition": "#ff7f0e"}
 EXPLORATION_ATTEMPTS = 14
@@ -190,7 +191,7 @@ def space_time_figure(frames: np.ndarray, time: np.ndarray, title: str,
     return fig
 
 
-def plot_fields(run, out: Path) -> list[Path]:
+def plot_fields(run, out: Path, output: Output | None = None) -> list[Path]:
     """Fig. 5 for each logged trial, and snapshot + space-time plots of every logged field."""
     data = read_fields(Path(run.path))
     if data is None or not data.timeline:
@@ -201,16 +202,17 @@ def plot_fields(run, out: Path) -> list[Path]:
     paths: list[Path] = []
     for trial in np.unique(data.timeline["trial"]):
         fig = timeline_figure(data, int(trial), sequence,
-                              title=f"{getattr(run, 'task', '')}: elementary behaviours, "
-                                    f"trial {int(trial)}")
-        paths += save(fig, out, f"timeline_trial{int(trial)}")
+                              title=f"{task_title(str(getattr(run, 'task', '')))}: "
+                                    f"elementary behaviours, trial {int(trial)}")
+        paths += save(fig, out, f"timeline_trial{int(trial)}", output)
     for name, frames in data.fields.items():
         if frames.shape[0] == 0:
             continue
         stem = name.replace("/", "_").replace(".", "_")
         last = int(np.argmax(np.max(frames.reshape(frames.shape[0], -1), axis=1)))
         paths += save(field_snapshot_figure(frames[last], f"{name} at its strongest peak"),
-                      out, f"field_{stem}_snapshot")
+                      out, f"field_{stem}_snapshot", output)
         paths += save(space_time_figure(frames, data.time[: frames.shape[0]],
-                                        f"{name} over time"), out, f"field_{stem}_spacetime")
+                                        f"{name} over time"), out, f"field_{stem}_spacetime",
+                      output)
     return paths

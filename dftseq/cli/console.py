@@ -6,12 +6,14 @@ Exit codes (uv / ruff / Click convention): 0 ok, 1 a failed run or an internal e
 
 from __future__ import annotations
 
+import difflib
 import errno
+import io
 import sys
 import traceback
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
-from typing import NoReturn
+from typing import NoReturn, TextIO
 
 import typer
 from rich.console import Console
@@ -31,14 +33,43 @@ class State:
     quiet: bool = False
 
 
-PIPE_WIDTH = 200  # tables are as wide as their content; do not squeeze them when piped
+UNLIMITED = 100_000  # piped (or --wide): tables as wide as their content, never squeezed
 
 
-def out() -> Console:
-    """Console on stdout (tables, results; plain text when piped)."""
-    console = Console(file=sys.stdout, highlight=False, soft_wrap=False)
-    if not console.is_terminal:
-        console.width = PIPE_WIDTH
+class _StrippedLines(io.TextIOBase):
+    """A text stream that drops trailing spaces from each line it passes on (piped output
+    is not padded to the width of a table or its title)."""
+
+    def __init__(self, target: TextIO) -> None:
+        super().__init__()
+        self._target, self._pending = target, ""
+
+    def isatty(self) -> bool:
+        return False
+
+    def write(self, text: str) -> int:
+        self._pending += text
+        *lines, self._pending = self._pending.split("\n")
+        for line in lines:
+            self._target.write(line.rstrip(" ") + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        if self._pending:
+            self._target.write(self._pending.rstrip(" "))
+            self._pending = ""
+        self._target.flush()
+
+
+def out(wide: bool = False) -> Console:
+    """Console on stdout: tables and results at the terminal's width; when piped, plain
+    text as wide as its content with no trailing spaces. ``wide``: never squeeze."""
+    if sys.stdout.isatty():
+        console = Console(file=sys.stdout, highlight=False, soft_wrap=False)
+    else:
+        console = Console(file=_StrippedLines(sys.stdout), highlight=False, soft_wrap=False)
+    if wide or not console.is_terminal:
+        console.width = UNLIMITED
     return console
 
 
@@ -56,6 +87,12 @@ def reflow(text: str) -> str:
     return "\n\n".join(p if any(line[:1].isspace() for line in p.splitlines())
                        else " ".join(line.strip() for line in p.splitlines())
                        for p in paragraphs)
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str | None:
+    """``did you mean 'tlearn'?`` for a close match among ``choices`` (difflib), else None."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f"did you mean '{close[0]}'?" if close else None
 
 
 def print_error(message: str, hint: str | None = None) -> None:

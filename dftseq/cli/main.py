@@ -27,6 +27,7 @@ from dftseq.cli.console import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
     State,
+    did_you_mean,
     err,
     guard,
     out,
@@ -120,6 +121,10 @@ SeedOpt = Annotated[int | None, typer.Option(min=0, help="Shorthand for --set ru
 TransOpt = Annotated[int | None, typer.Option(
     min=1, help="Shorthand for --set run.transitions=N.")]
 RunsDirOpt = Annotated[Path, typer.Option("--runs-dir", help="Where run directories go.")]
+FormatOpt = Annotated[str | None, typer.Option(
+    "--format", metavar="png,svg,pdf", help="Figure formats, comma-separated [default: png,svg].")]
+DpiOpt = Annotated[int | None, typer.Option(
+    metavar="N", help="Resolution of PNG figures in dots per inch [default: 300].")]
 
 
 # ---------------------------------------------------------------------------- train
@@ -205,22 +210,27 @@ def _finish(outcome) -> None:
 
 # ----------------------------------------------------------------------------- plot
 @app.command(epilog="Examples\n\n  dftseq plot runs/20261213-214005_pick_place_tlearn_a1b2c3\n\n"
-             "  dftseq plot runs/*/")
+             "  dftseq plot runs/*/\n\n  dftseq plot runs/<run> --format pdf,png --dpi 600")
 def plot(
     paths: Annotated[list[Path], typer.Argument(metavar="RUN_DIR...",
                                                 help="Run, comparison or sweep directories.")],
+    formats: FormatOpt = None,
+    dpi: DpiOpt = None,
 ) -> None:
-    """Draw a run's figures (PNG + SVG) into RUN_DIR/figures/ and print their paths.
+    """Draw a run's figures (PNG + SVG by default) into RUN_DIR/figures/ and print their paths.
 
     Policy correctness over transitions (mean, 95 % bootstrap band, single trials),
-    the value graph, the value table heat map, the histogram of discovery transitions,
-    and the neural-dynamics timeline when the run logged fields.
+    the value graph (converged trials and the rest), the value table heat map, the
+    histogram of discovery transitions, and the neural-dynamics timeline when the run
+    logged fields.
     """
     from dftseq.analysis.plots import plot_path
+    from dftseq.analysis.style import Output
 
     with guard():
+        output = Output.parse(formats, dpi)
         for path in paths:
-            for written in plot_path(path):
+            for written in plot_path(path, output):
                 typer.echo(str(written))
 
 
@@ -286,7 +296,8 @@ def validate(
 
 
 # ------------------------------------------------------------------------------- ls
-@app.command(name="ls", epilog="Examples\n\n  dftseq ls\n\n  dftseq ls sweeps/ --status failed")
+@app.command(name="ls", epilog="Examples\n\n  dftseq ls\n\n  dftseq ls sweeps/ --status failed\n\n"
+             "  dftseq ls --sort task --wide\n\n  dftseq ls --json | jq -r '.[].path'")
 def ls(
     root: Annotated[Path, typer.Argument(metavar="[RUNS_DIR]",
                                          help="Directory to list.")] = Path("runs"),
@@ -294,11 +305,18 @@ def ls(
         help="Only runs with this status (completed, running, interrupted, failed, dead, "
         "unreadable).")
     ] = None,
+    sort: Annotated[str, typer.Option(
+        metavar="time|status|task", help="Order of the rows (then by start time).")] = "time",
+    wide: Annotated[bool, typer.Option(
+        "--wide", help="Every column in full, however wide the terminal.")] = False,
+    as_json: Annotated[bool, typer.Option(
+        "--json", help="Print the runs as a JSON list (for scripts).")] = False,
 ) -> None:
-    """List runs with status, task, learner and result.
+    """List runs, one line each: run id, start time, status, task, learner and result.
 
-    A run still marked running whose process is gone or whose heartbeat is stale is
-    shown as dead?.
+    The run id is never wrapped or cut; on a narrow terminal the task is shortened and
+    the least useful columns are left out (`--wide` shows all). A run still marked
+    running whose process is gone or whose heartbeat is stale is shown as dead?.
     """
     from dftseq.record.catalog import UNREADABLE, find_runs
     from dftseq.record.manifest import COMPLETED, DEAD, FAILED, INTERRUPTED, RUNNING
@@ -307,13 +325,23 @@ def ls(
         known = (COMPLETED, RUNNING, INTERRUPTED, FAILED, DEAD, UNREADABLE)
         if status is not None and status not in known:
             raise UserError(f"--status {status}: unknown status",
-                            hint="one of " + ", ".join(known))
+                            hint=did_you_mean(status, known) or "one of " + ", ".join(known))
+        if sort not in tables.SORT_KEYS:
+            raise UserError(f"--sort {sort}: unknown order",
+                            hint=did_you_mean(sort, tables.SORT_KEYS)
+                            or "one of " + ", ".join(tables.SORT_KEYS))
         entries = [e for e in find_runs(root) if status is None or e.status == status]
+        rows = tables.sort_listing([tables.listing_row(
+            {"name": e.name, "path": e.path, "status": e.status, "manifest": e.manifest})
+            for e in entries], sort)
+        if as_json:
+            typer.echo(json.dumps(rows, indent=2))
+            return
         if not entries:
             print_note(f"no runs under {root}" + (f" with status {status}" if status else ""))
             return
-        out().print(tables.runs_table([{"name": e.name, "status": e.status,
-                                        "manifest": e.manifest} for e in entries]))
+        console = out(wide)
+        console.print(tables.runs_table(rows, None if wide else console.width))
 
 
 # ----------------------------------------------------------------------------- show
@@ -321,7 +349,9 @@ def ls(
              "  dftseq show runs/<run> --json | jq .result")
 def show(
     run_dir: Annotated[Path, typer.Argument(metavar="RUN_DIR", help="A run directory.")],
-    as_json: Annotated[bool, typer.Option("--json", help="Print manifest.json as is.")] = False,
+    as_json: Annotated[bool, typer.Option(
+        "--json", help="Print manifest.json as is, plus the effective status (for scripts).")
+    ] = False,
 ) -> None:
     """Show a run: status, command, seed, versions and the result summary."""
     from dftseq.record.manifest import effective_status, read_manifest
@@ -329,7 +359,7 @@ def show(
     with guard():
         m = read_manifest(run_dir)
         if as_json:
-            typer.echo(json.dumps(m, indent=2))
+            typer.echo(json.dumps({**m, "effective_status": effective_status(m)}, indent=2))
             return
         console = out()
         console.print(tables.run_summary(m.get("run_id", run_dir.name), effective_status(m),

@@ -85,26 +85,105 @@ def comparison_tables(comparison: Comparison) -> list[Table]:
     return tables
 
 
-def runs_table(rows: Sequence[dict[str, Any]]) -> Table:
-    """``dftseq ls``: one row per run directory."""
+def started_text(utc: str | None) -> str:
+    """``2026-12-15T00:42:18Z`` -> ``2026-12-15 00:42`` (UTC, minutes)."""
+    return "-" if not utc else utc.replace("T", " ")[:16]
+
+
+def listing_row(row: dict[str, Any]) -> dict[str, Any]:
+    """One run of ``dftseq ls`` as plain values (``--json`` prints these)."""
+    m, result = row["manifest"], row["manifest"].get("result") or {}
+    return {
+        "run": row["name"],
+        "path": str(row.get("path", row["name"])),
+        "status": row["status"],
+        "started_utc": m.get("started_utc"),
+        "task": m.get("task"),
+        "learner": m.get("learner"),
+        "trials": m.get("n_trials"),
+        "transitions_done": (m.get("progress") or {}).get("transitions_done"),
+        "transitions": m.get("transitions"),
+        "final_policy_correctness_mean": result.get("final_policy_correctness_mean"),
+        "discovery_rate": result.get("discovery_rate"),
+    }
+
+
+# (header, justify); when a terminal is too narrow the task is shortened (to TASK_MIN),
+# then columns are left out in DROP_ORDER (the run id begins with its UTC start time)
+LISTING_COLUMNS = (("run", "left"), ("started (UTC)", "left"), ("status", "left"),
+                   ("task", "left"), ("learner", "left"), ("trials", "right"),
+                   ("transitions", "right"), ("final pc", "right"), ("discovered", "right"))
+DROP_ORDER = ("transitions", "trials", "started (UTC)", "discovered", "learner", "final pc")
+TASK_MIN = 10
+STATUS_LABEL = {"dead": "dead?"}
+
+
+def _listing_cells(r: dict[str, Any]) -> list[str]:
+    """Plain cell texts of one row (status unstyled)."""
+    return [r["run"], started_text(r["started_utc"]),
+            STATUS_LABEL.get(r["status"], r["status"]), str(r["task"] or "?"),
+            str(r["learner"] or "?"), _num(r["trials"]),
+            f"{_num(r['transitions_done'])}/{_num(r['transitions'])}",
+            _num(r["final_policy_correctness_mean"], ".3f"), _pct(r["discovery_rate"])]
+
+
+def _fit(widths: dict[str, int], width: int) -> tuple[list[str], int]:
+    """Columns kept and the task column's width so that the table fits ``width``."""
+    keep = list(widths)
+
+    def total(task: int) -> int:  # each column: content + 2 padding + 1 border, plus 1
+        return sum((task if c == "task" else widths[c]) + 3 for c in keep) + 1
+
+    task = widths["task"]
+    for column in (None, *DROP_ORDER):
+        if column is not None:
+            keep.remove(column)
+        task = min(widths["task"], max(TASK_MIN, widths["task"] - (total(widths["task"]) - width)))
+        if total(task) <= width:
+            break
+    return keep, task
+
+
+def runs_table(rows: Sequence[dict[str, Any]], width: int | None = None) -> Table:
+    """``dftseq ls``: one line per run (``rows`` from :func:`listing_row`).
+
+    The run id is never wrapped or cut. When the table is wider than ``width`` (``None``:
+    no limit) the task is shortened with an ellipsis, then columns are left out
+    (:data:`DROP_ORDER`).
+    """
+    cells = [_listing_cells(r) for r in rows]
+    headers = [h for h, _ in LISTING_COLUMNS]
+    widths = {h: max([len(h), *(len(c[i]) for c in cells)]) for i, h in enumerate(headers)}
+    keep, task = _fit(widths, width) if width is not None else (headers, widths["task"])
     table = Table(title_justify="left")
-    table.add_column("run", overflow="fold")
-    table.add_column("status", no_wrap=True)
-    table.add_column("task", overflow="fold")
-    for col in ("learner", "trials", "transitions", "final pc", "discovered"):
-        table.add_column(col, justify="left" if col == "learner" else "right", no_wrap=True)
-    for row in rows:
-        m, result = row["manifest"], row["manifest"].get("result") or {}
-        done = (m.get("progress") or {}).get("transitions_done")
-        total = m.get("transitions")
-        table.add_row(
-            row["name"], status_text(row["status"]), str(m.get("task", "?")),
-            str(m.get("learner", "?")), str(m.get("n_trials", "?")),
-            f"{_num(done)}/{_num(total)}",
-            _num(result.get("final_policy_correctness_mean"), ".3f"),
-            _pct(result.get("discovery_rate")),
-        )
+    for header, justify in LISTING_COLUMNS:
+        if header in keep:
+            table.add_column(header, justify=justify, no_wrap=True,  # type: ignore[arg-type]
+                             overflow="ellipsis",
+                             max_width=task if header == "task" else None,
+                             min_width=widths["run"] if header == "run" else None)
+    index = [headers.index(h) for h in keep]
+    for r, c in zip(rows, cells, strict=True):
+        c[2] = status_text(r["status"])
+        table.add_row(*(c[i] for i in index))
     return table
+
+
+SORT_KEYS = ("time", "status", "task")
+STATUS_ORDER = ("running", "dead", "interrupted", "failed", "unreadable", "completed")
+
+
+def sort_listing(rows: list[dict[str, Any]], by: str) -> list[dict[str, Any]]:
+    """Rows by start time (oldest first), or by status / task and then start time."""
+    def time(r: dict[str, Any]) -> str:
+        return str(r.get("started_utc") or "")
+
+    if by == "status":
+        order = {s: i for i, s in enumerate(STATUS_ORDER)}
+        return sorted(rows, key=lambda r: (order.get(r["status"], len(order)), time(r)))
+    if by == "task":
+        return sorted(rows, key=lambda r: (str(r.get("task") or ""), time(r), r["run"]))
+    return sorted(rows, key=lambda r: (time(r), r["run"]))
 
 
 def run_details(m: dict[str, Any]) -> Table:

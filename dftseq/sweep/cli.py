@@ -125,12 +125,19 @@ def reproduce(
         None, help="Output directory (default: a new directory under --runs-dir)."),
     runs_dir: Path = typer.Option(Path("runs"), help="Where the new directory goes."),
     seed: int = typer.Option(0, help="Root seed of every experiment."),
+    formats: str | None = typer.Option(None, "--format", metavar="png,svg,pdf",
+                                       help="Figure formats, comma-separated "
+                                       "[default: png,svg]."),
+    dpi: int | None = typer.Option(None, metavar="N", help="Resolution of PNG figures in "
+                                   "dots per inch [default: 300]."),
 ) -> None:
     from dftseq.analysis.report import reproduce as run_report
+    from dftseq.analysis.style import Output
 
     with guard():
+        output = Output.parse(formats, dpi)
         path = run_report(out=out, quick=quick, runs_dir=runs_dir, seed=seed,
-                          log=None if State.quiet else err().print)
+                          log=None if State.quiet else err().print, output=output)
     typer.echo(str(path))
 
 

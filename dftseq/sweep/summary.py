@@ -7,25 +7,16 @@ random draws); the mean final policy correctness gets the percentile bootstrap o
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from dftseq.analysis.stats import bootstrap_mean_ci
-
-Z95 = 1.959963984540054
+from dftseq.analysis.stats import bootstrap_mean_ci, wilson_interval
 
 
-def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion."""
-    if n <= 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
+def wilson(successes: int, n: int) -> tuple[float, float]:
+    """Wilson score 95 % interval of a binomial proportion (scipy's ``binomtest``)."""
+    return wilson_interval(successes, n)
 
 
 def _median(x: np.ndarray) -> float | None:
