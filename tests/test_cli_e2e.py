@@ -50,6 +50,11 @@ def test_plot_writes_byte_stable_figures(trained):
     assert {p.name for p in written} == FIGURES
     assert all(p.parent == trained / "figures" and p.stat().st_size > 1000 for p in written)
     first = {p.name: p.read_bytes() for p in written}
+    table = (trained / "figures" / "value_table.svg").read_text()
+    assert "e+0" not in table and "symmetric log scale" in table
+    graph = (trained / "figures" / "value_graph.svg").read_text()
+    assert "transition of the rewarding sequence" in graph and "edge weight 0.5" in graph
+    assert "T(λ)" in (trained / "figures" / "policy_correctness.svg").read_text()
     assert cli("plot", trained).exit_code == 0
     assert {p.name: p.read_bytes() for p in written} == first
 
@@ -59,7 +64,7 @@ def test_png_size_is_as_designed(trained):
 
     cli("plot", trained)
     with Image.open(trained / "figures" / "policy_correctness.png") as im:
-        assert im.size == (960, 540)
+        assert im.size == (1920, 1080)  # 6.4 x 3.6 in at the default 300 dpi
 
 
 def test_compare_learners_then_existing_runs(tmp_path):
@@ -76,6 +81,9 @@ def test_compare_learners_then_existing_runs(tmp_path):
     seeds = {json.loads((r / "manifest.json").read_text())["seed"]["root"] for r in runs}
     assert seeds == {0}
     assert (out_dir / "figures" / "compare_policy_correctness.png").is_file()
+    svg = (out_dir / "figures" / "compare_policy_correctness.svg").read_text()
+    for text in ("T(λ)", "SARSA(λ)", "Mann–Whitney", "P(SARSA(λ) better than T(λ))"):
+        assert text in svg  # the paper's names and the test's result, as text
     assert {r["label"] for r in manifest["stats"]["rows"]} == {"sarsa", "tlearn"}
 
     again = cli("compare", *runs, "--runs-dir", tmp_path)

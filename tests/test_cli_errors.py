@@ -117,10 +117,11 @@ def test_compare_rejects_mixed_arguments(run_dir):
     assert res.exit_code == 2 and "not both" in error_lines(res)[0]
 
 
-def test_compare_unknown_learner_is_a_spec_error(tmp_path):
+def test_compare_unknown_learner_is_named_as_typed(tmp_path):
     res = cli("compare", "sarsa", "tdlearn", "--task", TASKS / "pick_place.yaml",
               "--runs-dir", tmp_path)
-    assert res.exit_code == 2 and "learner.kind" in error_lines(res)[0]
+    assert res.exit_code == 2 and "unknown learner 'tdlearn'" in error_lines(res)[0]
+    assert "did you mean 'tlearn'?" in res.stderr
     assert list(tmp_path.iterdir()) == []
 
 
@@ -160,7 +161,7 @@ def test_unwritable_place_is_bad_input_not_internal(tmp_path, monkeypatch, run_d
                                                     code):
     import dftseq.analysis.plots as plots
 
-    def refuse(path):
+    def refuse(path, *_):
         raise OSError(errno_, os.strerror(errno_), str(Path(path) / "figures" / "x.png"))
 
     monkeypatch.setattr(plots, "plot_path", refuse)

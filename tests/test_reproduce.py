@@ -87,7 +87,7 @@ def test_reproduce_quick_writes_an_honest_report(tmp_path):
     cond = next(c for c in all_conditions(True) if c.name == "hf_sarsa")
     again = run_condition(cond, 0)
     assert data["conditions"]["hf_sarsa"]["learned_rate"] == float(again.learned.mean())
-    for link in ("figures/fig3_ties_random.png", "figures/fig4_f.png",
+    for link in ("figures/fig3_ties_random.png", "figures/fig4.png",
                  "figures/discovery_no_shaping.png", "figures/high_failure.png"):
         assert f"]({link})" in report
         assert (out / link).stat().st_size > 5000

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import typing
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -9,11 +10,19 @@ from typing import Any
 
 from dftseq.analysis import compare as C
 from dftseq.cli import tables
-from dftseq.cli.console import EXIT_FAILED, EXIT_INTERRUPTED, err, print_error, print_note
+from dftseq.cli.console import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    did_you_mean,
+    err,
+    print_error,
+    print_note,
+)
 from dftseq.cli.progress import RunProgress
 from dftseq.errors import UserError
 from dftseq.record.reader import read_run
 from dftseq.record.rundir import create_run_dir
+from dftseq.spec.model import Learner
 
 
 @dataclass
@@ -33,6 +42,20 @@ def _finish(out_dir: Path, manifest: dict[str, Any], members: Sequence[Path]) ->
     return CompareResult(out_dir, tables.comparison_tables(comparison), figures)
 
 
+LEARNERS = typing.get_args(Learner.model_fields["kind"].annotation)
+
+
+def check_learners(names: Sequence[str]) -> None:
+    """Each name is a learner of the spec (``learner.kind``), else an error in the words
+    the user typed, with a "did you mean"."""
+    for name in names:
+        if name not in LEARNERS:
+            known = "learners: " + ", ".join(LEARNERS)
+            close = did_you_mean(name, LEARNERS)
+            raise UserError(f"unknown learner '{name}'",
+                            hint=f"{close} ({known})" if close else known)
+
+
 def compare_learners(learners: Sequence[str], task: Path, overrides: list[str],
                      runs_dir: Path, argv: list[str], show_progress: bool) -> CompareResult:
     """Run each learner on ``task`` with the same seeds, then compare the runs."""
@@ -41,6 +64,7 @@ def compare_learners(learners: Sequence[str], task: Path, overrides: list[str],
 
     if len(set(learners)) != len(learners):
         raise UserError("each learner may be named only once")
+    check_learners(learners)
     loaded = [load_task(task, [*overrides, f"learner.kind={name}"]) for name in learners]
     spec = loaded[0].spec
     out_dir = create_run_dir(runs_dir, f"compare_{spec.name}", "-vs-".join(learners))

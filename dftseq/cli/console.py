@@ -19,7 +19,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from dftseq.errors import UserError
+from dftseq.errors import SpecError, UserError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 # an unwritable or full place is the user's to fix (exit 2), not an internal error
@@ -93,6 +93,20 @@ def did_you_mean(word: str, choices: Iterable[str]) -> str | None:
     """``did you mean 'tlearn'?`` for a close match among ``choices`` (difflib), else None."""
     close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
     return f"did you mean '{close[0]}'?" if close else None
+
+
+@contextmanager
+def in_user_words(typed: dict[str, str]) -> Iterator[None]:
+    """Blame a spec error on what the user typed: ``typed`` maps an override dftseq made
+    (``run.trials=0``) to the user's words (``--trials 0``); the internal key path is
+    then left out of the message."""
+    try:
+        yield
+    except SpecError as exc:
+        made = (exc.file or "").removeprefix("--set ")
+        if exc.file and exc.file.startswith("--set ") and made in typed:
+            exc.file, exc.key = typed[made], None
+        raise
 
 
 def print_error(message: str, hint: str | None = None) -> None:

@@ -20,6 +20,11 @@ from typing import Annotated, Any
 import typer
 from typer.core import TyperGroup
 
+try:  # typer >= 0.28 vendors Click as typer._click; earlier versions use the click package
+    from typer._click import exceptions as click_exceptions
+except ImportError:  # pragma: no cover - depends on the installed typer
+    from click import exceptions as click_exceptions
+
 import dftseq
 from dftseq.cli import tables
 from dftseq.cli.console import (
@@ -30,6 +35,7 @@ from dftseq.cli.console import (
     did_you_mean,
     err,
     guard,
+    in_user_words,
     out,
     print_error,
     print_note,
@@ -40,8 +46,7 @@ from dftseq.errors import UserError
 
 DEFAULT_COMPARE_TASK = Path("tasks/pick_place_high_failure.yaml")
 
-# typer vendors click: its usage-error class is the base of the public typer.BadParameter
-_UsageError = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+GLOBAL_OPTIONS = ("-q", "--quiet", "--debug", "--version")
 
 
 @contextmanager
@@ -49,12 +54,23 @@ def _usage_errors() -> Iterator[None]:
     """Click's usage errors (bad option, missing argument) as one ``error:`` line."""
     try:
         yield
-    except _UsageError as exc:
-        if type(exc).__name__ == "NoArgsIsHelpError":  # `dftseq` alone: the help is shown
-            raise
+    except click_exceptions.NoArgsIsHelpError:  # `dftseq` alone: the help is shown
+        raise
+    except click_exceptions.UsageError as exc:
         command = exc.ctx.command_path if exc.ctx is not None else "dftseq"
-        print_error(exc.format_message(), f"see `{command} --help`")
+        print_error(exc.format_message(), _usage_hint(exc, command))
         raise typer.Exit(EXIT_BAD_INPUT) from None
+
+
+def _usage_hint(exc: click_exceptions.UsageError, command: str) -> str:
+    """Where a global option goes when it was typed after the command."""
+    name = getattr(exc, "option_name", None)
+    if isinstance(exc, click_exceptions.NoSuchOption) and name in GLOBAL_OPTIONS and \
+            command != "dftseq":
+        sub = command.removeprefix("dftseq ")
+        return (f"{name} is an option of dftseq itself: put it before the command, "
+                f"`dftseq {name} {sub} ...`")
+    return f"see `{command} --help`"
 
 
 class _Group(TyperGroup):
@@ -105,12 +121,17 @@ def _argv() -> list[str]:
     return ["dftseq", *sys.argv[1:]]
 
 
+def _shorthands(trials: int | None, seed: int | None, transitions: int | None
+                ) -> dict[str, str]:
+    """The ``--set`` each shorthand option stands for, mapped to what the user typed."""
+    return {f"run.{key}={value}": f"--{key} {value}" for key, value in
+            (("trials", trials), ("seed", seed), ("transitions", transitions))
+            if value is not None}
+
+
 def _overrides(sets: list[str], trials: int | None, seed: int | None,
                transitions: int | None) -> list[str]:
-    extra = [f"run.{key}={value}" for key, value in
-             (("trials", trials), ("seed", seed), ("transitions", transitions))
-             if value is not None]
-    return [*sets, *extra]
+    return [*sets, *_shorthands(trials, seed, transitions)]
 
 
 SetOpt = Annotated[list[str], typer.Option(
@@ -174,7 +195,11 @@ def train(
                 raise UserError("missing TASK.yaml",
                                 hint="e.g. `dftseq train tasks/pick_place.yaml`")
             sets = [*set_, f"bullet.init_values={init_from}"] if init_from else set_
-            loaded = _load(task, _overrides(sets, trials, seed, transitions))
+            typed = _shorthands(trials, seed, transitions)
+            if init_from:
+                typed[f"bullet.init_values={init_from}"] = f"--init-from {init_from}"
+            with in_user_words(typed):
+                loaded = _load(task, _overrides(sets, trials, seed, transitions))
             if init_from and loaded.spec.world != "bullet":
                 raise UserError("--init-from applies to tasks with world: bullet",
                                 hint="abstract tasks always start from initial_value")
@@ -269,8 +294,9 @@ def compare(
             result = comparing.compare_existing([Path(p) for p in paths], runs_dir, _argv())
         else:
             overrides = _overrides(set_, trials, seed, transitions)
-            result = comparing.compare_learners(targets, task, overrides, runs_dir, _argv(),
-                                                not State.quiet)
+            with in_user_words(_shorthands(trials, seed, transitions)):
+                result = comparing.compare_learners(targets, task, overrides, runs_dir,
+                                                    _argv(), not State.quiet)
         code = result.exit_code
         for table in result.tables:
             out().print(table)

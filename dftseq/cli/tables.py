@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
+from rich import box
 from rich.table import Table
 
 if TYPE_CHECKING:  # keep matplotlib/scipy out of `dftseq train`'s start-up
@@ -131,8 +132,8 @@ def _fit(widths: dict[str, int], width: int) -> tuple[list[str], int]:
     """Columns kept and the task column's width so that the table fits ``width``."""
     keep = list(widths)
 
-    def total(task: int) -> int:  # each column: content + 2 padding + 1 border, plus 1
-        return sum((task if c == "task" else widths[c]) + 3 for c in keep) + 1
+    def total(task: int) -> int:  # columns, padding 1 inside, 1 separator, no outer edge
+        return sum((task if c == "task" else widths[c]) + 3 for c in keep) - 3
 
     task = widths["task"]
     for column in (None, *DROP_ORDER):
@@ -155,7 +156,7 @@ def runs_table(rows: Sequence[dict[str, Any]], width: int | None = None) -> Tabl
     headers = [h for h, _ in LISTING_COLUMNS]
     widths = {h: max([len(h), *(len(c[i]) for c in cells)]) for i, h in enumerate(headers)}
     keep, task = _fit(widths, width) if width is not None else (headers, widths["task"])
-    table = Table(title_justify="left")
+    table = Table(box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False)
     for header, justify in LISTING_COLUMNS:
         if header in keep:
             table.add_column(header, justify=justify, no_wrap=True,  # type: ignore[arg-type]

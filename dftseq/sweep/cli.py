@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 from rich.markup import escape
 
-from dftseq.cli.console import EXIT_INTERRUPTED, State, err, guard
+from dftseq.cli.console import EXIT_INTERRUPTED, State, err, guard, in_user_words
 from dftseq.cli.console import out as out_console
 from dftseq.errors import UserError
 
@@ -54,10 +54,10 @@ def sweep(
                                    help="A swept key path and its values (repeatable)."),
     set_: list[str] = typer.Option([], "--set", "-s", metavar="KEY.PATH=VALUE",
                                    help="Override for every cell (repeatable)."),
-    trials: int | None = typer.Option(None, help="Trials per cell (run.trials)."),
-    seed: int | None = typer.Option(None, help="Root seed of every cell (run.seed)."),
+    trials: int | None = typer.Option(None, min=1, help="Trials per cell (run.trials)."),
+    seed: int | None = typer.Option(None, min=0, help="Root seed of every cell (run.seed)."),
     transitions: int | None = typer.Option(
-        None, help="Transitions per trial of every cell (run.transitions)."),
+        None, min=1, help="Transitions per trial of every cell (run.transitions)."),
     workers: int | None = typer.Option(None, help="Local worker processes (default: all cores)."),
     scheduler: str | None = typer.Option(None, metavar="tcp://HOST:8786",
                                             help="Run the cells on this Dask scheduler."),
@@ -80,7 +80,11 @@ def sweep(
                 raise UserError("missing TASK.yaml",
                                 hint="dftseq sweep TASK.yaml --grid KEY=V1,V2")
             fixed = [*set_, f"run.transitions={transitions}"] if transitions is not None else set_
-            plan = plan_sweep(task, grid, fixed, trials, seed, sweeps_dir, name)
+            typed = {f"run.{key}={value}": f"--{key} {value}" for key, value in
+                     (("trials", trials), ("seed", seed), ("transitions", transitions))
+                     if value is not None}
+            with in_user_words(typed):
+                plan = plan_sweep(task, grid, fixed, trials, seed, sweeps_dir, name)
     console = err()
     display = SweepDisplay(console, plan.grid_keys, enabled=console.is_terminal,
                            quiet=State.quiet)

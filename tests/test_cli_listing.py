@@ -1,0 +1,160 @@
+"""`dftseq ls` / `show` for people and scripts, and errors in the words the user typed."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from conftest import TASKS
+from rich.console import Console
+from typer.testing import CliRunner
+
+from dftseq.cli import tables
+from dftseq.cli.main import app
+
+LONG = "20261215-004256_pick_place_high_failure_sarsa_75ddab"
+
+
+def cli(*args: str):
+    return CliRunner().invoke(app, [str(a) for a in args], catch_exceptions=False)
+
+
+def fake_run(root: Path, name: str, status: str, started: str, task: str) -> Path:
+    """A run directory with just a manifest (all `ls` reads)."""
+    run = root / name
+    run.mkdir(parents=True)
+    manifest = {"schema": "dftseq.run/1", "run_id": name, "status": status,
+                "started_utc": started, "task": task, "learner": "sarsa", "n_trials": 100,
+                "transitions": 150000, "progress": {"transitions_done": 150000},
+                "result": {"final_policy_correctness_mean": 0.824, "discovery_rate": 0.74}}
+    (run / "manifest.json").write_text(json.dumps(manifest))
+    return run
+
+
+@pytest.fixture
+def runs(tmp_path) -> Path:
+    fake_run(tmp_path, LONG, "completed", "2026-12-15T00:42:56Z", "pick_place_high_failure")
+    fake_run(tmp_path, "20261214-101010_pick_place_tlearn_abcdef", "failed",
+             "2026-12-14T10:10:10Z", "pick_place")
+    fake_run(tmp_path, "20261216-090000_four_behaviors_tlearn_123456", "interrupted",
+             "2026-12-16T09:00:00Z", "four_behaviors")
+    return tmp_path
+
+
+def rows(root: Path) -> list[dict]:
+    return json.loads(cli("ls", root, "--json").stdout)
+
+
+@pytest.mark.parametrize("width", [60, 80, 120, 200])
+def test_ls_never_wraps_the_run_id_at_any_terminal_width(runs, width):
+    console = Console(width=width, record=True, color_system=None)
+    console.print(tables.runs_table(rows(runs), width))
+    text = console.export_text()
+    lines = text.splitlines()
+    assert sum(LONG in line for line in lines) == 1  # whole, on one line
+    if width >= 80:  # wide enough for the id: nothing is cropped
+        assert all(len(line) <= width for line in lines)
+        assert "status" in lines[0] and "interrupted" in text and "task" in lines[0]
+    if width >= 120:
+        assert "learner" in lines[0] and "0.824" in text
+    if width >= 200:
+        assert "started (UTC)" in lines[0] and "2026-12-15 00:42" in text
+
+
+def test_ls_shortens_the_task_before_leaving_columns_out():
+    rs = [{"run": "r1", "status": "completed", "started_utc": "2026-12-15T00:42:56Z",
+           "task": "a_very_long_task_name_" * 3, "learner": "tlearn", "trials": 10,
+           "transitions_done": 5, "transitions": 5, "final_policy_correctness_mean": 1.0,
+           "discovery_rate": 1.0}]
+    console = Console(width=100, record=True, color_system=None)
+    console.print(tables.runs_table(rs, 100))
+    text = console.export_text()
+    assert "…" in text and "started (UTC)" in text and "discovered" in text
+
+
+def test_ls_piped_is_plain_full_and_unpadded(runs):
+    res = cli("ls", runs)
+    assert res.exit_code == 0, res.output
+    lines = res.stdout.splitlines()
+    assert all(line == line.rstrip() for line in lines)
+    assert "started (UTC)" in lines[0] and "transitions" in lines[0]
+    assert "pick_place_high_failure" in res.stdout and "\x1b[" not in res.stdout
+
+
+@pytest.mark.parametrize(("order", "first"), [
+    ("time", "20261214-101010_pick_place_tlearn_abcdef"),
+    ("task", "20261216-090000_four_behaviors_tlearn_123456"),
+    ("status", "20261216-090000_four_behaviors_tlearn_123456"),  # interrupted before failed
+])
+def test_ls_sort(runs, order, first):
+    listed = json.loads(cli("ls", runs, "--json", "--sort", order).stdout)
+    assert listed[0]["run"] == first and len(listed) == 3
+    assert {"run", "path", "status", "started_utc", "task", "learner"} <= set(listed[0])
+
+
+def test_ls_json_of_nothing_is_an_empty_list(tmp_path):
+    assert json.loads(cli("ls", tmp_path, "--json").stdout) == []
+
+
+def test_ls_wrong_sort_names_the_option(runs):
+    res = cli("ls", runs, "--sort", "tiem")
+    assert res.exit_code == 2
+    assert "--sort tiem" in res.stderr and "did you mean 'time'?" in res.stderr
+
+
+def test_show_json_carries_the_effective_status(runs):
+    data = json.loads(cli("show", runs / LONG, "--json").stdout)
+    assert data["run_id"] == LONG and data["effective_status"] == "completed"
+
+
+# ----------------------------------------------------------- errors in the user's words
+def test_unknown_learner_is_named_as_typed(tmp_path):
+    res = cli("compare", "sarsa", "tlern", "--runs-dir", tmp_path)
+    assert res.exit_code == 2
+    assert "unknown learner 'tlern'" in res.stderr and "did you mean 'tlearn'?" in res.stderr
+    assert "--set" not in res.stderr and "learner.kind" not in res.stderr
+    assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_sweep_trials_is_checked_like_train(tmp_path):
+    res = cli("sweep", TASKS / "pick_place.yaml", "--grid", "learner.alpha=0.1,0.2",
+              "--trials", "0", "--sweeps-dir", tmp_path)
+    assert res.exit_code == 2
+    assert "--trials" in res.stderr and "--set" not in res.stderr
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("option", ["-q", "--debug"])
+def test_global_option_after_the_command_gets_a_hint(option):
+    res = cli("train", option, TASKS / "pick_place.yaml")
+    assert res.exit_code == 2
+    assert f"No such option: {option}" in res.stderr
+    assert f"`dftseq {option} train ...`" in res.stderr
+
+
+def test_misspelt_command_gets_did_you_mean():
+    res = cli("trian")
+    assert res.exit_code == 2 and "Did you mean 'train'?" in res.stderr
+
+
+def test_shorthand_errors_name_the_shorthand():
+    from dftseq.cli.console import in_user_words
+    from dftseq.errors import SpecError
+    from dftseq.spec import load_task
+
+    with pytest.raises(SpecError) as info, in_user_words({"run.trials=0": "--trials 0"}):
+        load_task(TASKS / "pick_place.yaml", ["run.trials=0"])
+    assert str(info.value).startswith("--trials 0: ") and "run.trials" not in str(info.value)
+    with pytest.raises(SpecError) as info, in_user_words({"run.trials=0": "--trials 0"}):
+        load_task(TASKS / "pick_place.yaml", ["learner.alpha=7"])  # typed as --set: kept
+    assert str(info.value).startswith("--set learner.alpha=7: learner.alpha: ")
+
+
+@pytest.mark.parametrize(("args", "words"), [
+    (["--format", "png,tiff"], "--format png,tiff: unknown format 'tiff'"),
+    (["--dpi", "3"], "--dpi 3: expected a resolution"),
+])
+def test_plot_output_options_are_checked(tmp_path, args, words):
+    res = cli("plot", tmp_path, *args)
+    assert res.exit_code == 2 and words in res.stderr
