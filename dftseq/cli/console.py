@@ -7,7 +7,6 @@ Exit codes (uv / ruff / Click convention): 0 ok, 1 a failed run or an internal e
 from __future__ import annotations
 
 import difflib
-import errno
 import io
 import sys
 import traceback
@@ -19,11 +18,9 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from dftseq.errors import SpecError, UserError
+from dftseq.errors import SpecError, StorageError, UserError, is_filesystem_error
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
-# an unwritable or full place is the user's to fix (exit 2), not an internal error
-FILESYSTEM_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC, errno.EDQUOT}
 
 
 class State:
@@ -141,11 +138,10 @@ def guard() -> Iterator[None]:
     except OSError as exc:
         if State.debug:
             traceback.print_exc()
-        if exc.errno not in FILESYSTEM_ERRNOS:
+        if not is_filesystem_error(exc):
             _internal_error(exc)
-        where = f"{exc.filename}: " if exc.filename else ""
-        print_error(f"{where}{exc.strerror}",
-                    "check the path's permissions and free space, or write elsewhere")
+        storage = StorageError.from_os_error(exc)
+        print_error(str(storage), storage.hint)
         raise typer.Exit(EXIT_BAD_INPUT) from None
     except Exception as exc:
         if State.debug:
