@@ -6,6 +6,7 @@ pybullet is imported only when one of these runs (inside ``dftseq.worlds.bullet`
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -16,7 +17,8 @@ from dftseq.cli.console import State, err, guard, out, print_note
 from dftseq.errors import UserError
 
 DEMO_EPILOG = (
-    "Examples\n\n  dftseq demo runs/<id>\n\n  dftseq demo runs/<id> --out demo/ --seed 3"
+    "Examples\n\n  dftseq demo runs/<id>\n\n  dftseq demo runs/<id> --out demo/ --seed 3\n\n"
+    "  dftseq demo runs/<id> --gui"
 )
 EVALUATE_EPILOG = (
     "Examples\n\n  dftseq evaluate runs/<id>\n\n"
@@ -35,13 +37,32 @@ def demo(
     out: Annotated[Path | None, typer.Option(help="Directory for the GIF and timeline "
                                              "(default: the run directory).")] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the replayed scene.")] = 0,
+    video: Annotated[bool, typer.Option(
+        help="Also write demo.mp4 (needs imageio-ffmpeg or ffmpeg).")] = True,
+    gui: Annotated[bool, typer.Option(
+        "--gui", help="Watch the replay in pybullet's window instead (needs a display).")] = False,
 ) -> None:
-    """Replay the run's learned policy in the youBot world: GIF, timeline and field log."""
+    """Replay the run's learned policy in the youBot world: a multi-panel GIF (scene, robot
+    camera with the perceptual peak, perceptual field, EB node outputs), MP4, timeline and
+    field log."""
     with guard():
+        if gui:
+            if not os.environ.get("DISPLAY"):  # before pybullet starts
+                raise UserError("--gui: no display to open pybullet's window on (DISPLAY is "
+                                "not set)", hint="run `dftseq demo RUN_DIR` without --gui to "
+                                "write the GIF")
+            from dftseq.worlds.bullet.replay import gui as run_gui
+
+            deposited = run_gui(run_dir, seed=seed)
+            print_note("target deposited" if deposited else "no deposit")
+            return
         from dftseq.worlds.bullet import demo as run_demo
 
-        gif = run_demo(run_dir, out=out, seed=seed)
-        print_note(f"wrote {gif}")
+        gif = run_demo(run_dir, out=out, seed=seed, video=video)
+        mp4 = gif.with_suffix(".mp4")
+        print_note(f"wrote {gif}" + (f" and {mp4.name}" if video and mp4.is_file() else ""))
+        if video and not mp4.is_file():
+            print_note("no MP4: install imageio-ffmpeg (pip install 'dftseq[video]') or ffmpeg")
         typer.echo(str(gif))
 
 

@@ -169,7 +169,7 @@ def set_noise(world, on: bool) -> None:
     """Switch the camera, depth and IR noise of ``world`` on (``NOISE``) or off."""
     from dftseq.worlds.bullet import sensors
 
-    world.sensor_noise = sensors.SensorNoise(**NOISE) if on else None
+    world.sensor_noise = sensors.SensorNoise(**NOISE) if on else sensors.SensorNoise()
 
 
 def attach(world, kinds: Sequence[str], rng: np.random.Generator,

@@ -1,8 +1,11 @@
-"""Replay a learned policy in physics: animated GIF, EB timeline figure and field log.
+"""Replay a learned policy in physics: animated GIF (and MP4), EB timeline figure and field log.
 
 The greedy policy of a run's final values (trial 0) is executed in a fresh youBot world until
-the target is deposited (or ``max_transitions``). An overview camera films every few ticks into
-``demo.gif`` (its last frame also as ``demo_frame.png``); ``demo_timeline.png`` shows which
+the target is deposited (or ``max_transitions``). Every ``FRAME_EVERY`` ticks a multi-panel
+frame (:mod:`panels`) is recorded: a third-person view of the scene, the robot's own camera
+image with the perceptual peak, the perceptual field and the EBs' node outputs, in sync. They
+go to ``demo.gif`` (real time, looping), ``demo.mp4`` where imageio-ffmpeg or an ``ffmpeg``
+executable is available, and one frame to ``demo_frame.png``; ``demo_timeline.png`` shows which
 EB was active when (the paper's Fig. 5, right),
 the intention activations and the perceptual field's column profile over time; the node
 activations and the decimated perceptual field go to ``data.h5`` under ``fields/demo/`` as a
@@ -11,6 +14,10 @@ activations and the decimated perceptual field go to ``data.h5`` under ``fields/
 
 from __future__ import annotations
 
+import os
+import shutil
+import subprocess
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,19 +26,21 @@ import numpy as np
 
 from dftseq.behavior.fieldlog import OUTCOMES, TIMELINE_COLUMNS, FieldLog
 from dftseq.errors import UserError
+from dftseq.worlds.bullet import panels
 from dftseq.worlds.bullet.runner import EpisodeLogic, load_values, outcome_of, trial_seeds
 from dftseq.worlds.bullet.world import BulletWorld
 
 FRAME_EVERY = 4  # ticks between GIF frames (30 Hz ticks -> 7.5 frames per simulated second)
 FIELD_EVERY = 2  # ticks between logged perceptual-field frames
-GIF_SIZE = (320, 240)
+GIF_SIZE = (320, 240)  # third-person view
+GIF_COLOURS = 192  # one shared palette for every frame (small GIF, no flicker)
 
 
 @dataclass
 class Recording:
     """What one demo episode produced."""
 
-    frames: list[np.ndarray] = field(default_factory=list)
+    frames: list[panels.FrameData] = field(default_factory=list)
     time: list[int] = field(default_factory=list)
     nodes: list[np.ndarray] = field(default_factory=list)
     percept_time: list[int] = field(default_factory=list)
@@ -42,12 +51,14 @@ class Recording:
 
 
 def overview_eye(world: BulletWorld) -> tuple[np.ndarray, np.ndarray]:
-    """A fixed camera above and beside the scene, looking at its centre."""
+    """A fixed camera above and beside the scene that frames the target, the container and the
+    robot's start (45 degrees vertical field of view)."""
     lay = world.scene.layout
     pts = np.vstack([lay.blocks[world.scene.target_index], lay.container, lay.robot[:2]])
     centre = np.append(pts.mean(axis=0), 0.1)
-    span = float(np.max(np.ptp(pts, axis=0))) + 0.8
-    return centre + np.array([0.35 * span, -0.6 * span, 0.6 * span]), centre
+    radius = float(np.max(np.linalg.norm(pts - centre[:2], axis=1))) + 0.2
+    view = np.array([0.35, -0.6, 0.75])
+    return centre + view / np.linalg.norm(view) * radius / np.tan(np.radians(22.5)), centre
 
 
 def record_tick(world: BulletWorld, rec: Recording,
@@ -63,7 +74,23 @@ def record_tick(world: BulletWorld, rec: Recording,
     if t % FRAME_EVERY == 0:
         eye, centre = camera
         rgb, _ = world.sim.render(eye, centre, (0, 0, 1), *GIF_SIZE, fov=45.0, far=12.0)
-        rec.frames.append(rgb)
+        rec.frames.append(panels.FrameData(
+            t=t * world.tick_dt, scene=rgb, camera=np.array(world.rgb, copy=True),
+            percept=world.arch.sim.fields["percept"].u.copy(), profile=world.profile.copy(),
+            active=world.active, status=status_lines(world, rec)))
+
+
+def status_lines(world: BulletWorld, rec: Recording) -> list[str]:
+    """The status box: transition count, the last event, failures so far."""
+    rows = rec.timeline
+    lines = [f"transition {len(rows) + 1} of the greedy policy"]
+    if rows:
+        b, out = rows[-1][3], rows[-1][6]
+        lines.append(f"last: {world.behaviours[b].replace('_', ' ')} -> "
+                     f"{'CoS' if OUTCOMES[out] == 'success' else 'CoD ' + OUTCOMES[out]}")
+    fails = sum(OUTCOMES[r[6]] != "success" for r in rows)
+    lines.append(f"failures {fails}" + ("   block deposited" if rec.deposited else ""))
+    return lines
 
 
 def run_greedy(world: BulletWorld, values: np.ndarray, logic: EpisodeLogic,
@@ -111,16 +138,78 @@ def field_log(world: BulletWorld, rec: Recording) -> FieldLog:
         decimation=FIELD_EVERY)
 
 
+def node_outputs(world: BulletWorld, rec: Recording) -> np.ndarray:
+    """(T, B, 3) sigmoid outputs of each EB's intention, CoS and CoD nodes per tick."""
+    u = np.array(rec.nodes)
+    names = world.arch.node_names
+    idx = [[names.index(f"{b}.{k}") for k in ("intention", "cos", "cod")]
+           for b in world.behaviours]
+    return panels.logistic(u[:, np.array(idx)])
+
+
+def render_frames(world: BulletWorld, rec: Recording) -> list[np.ndarray]:
+    """Every recorded frame as a multi-panel RGB image."""
+    times = np.array(rec.time) * world.tick_dt
+    outputs = node_outputs(world, rec)
+    frames = []
+    for f in rec.frames:
+        n = int(np.searchsorted(times, f.t, side="right"))
+        frames.append(panels.compose(f, times[:n], outputs[:n], world.behaviours))
+    return frames
+
+
 def write_gif(frames: list[np.ndarray], path: Path, tick_dt: float) -> None:
-    """An animated GIF played in real time (one frame per FRAME_EVERY ticks), looping."""
+    """An animated GIF played in real time (one frame per FRAME_EVERY ticks), looping; all
+    frames share one palette, so unchanged regions compress well and nothing flickers."""
     from PIL import Image
 
     if not frames:
         raise RuntimeError("no frames recorded")
-    images = [Image.fromarray(f) for f in frames]
+    picks = [frames[i] for i in np.linspace(0, len(frames) - 1, 6).astype(int)]
+    palette = Image.fromarray(np.vstack(picks)).quantize(GIF_COLOURS,
+                                                         method=Image.Quantize.MEDIANCUT)
+    images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE)
+              for f in frames]
     ms = int(round(1000 * FRAME_EVERY * tick_dt))
     images[0].save(path, save_all=True, append_images=images[1:], duration=ms, loop=0,
                    optimize=False)
+
+
+def write_mp4(frames: list[np.ndarray], path: Path, tick_dt: float) -> bool:
+    """An H.264 MP4 through imageio-ffmpeg (extra ``video``) or an ``ffmpeg`` on PATH;
+    returns False (nothing written) when neither is available."""
+    fps = 1.0 / (FRAME_EVERY * tick_dt)
+    h, w = frames[0].shape[:2]
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.mp4")
+    try:
+        import imageio_ffmpeg
+
+        writer = imageio_ffmpeg.write_frames(str(tmp), (w, h), fps=fps, codec="libx264",
+                                             pix_fmt_out="yuv420p", macro_block_size=2,
+                                             ffmpeg_log_level="error")
+        writer.send(None)
+        for f in frames:
+            writer.send(np.ascontiguousarray(f))
+        writer.close()
+    except ImportError:
+        exe = shutil.which("ffmpeg")
+        if exe is None:
+            return False
+        cmd = [exe, "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s",
+               f"{w}x{h}", "-r", f"{fps:.4f}", "-i", "-", "-c:v", "libx264", "-pix_fmt",
+               "yuv420p", str(tmp)]
+        subprocess.run(cmd, input=b"".join(f.tobytes() for f in frames), check=True)
+    os.replace(tmp, path)
+    return True
+
+
+def poster_index(rec: Recording, behaviours: tuple[str, ...]) -> int:
+    """The frame for ``demo_frame.png``: the end of transport (block carried, peak history
+    and every EB's trace in the window), else the last frame."""
+    for i in range(len(rec.frames) - 1, -1, -1):
+        if rec.frames[i].active == "approach_deposit":
+            return i
+    return len(rec.frames) - 1
 
 
 def _save_png(frame: np.ndarray, path: Path) -> None:
@@ -194,9 +283,8 @@ def gif_path(run_dir: Path, out: str | Path | None) -> Path:
     return out
 
 
-def demo(run_dir: str | Path, out: str | Path | None = None, seed: int = 0) -> Path:
-    """Replay the run's learned policy in physics; returns the GIF's path (see :func:`gif_path`
-    for ``out``)."""
+def load_demo(run_dir: str | Path):
+    """The run's physics spec and trial-0 values (UserError if it is not a run)."""
     from dftseq.spec import load_task
 
     run_dir = Path(run_dir)
@@ -207,17 +295,82 @@ def demo(run_dir: str | Path, out: str | Path | None = None, seed: int = 0) -> P
     if spec.world != "bullet":
         spec = spec.model_copy(update={"world": "bullet"})
     values = load_values(run_dir)
-    values = values[0] if values.ndim == 3 else values
+    return spec, values[0] if values.ndim == 3 else values
+
+
+def demo(run_dir: str | Path, out: str | Path | None = None, seed: int = 0,
+         video: bool = True) -> Path:
+    """Replay the run's learned policy in physics; returns the GIF's path (see :func:`gif_path`
+    for ``out``). With ``video`` an MP4 is written beside it where an encoder exists."""
+    run_dir = Path(run_dir)
+    spec, values = load_demo(run_dir)
+    gif = gif_path(run_dir, out)
     _, ws, ns = trial_seeds(seed, 0)
     world = BulletWorld(spec, ws, ns)
     try:
         rec = run_greedy(world, values, EpisodeLogic(spec))
-        gif = gif_path(run_dir, out)
-        write_gif(rec.frames, gif, world.tick_dt)
-        _save_png(rec.frames[-1], gif.with_name(gif.stem + "_frame.png"))
+        frames = render_frames(world, rec)
+        write_gif(frames, gif, world.tick_dt)
+        if video:
+            write_mp4(frames, gif.with_suffix(".mp4"), world.tick_dt)
+        _save_png(frames[poster_index(rec, world.behaviours)],
+                  gif.with_name(gif.stem + "_frame.png"))
         timeline_png(world, rec, gif.with_name(gif.stem + "_timeline.png"))
         if (run_dir / "data.h5").is_file():
             write_field_log(run_dir, field_log(world, rec))
     finally:
         world.close()
     return gif
+
+
+def check_display() -> None:
+    """UserError unless an X display is there for pybullet's GUI window."""
+    if not os.environ.get("DISPLAY"):
+        raise UserError("--gui: no display to open pybullet's window on (DISPLAY is not set)",
+                        hint="run `dftseq demo RUN_DIR` without --gui to write the GIF")
+
+
+def gui(run_dir: str | Path, seed: int = 0) -> bool:
+    """Replay the run's policy in pybullet's GUI window at real time; True if deposited."""
+    check_display()
+    spec, values = load_demo(run_dir)
+    _, ws, ns = trial_seeds(seed, 0)
+    world = gui_world(spec, ws, ns)
+    pace = RealTime(world.tick_dt)
+    world.observers.append(pace)
+    try:
+        return run_greedy(world, values, EpisodeLogic(spec)).deposited
+    finally:
+        world.close()
+
+
+class RealTime:
+    """A tick observer that sleeps so that simulated time runs at wall-clock speed."""
+
+    def __init__(self, tick_dt: float) -> None:
+        self.tick_dt = tick_dt
+        self.next = time.perf_counter()
+
+    def __call__(self, world: BulletWorld) -> None:
+        self.next += self.tick_dt
+        lag = self.next - time.perf_counter()
+        if lag > 0:
+            time.sleep(lag)
+        else:
+            self.next = time.perf_counter()
+
+
+def gui_world(spec, ws, ns) -> BulletWorld:
+    """A BulletWorld whose physics client is pybullet's GUI instead of DIRECT: the world's
+    ``Sim`` is built while the DIRECT mode constant names GUI (the world has no GUI option)."""
+    from dftseq.worlds.bullet import sim as sim_module
+
+    pb = sim_module.pb
+    direct = pb.DIRECT
+    pb.DIRECT = pb.GUI
+    try:
+        world = BulletWorld(spec, ws, ns)
+    finally:
+        pb.DIRECT = direct
+    world.sim.client.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0)
+    return world

@@ -1,0 +1,142 @@
+"""``dftseq demo``: the multi-panel frame, the GIF and MP4, and ``--gui`` without a display."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from typer.testing import CliRunner
+
+from dftseq.cli.main import app
+from dftseq.worlds.bullet import panels
+
+ROOT = Path(__file__).resolve().parents[1]
+NAMES = ("visual_search", "approach_target", "reach")
+
+
+def frame(profile: np.ndarray, active: str | None = "reach", t: float = 3.0) -> panels.FrameData:
+    percept = np.full((24, 80), -5.0)
+    percept[4, profile > 0.5] = 3.0
+    return panels.FrameData(t=t, scene=np.full((240, 320, 3), 90, np.uint8),
+                            camera=np.full((60, 80, 3), 60, np.uint8), percept=percept,
+                            profile=profile, active=active, status=["transition 1"])
+
+
+def traces(n: int = 90) -> tuple[np.ndarray, np.ndarray]:
+    t = np.arange(n) / 30.0
+    out = np.zeros((n, len(NAMES), 3))
+    out[30:, 2, 0] = 1.0  # reach's intention on from 1 s
+    out[80:, 2, 1] = 1.0  # then its CoS
+    return t, out
+
+
+def test_frame_has_every_panel_and_an_even_size() -> None:
+    img = panels.compose(frame(np.zeros(80)), *traces(), NAMES)
+    lay = panels.Layout(len(NAMES))
+    assert img.shape == (lay.height, panels.WIDTH, 3) and lay.height % 2 == 0
+    cam = img[lay.views_y:lay.views_y + panels.VIEW_H, panels.HALF:]
+    assert np.all(cam[100:200, 40:280] == 60)  # the camera image, scaled up, unmarked
+    scene = img[lay.views_y + 40:lay.views_y + 200, 40:280]
+    assert np.all(scene == 90)
+
+
+def test_peak_marker_sits_over_the_peak_columns() -> None:
+    prof = np.zeros(80)
+    prof[50:56] = 1.0
+    img = panels.compose(frame(prof), *traces(), NAMES)
+    lay = panels.Layout(len(NAMES))
+    row = img[lay.views_y + panels.VIEW_H // 2, panels.HALF:]
+    white = np.flatnonzero(np.all(row == panels.PEAK, axis=1))
+    px = panels.HALF / 80
+    assert white.min() == pytest.approx(50 * px, abs=1) and white.max() == pytest.approx(
+        56 * px - 1, abs=1)
+    assert panels.peak_columns(prof) == (50, 55, 52)
+    assert panels.peak_columns(np.zeros(80)) is None
+
+
+def test_chart_highlights_the_active_eb_and_draws_its_outputs() -> None:
+    img = panels.compose(frame(np.zeros(80), active="reach"), *traces(), NAMES)
+    lay = panels.Layout(len(NAMES))
+    rows = [img[lay.chart_y + i * panels.ROW_H + 2, 5] for i in range(len(NAMES))]
+    assert tuple(rows[2]) == panels.ACTIVE_ROW and tuple(rows[0]) == panels.PANEL
+    reach = img[lay.chart_y + 2 * panels.ROW_H:lay.chart_y + 3 * panels.ROW_H,
+                panels.LABEL_W:]
+    first = img[lay.chart_y:lay.chart_y + panels.ROW_H, panels.LABEL_W:]
+    for colour in (panels.INTENTION, panels.COS):
+        assert np.any(np.all(reach == colour, axis=2))
+        assert not np.any(np.all(first == colour, axis=2)) or colour == panels.INTENTION
+    assert not np.any(np.all(img == panels.COD, axis=2)[lay.chart_y:])  # no CoD output
+
+
+def test_gif_and_mp4_of_frames(tmp_path: Path) -> None:
+    from dftseq.worlds.bullet.replay import write_gif, write_mp4
+
+    prof = np.zeros(80)
+    frames = []
+    for k in range(6):
+        prof = np.roll(prof, 3)
+        prof[10] = 1.0
+        frames.append(panels.compose(frame(prof, t=k / 7.5), *traces(), NAMES))
+    write_gif(frames, tmp_path / "d.gif", 1 / 30)
+    with Image.open(tmp_path / "d.gif") as gif:
+        assert gif.n_frames == 6 and gif.size == (panels.WIDTH, frames[0].shape[0])
+        assert gif.info["duration"] == 130  # 4 ticks of 1/30 s, in centiseconds
+    assert write_mp4(frames, tmp_path / "d.mp4", 1 / 30)
+    assert (tmp_path / "d.mp4").stat().st_size > 1000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.gif", "d.mp4"]
+
+
+def test_without_an_encoder_no_mp4_is_written(tmp_path: Path, monkeypatch) -> None:
+    import builtins
+    import shutil
+
+    from dftseq.worlds.bullet.replay import write_mp4
+
+    real = builtins.__import__
+
+    def no_imageio(name, *a, **k):
+        if name.startswith("imageio_ffmpeg"):
+            raise ImportError(name)
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", no_imageio)
+    monkeypatch.setattr(shutil, "which", lambda _: None)
+    frames = [panels.compose(frame(np.zeros(80)), *traces(), NAMES)]
+    assert not write_mp4(frames, tmp_path / "d.mp4", 1 / 30)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_gui_without_a_display_is_one_error_line(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    result = CliRunner().invoke(app, ["demo", str(tmp_path), "--gui"])
+    assert result.exit_code == 2
+    errors = [x for x in result.output.splitlines() if x.startswith("error:")]
+    assert len(errors) == 1 and "DISPLAY is not set" in errors[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_demo_writes_multi_panel_gif_mp4_and_frame(tmp_path: Path) -> None:
+    v = np.zeros((8, 8))
+    v[7, 0] = 1.0
+    for i in range(6):
+        v[i, i + 1] = 1.0
+    np.save(tmp_path / "v.npy", v)
+    r = CliRunner().invoke(app, ["-q", "train", str(ROOT / "tasks/pick_place_bullet.yaml"),
+                                 "--transitions", "1", "--init-from", str(tmp_path / "v.npy"),
+                                 "--set", "exploration.epsilon0=0", "--runs-dir",
+                                 str(tmp_path / "runs")])
+    assert r.exit_code == 0, r.output
+    run = Path(r.output.strip().splitlines()[-1])
+    r = CliRunner().invoke(app, ["demo", str(run), "--out", str(tmp_path / "demo")])
+    assert r.exit_code == 0, r.output
+    gif = Path(r.output.strip().splitlines()[-1])
+    assert gif == tmp_path / "demo" / "demo.gif"
+    assert (gif.parent / "demo.mp4").stat().st_size > 10_000
+    with Image.open(gif) as g:
+        assert g.size == (panels.WIDTH, panels.Layout(7).height) and g.n_frames > 20
+    assert gif.stat().st_size < 3_000_000
+    with Image.open(gif.parent / "demo_frame.png") as png:
+        assert png.size == (panels.WIDTH, panels.Layout(7).height)
