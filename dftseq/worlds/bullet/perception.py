@@ -80,8 +80,15 @@ def hue_band(counts: np.ndarray, hue: float, half_width: int = 1) -> np.ndarray:
 
 
 def colour_mask(rgb: np.ndarray, hue: float, hue_bins: int, min_saturation: float,
-                min_value: float, half_width: int = 1) -> np.ndarray:
-    """Pixels (h, w) whose hue bin lies within ``half_width`` bins of ``hue`` (coloured ones)."""
+                min_value: float, half_width: int = 1,
+                columns: np.ndarray | None = None) -> np.ndarray:
+    """Pixels (h, w) whose hue bin lies within ``half_width`` bins of ``hue`` (coloured ones);
+    only ``columns`` are examined if given (the others are False)."""
+    if columns is not None:
+        out = np.zeros(rgb.shape[:2], dtype=bool)
+        out[:, columns] = colour_mask(rgb[:, columns], hue, hue_bins, min_saturation,
+                                      min_value, half_width)
+        return out
     h, s, v = rgb_to_hsv(rgb)
     ok = (s >= min_saturation) & (v >= min_value) & (s > 0)
     bins = np.minimum((h * hue_bins + 0.5).astype(np.int64) % hue_bins, hue_bins - 1)

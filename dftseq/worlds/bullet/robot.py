@@ -54,6 +54,7 @@ class YouBot:
         self.q_cmd = np.zeros(4)
         self.finger_cmd = FINGER_OPEN
         self._sent: tuple | None = None  # last motor command sent (skip resending it)
+        self._ir: tuple[np.ndarray, np.ndarray] | None = None
         gear = c.createConstraint(self.uid, self.fingers[0], self.uid, self.fingers[1],
                                   pb.JOINT_GEAR, [0, 1, 0], [0, 0, 0], [0, 0, 0])
         c.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50)
@@ -143,12 +144,19 @@ class YouBot:
         """Contact-normal force on each finger from anything but the robot itself."""
         return np.array([self.sim.contact_normal_sum(self.uid, f, self.uid) for f in self.fingers])
 
+    def _ir_frames(self) -> tuple[np.ndarray, np.ndarray]:
+        """IR origins and directions (n, 3) in the base frame (fixed joints: read once)."""
+        if self._ir is None:
+            base, rot = self.link_pose(self.base_link)
+            frames = [self.link_pose(link) for link in self.ir_links]
+            self._ir = (np.array([rot.T @ (pos - base) for pos, _ in frames]),
+                        np.array([rot.T @ r[:, 0] for _, r in frames]))
+        return self._ir
+
     def ir_rays(self, max_range: float, inset: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Ray starts (``inset`` inside the hull; negative = outside) and ends of the IR rays."""
-        starts, ends = [], []
-        for link in self.ir_links:
-            pos, rot = self.link_pose(link)
-            d = rot[:, 0]
-            starts.append(pos - inset * d)
-            ends.append(pos + max_range * d)
-        return np.array(starts), np.array(ends)
+        origins, dirs = self._ir_frames()
+        base, rot = self.link_pose(self.base_link)
+        pos = base + origins @ rot.T
+        d = dirs @ rot.T
+        return pos - inset * d, pos + max_range * d

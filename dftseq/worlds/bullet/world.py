@@ -178,16 +178,17 @@ class BulletWorld:
         """Odometry, joints, grip force, bumper, camera -> perceptual fields, localisation.
 
         The camera renders every tick while a vision EB is active (or if ``frame``), else every
-        ``camera.idle_every`` ticks; depth is converted only while localising (visual search,
-        approach target: the target and, when in view, the container; approach deposit: the
-        container). Estimates are kept in the world frame (odometry) until the next reset."""
+        ``camera.idle_every`` ticks; depth is converted only while localising (the vision EBs:
+        the target; they and approach deposit: the container, when in view). Estimates are
+        kept in the world frame (odometry) until the next reset."""
         cfg = self.cfg
         self.pose, self.arm_q, self.finger_q = self.bot.joint_positions()
         self.grip_forces = self.bot.grip_forces()
         self.bumper = self.bot.bumper()
         cam = cfg.camera
         active = self.active
-        if frame or active in VISION or active == DEPOSIT or self.ticks % cam.idle_every == 0:
+        if frame or active in VISION or self._seeking_container() \
+                or self.ticks % cam.idle_every == 0:
             self.frame, self.eye = sensors.camera_image(self.sim, self.bot, cam)
             self.frame.rgb = self.sensor_noise.rgb(self.frame.rgb, self.noise_rng)
             self.rgb = self.frame.rgb
@@ -204,6 +205,13 @@ class BulletWorld:
                 self._localise_container()
         self.profile = self.arch.column_profile()
 
+    def _seeking_container(self) -> bool:
+        """Approach deposit needs frames until the container is localised from afar."""
+        if self.active != DEPOSIT:
+            return False
+        est = self.container_estimate
+        return est is None or np.hypot(*(est[:2] - self.pose[:2])) > CONTAINER_MIN_RANGE + 0.3
+
     def _metric_depth(self) -> np.ndarray:
         z = self.frame.metric_depth()
         return self.sensor_noise.depth(z, self.noise_rng)
@@ -215,7 +223,7 @@ class BulletWorld:
             return None
         cam = self.cfg.camera
         mask = colour_mask(self.rgb, hue, self.cfg.perception.hue_bins, cam.min_saturation,
-                           cam.min_value)
+                           cam.min_value, columns=cols)
         depth = self._metric_depth() if self.sensor_noise.depth_std > 0 else None
         return locate(self.frame, mask, cols, self.eye, depth, behind)
 
