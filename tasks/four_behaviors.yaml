@@ -1,3 +1,5 @@
+# yaml-language-server: $schema=./dftseq-task.schema.json
+# Sec. IV-A, Fig. 3: four behaviours, shaping and exploration decay compared, 100 trials
 # four_behaviors: the paper's first experiment (Sec. IV-A, Fig. 3): four behaviours, a
 # rewarding sequence of 5 items (the start/failure state plus the four behaviours, so 4
 # decisions scored 0.25 each, as in the paper's policy-correctness measure), 100 trials,

@@ -1,3 +1,5 @@
+# yaml-language-server: $schema=./dftseq-task.schema.json
+# Sec. IV-B: the 7-behaviour find-pick-and-place task, T(λ) with shaping and trace
 # pick_place: the paper's numerical simulation of the youBot find-pick-and-place scenario
 # (Sec. IV-B, "Further RL experiments"): seven elementary behaviours that must be chained
 # in the right order to get the big reward. Parameters as in the paper: gamma 0.5,

@@ -1,3 +1,5 @@
+# yaml-language-server: $schema=./dftseq-task.schema.json
+# the youBot in pybullet: the seven EBs as neural dynamics, learned in physics
 # pick_place_bullet: the paper's youBot find-pick-and-place task learned in physics
 # (pybullet, headless). The seven EBs run as neural dynamics (dftseq.behavior) on a
 # primitive-shape KUKA youBot; their CoS/CoD nodes are the learner's stable states. Failures

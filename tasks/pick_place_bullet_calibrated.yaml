@@ -1,3 +1,5 @@
+# yaml-language-server: $schema=./dftseq-task.schema.json
+# pick_place with the failure rates measured in the pybullet youBot world
 # pick_place_bullet_calibrated: failure model measured in the pybullet youBot world
 # (4 staged attempts per (state, behaviour) pair; see dftseq calibrate).
 # Failure probabilities and success durations (behaviour ticks) come from physics.

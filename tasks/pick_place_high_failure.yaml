@@ -1,3 +1,5 @@
+# yaml-language-server: $schema=./dftseq-task.schema.json
+# Sec. IV-B: two steps fail 70 %; T(λ) learns the sequence, SARSA(λ) does not
 # pick_place_high_failure: the paper's "high-failure" environment (Sec. IV-B). As
 # tasks/pick_place.yaml, but orient_arm -> reach and reach -> close_gripper fail 70 % of
 # the time, and exploration is extended (decay 0.99999) over 150,000 transitions.

@@ -57,6 +57,64 @@ def test_seeded_reset_is_reproducible() -> None:
     assert np.any(np.array(rollout(4)) != np.array(rollout(5)))
 
 
+def test_entry_point_registers_the_short_id() -> None:
+    """pyproject's ``gymnasium.envs`` entry point, called as Gymnasium 0.26-0.29 call it.
+
+    (tests/test_wheel.py checks that an installed wheel carries it.)
+    """
+    from importlib.metadata import EntryPoint
+    from pathlib import Path
+
+    from gymnasium.envs.registration import namespace
+
+    tomllib = pytest.importorskip("tomllib")
+    pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    value = pyproject["project"]["entry-points"]["gymnasium.envs"]["dftseq"]
+    assert value == "dftseq.worlds.abstract.gym_env:register_envs"
+    point = EntryPoint("dftseq", value, "gymnasium.envs")
+    gym.registry.pop(gym_env.ENV_ID)
+    with namespace(point.name):
+        point.load()()
+    spec = gym.spec(gym_env.ENV_ID)
+    assert spec.max_episode_steps == gym_env.MAX_EPISODE_STEPS == 200
+    assert gym.make(gym_env.ENV_ID).unwrapped.world.n_behaviours == 7
+
+
+def test_module_id_form_registers_too() -> None:
+    env = gym.make("dftseq.worlds.abstract.gym_env:dftseq/BehaviourSequence-v0")
+    assert isinstance(env.unwrapped, gym_env.BehaviourSequenceEnv)
+
+
+def test_random_policy_is_truncated_by_the_default_time_limit() -> None:
+    env = gym.make(gym_env.ENV_ID)  # pick_place: a random policy rarely completes it
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    steps, done = 0, False
+    while not done and steps < 10 * gym_env.MAX_EPISODE_STEPS:
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        steps, done = steps + 1, term or trunc
+    assert done and steps <= gym_env.MAX_EPISODE_STEPS
+    short = gym.make(gym_env.ENV_ID, max_episode_steps=3)
+    short.reset(seed=0)
+    ends = [short.step(6)[3] for _ in range(3)]  # open_gripper from F: timer CoD, never done
+    assert ends == [False, False, True]
+
+
+def test_check_env_through_make_and_make_vec() -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(gym.make(gym_env.ENV_ID).unwrapped)
+    envs = gym.make_vec(gym_env.ENV_ID, num_envs=3, vectorization_mode="sync",
+                        task="pick_place_high_failure")
+    obs, info = envs.reset(seed=0)
+    assert obs.shape == (3,) and (obs == 7).all()
+    actions = np.zeros(3, dtype=np.int64)  # visual_search
+    obs, reward, term, trunc, info = envs.step(actions)
+    assert obs.shape == reward.shape == term.shape == trunc.shape == (3,)
+    assert set(obs.tolist()) <= {0, 7}  # visual_search's CoS, or failure
+    envs.close()
+
+
 def test_from_task_file() -> None:
     from pathlib import Path
 

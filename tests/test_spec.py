@@ -9,7 +9,7 @@ import pytest
 
 from dftseq.build import failure_tables, step_rewards, world_model
 from dftseq.errors import SpecError
-from dftseq.spec import dump_resolved, json_schema, load_task, spec_from_text
+from dftseq.spec import dump_resolved, load_task, spec_from_text
 from dftseq.worlds.abstract.model import FAIL_PRECONDITION, FAIL_TIMER
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
@@ -203,12 +203,6 @@ def test_step_rewards_follow_the_shaping_settings() -> None:
     world = world_model(spec)
     assert world.n_states == 4 and world.failure_state == 3
     np.testing.assert_array_equal(world.decision_states, [3, 0, 1])
-
-
-def test_json_schema_is_draft7_compatible() -> None:
-    schema = json_schema()
-    assert "$defs" not in str(schema) and "definitions" in schema
-    assert "lambda" in schema["definitions"]["Learner"]["properties"]
 
 
 def test_committed_task_reference_is_current() -> None:

@@ -18,7 +18,6 @@ from dftseq.errors import UserError
 from dftseq.learn.engine import Results
 from dftseq.learn.metrics import first_correct_transition, robustness
 
-TASKS = Path(__file__).resolve().parents[2] / "tasks"  # the checkout's shipped tasks
 FOUR, PICK, HIGH = "four_behaviors.yaml", "pick_place.yaml", "pick_place_high_failure.yaml"
 TIES = ("random", "first")
 
@@ -187,13 +186,14 @@ def all_conditions(quick: bool) -> list[Condition]:
 
 
 def tasks_dir() -> Path:
-    """The shipped ``tasks/`` (of the checkout, else of the working directory)."""
-    for candidate in (TASKS, Path.cwd() / "tasks"):
-        if all((candidate / t).is_file() for t in (FOUR, PICK, HIGH)):
-            return candidate
-    raise UserError("dftseq reproduce needs the shipped tasks/ directory "
-                    f"({FOUR}, {PICK}, {HIGH})",
-                    hint="run it from a dftseq checkout (or a directory holding tasks/)")
+    """The bundled tasks (the repository's ``tasks/``, installed as package data)."""
+    from dftseq.data import tasks_dir as bundled
+
+    folder = bundled()
+    if not all((folder / t).is_file() for t in (FOUR, PICK, HIGH)):
+        raise UserError(f"dftseq reproduce needs the bundled tasks {FOUR}, {PICK}, {HIGH} "
+                        f"(not in {folder})", hint="reinstall dftseq")
+    return folder
 
 
 def run_condition(cond: Condition, seed: int) -> Outcome:

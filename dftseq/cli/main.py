@@ -37,7 +37,7 @@ from dftseq.cli.console import (
 from dftseq.cli.progress import RunProgress
 from dftseq.errors import UserError
 
-DEFAULT_COMPARE_TASK = Path("tasks/pick_place_high_failure.yaml")
+DEFAULT_COMPARE_TASK = Path("pick_place_high_failure")  # a bundled task (`dftseq tasks`)
 
 # typer vendors click: its usage-error class is the base of the public typer.BadParameter
 _UsageError = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
@@ -77,7 +77,6 @@ app = typer.Typer(
     "  dftseq compare sarsa tlearn --trials 20",
     rich_markup_mode="rich",
     no_args_is_help=True,
-    add_completion=False,
     pretty_exceptions_enable=False,
 )
 
@@ -338,24 +337,30 @@ def show(
 
 
 # --------------------------------------------------------------------------- schema
-@app.command(epilog="Examples\n\n  dftseq schema > dftseq.schema.json\n\n"
+@app.command(epilog="Examples\n\n  dftseq schema > dftseq-task.schema.json\n\n"
              "  # then, first line of a task file:\n"
-             "  # yaml-language-server: $schema=./dftseq.schema.json")
+             "  # yaml-language-server: $schema=./dftseq-task.schema.json")
 def schema() -> None:
-    """Print the JSON Schema of task specs (for editor completion and checking)."""
-    from dftseq.spec import json_schema
+    """Print the JSON Schema (Draft 2020-12) of task files, for editors and validators.
+
+    The shipped tasks name their copy in tasks/dftseq-task.schema.json (docs/task-reference.md
+    says how VS Code and PyCharm use it).
+    """
+    from dftseq.spec import schema_text
 
     with guard():
-        typer.echo(json.dumps(json_schema(), indent=2))
+        typer.echo(schema_text(), nl=False)
 
 
 def _register_extensions() -> None:
     """Commands of other layers: ``sweep``/``reproduce`` and ``demo``/``calibrate``."""
     from dftseq.cli.robot import register as register_robot
+    from dftseq.cli.tasks import register as register_tasks
     from dftseq.sweep.cli import register as register_sweep
 
     register_sweep(app)
     register_robot(app)
+    register_tasks(app)
 
 
 _register_extensions()

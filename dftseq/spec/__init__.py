@@ -3,7 +3,8 @@
 from dftseq.spec.load import LoadedTask, load_task, spec_from_text
 from dftseq.spec.model import FAILURE_STATE, TaskSpec
 from dftseq.spec.overrides import apply_overrides
-from dftseq.spec.resolved import dump_resolved, json_schema, resolved_data
+from dftseq.spec.resolved import dump_resolved, resolved_data
+from dftseq.spec.schema import json_schema, schema_text
 
 __all__ = [
     "FAILURE_STATE",
@@ -14,5 +15,6 @@ __all__ = [
     "json_schema",
     "load_task",
     "resolved_data",
+    "schema_text",
     "spec_from_text",
 ]

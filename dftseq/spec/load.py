@@ -19,6 +19,7 @@ from ruamel.yaml.error import MarkedYAMLError, YAMLError
 
 from dftseq.errors import SpecError
 from dftseq.spec import semantics
+from dftseq.spec.bundled import resolve_task
 from dftseq.spec.keys import allowed_keys
 from dftseq.spec.locate import contains, locate, to_plain
 from dftseq.spec.model import TaskSpec
@@ -62,8 +63,11 @@ def parse_yaml(text: str, filename: str) -> Any:
 
 
 def load_task(path: str | Path, overrides: list[str] | None = None) -> LoadedTask:
-    """Read, override and validate a task file; raise :class:`SpecError` on any problem."""
-    path = Path(path)
+    """Read, override and validate a task file; raise :class:`SpecError` on any problem.
+
+    ``path`` is a file or the name of a bundled task (``pick_place``, see ``dftseq tasks``).
+    """
+    path = resolve_task(path)
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import io
-import json
 from typing import Any
 
 from ruamel.yaml import YAML
@@ -28,12 +27,3 @@ def dump_resolved(spec: TaskSpec, header: str | None = None) -> str:
     yaml.dump(resolved_data(spec), buf)
     return buf.getvalue()
 
-
-def json_schema() -> dict[str, Any]:
-    """JSON Schema of the task spec, draft-07 compatible (for yaml-language-server)."""
-    schema = TaskSpec.model_json_schema(by_alias=True, ref_template="#/definitions/{model}")
-    text = json.dumps(schema).replace('"$defs"', '"definitions"')
-    out = json.loads(text)
-    out["$schema"] = "http://json-schema.org/draft-07/schema#"
-    out["title"] = "dftseq task"
-    return out

@@ -1,19 +1,31 @@
 """Gymnasium adapter for the abstract behaviour world (optional extra ``dftseq[gym]``).
 
-Importing this module registers ``dftseq/BehaviourSequence-v0``::
+The environment's id is ``dftseq/BehaviourSequence-v0``; importing this module registers it,
+and so does the ``gymnasium.envs`` entry point ``dftseq`` (``register_envs``)::
 
     import gymnasium, dftseq.worlds.abstract.gym_env
+    env = gymnasium.make("dftseq/BehaviourSequence-v0")          # examples.pick_place()
+    env = gymnasium.make("dftseq/BehaviourSequence-v0", task="pick_place_high_failure")
     env = gymnasium.make("dftseq/BehaviourSequence-v0", world=my_world_model)
-    env = gymnasium.make("dftseq/BehaviourSequence-v0", task="tasks/pick_place.yaml")
+    envs = gymnasium.make_vec("dftseq/BehaviourSequence-v0", num_envs=8)
+    env = gymnasium.make("dftseq.worlds.abstract.gym_env:dftseq/BehaviourSequence-v0")  # one go
 
-Observation: the last stable state (``Discrete(B + 1)``: the CoS of behaviour b is b, the
-failure state is B). Action: the behaviour to attempt (``Discrete(B)``). The hidden
-sequence progress is not observed (the paper's POMDP). ``terminated`` = the rewarding
-sequence was completed (the observation is then the goal CoS; call ``reset``);
-``truncated`` = a failure ended the episode, only if the world sets
-``failure_ends_episode`` (by default failures lead to F and the episode goes on).
-``info``: ``failed`` (bool), ``outcome`` ("success" | "timer" | "precondition"),
-``duration`` (time steps of this attempt) and ``time_steps`` (cumulative).
+(Gymnasium 0.26-0.29 import ``gymnasium.envs`` entry points by themselves; Gymnasium 1.x no
+longer loads plugins, so there the import, or the ``module:id`` form, registers it.)
+
+Spaces. Observation: the last stable state, ``Discrete(B + 1)``: the CoS of behaviour b is
+b, the failure (start) state is B. Action: the behaviour to attempt, ``Discrete(B)``. The
+hidden sequence progress is not observed (the paper's POMDP). For the bundled pick_place
+B = 7 (observations 0..7, actions 0..6, in the task's ``behaviours`` order).
+
+Episodes. ``terminated`` = the rewarding sequence was completed (the observation is then the
+goal CoS; call ``reset``); ``truncated`` = a failure ended the episode, only if the world sets
+``failure_ends_episode`` (by default failures lead to F and the episode goes on), or, through
+``gymnasium.make``'s TimeLimit, ``MAX_EPISODE_STEPS`` (200) attempts were made without
+completing the sequence (``make(..., max_episode_steps=N)`` changes it).
+Reward: the task's shaping and final rewards. ``info``: ``failed`` (bool), ``outcome``
+("success" | "timer" | "precondition"), ``duration`` (time steps of this attempt) and
+``time_steps`` (cumulative).
 
 The dynamics are the compiled ``dynamics.attempt`` (one implementation), driven by a
 xoshiro256** state drawn from ``self.np_random`` at each reset.
@@ -32,6 +44,7 @@ from dftseq.worlds.abstract import dynamics
 from dftseq.worlds.abstract.model import WorldModel
 
 ENV_ID = "dftseq/BehaviourSequence-v0"
+MAX_EPISODE_STEPS = 200  # attempts before TimeLimit truncates an episode
 
 
 def from_task(path: str) -> WorldModel:
@@ -52,7 +65,7 @@ class BehaviourSequenceEnv(gym.Env):
     metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(self, world: WorldModel | None = None, task: str | None = None) -> None:
-        """The given world, the world of a task file, or (neither) the shipped pick_place."""
+        """The given world, the world of a task (file or bundled name), or pick_place()."""
         if world is not None and task is not None:
             raise UserError("give the Gymnasium environment a world or a task, not both")
         if task is not None:
@@ -107,5 +120,11 @@ class BehaviourSequenceEnv(gym.Env):
         return int(s2), float(reward), bool(terminal), truncated, info
 
 
-if ENV_ID not in gym.registry:
-    gym.register(id=ENV_ID, entry_point=BehaviourSequenceEnv)
+def register_envs() -> None:
+    """Register ``dftseq/BehaviourSequence-v0`` (once); the ``gymnasium.envs`` entry point."""
+    if ENV_ID not in gym.registry:
+        gym.register(id=ENV_ID, entry_point=BehaviourSequenceEnv,
+                     max_episode_steps=MAX_EPISODE_STEPS)
+
+
+register_envs()

@@ -12,9 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from dftseq.data import robot_urdf
 from dftseq.worlds.bullet.sim import Sim, pb
 
-ROBOT_URDF = Path(__file__).resolve().parents[3] / "robots" / "youbot.urdf"
+ROBOT_URDF = robot_urdf()  # robots/youbot.urdf, read as package data
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 ARM_JOINTS = ("arm_joint_1", "arm_joint_2", "arm_joint_3", "arm_joint_4")
 FINGERS = ("finger_left", "finger_right")

@@ -1,0 +1,96 @@
+"""Bundled tasks and the URDF as package data; task lookup by name; ``dftseq tasks``."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import ROOT, TASKS
+from typer.testing import CliRunner
+
+from dftseq import data
+from dftseq.cli.main import app
+from dftseq.errors import SpecError
+from dftseq.spec import load_task
+from dftseq.spec.bundled import bundled_tasks, describe, resolve_task
+
+
+def cli(*args: str):
+    return CliRunner().invoke(app, [str(a) for a in args], catch_exceptions=False)
+
+
+def test_package_data_is_the_repository_files() -> None:
+    """One source: dftseq/data/* reach the top-level tasks/ and robots/ (symlinks here)."""
+    names = {p.stem for p in TASKS.glob("*.yaml")}
+    assert set(data.task_files()) == names and "pick_place" in names
+    for name, resource in data.task_files().items():
+        assert Path(str(resource)).resolve() == (TASKS / f"{name}.yaml").resolve()
+    assert data.robot_urdf().resolve() == (ROOT / "robots" / "youbot.urdf").resolve()
+    assert data.tasks_dir().resolve() == TASKS.resolve()
+
+
+def test_name_resolves_to_bundled_file_and_paths_win(tmp_path, monkeypatch) -> None:
+    bundled = resolve_task("pick_place")
+    assert bundled.resolve() == (TASKS / "pick_place.yaml").resolve()
+    assert resolve_task("pick_place.yaml") == bundled
+    assert load_task("pick_place").spec.name == "pick_place"
+    monkeypatch.chdir(tmp_path)
+    mine = tmp_path / "pick_place.yaml"
+    mine.write_text((TASKS / "four_behaviors.yaml").read_text(encoding="utf-8"))
+    assert resolve_task("pick_place.yaml") == Path("pick_place.yaml")  # the user's file
+    assert load_task("pick_place.yaml").spec.name == "four_behaviors"
+    with pytest.raises(SpecError, match="task file not found: tasks/pick_place.yaml"):
+        resolve_task("tasks/pick_place.yaml")  # a path is a path: no silent substitution
+
+
+def test_unknown_name_suggests_the_closest_bundled_task() -> None:
+    with pytest.raises(SpecError) as info:
+        resolve_task("pick_plce")
+    assert str(info.value) == "task file not found: pick_plce"
+    assert "did you mean `pick_place`" in info.value.hint and "dftseq tasks" in info.value.hint
+
+
+def test_descriptions_are_the_line_after_the_schema_modeline() -> None:
+    text = "# yaml-language-server: $schema=./s.json\n# the task\n# more\nname: x\n"
+    assert describe(text) == "the task"
+    assert describe("name: x\n# later\n") == ""
+    assert all(t.description and len(t.description) <= 100 for t in bundled_tasks())
+
+
+def test_tasks_command_lists_names_and_descriptions() -> None:
+    res = cli("tasks")
+    assert res.exit_code == 0, res.output
+    lines = res.stdout.splitlines()
+    assert [line.split()[0] for line in lines] == sorted(p.stem for p in TASKS.glob("*.yaml"))
+    assert any(line.startswith("pick_place ") and "Sec. IV-B" in line for line in lines)
+    paths = cli("tasks", "--paths").stdout.splitlines()
+    assert all(Path(p).is_file() and p.endswith(".yaml") for p in paths)
+
+
+def test_train_by_bundled_name(tmp_path) -> None:
+    res = cli("train", "pick_place", "--trials", "2", "--transitions", "400",
+              "--runs-dir", tmp_path)
+    assert res.exit_code == 0, res.output
+    assert "_pick_place_tlearn_" in res.stdout.strip().splitlines()[-1]
+
+
+def test_python_dash_m_dftseq(tmp_path) -> None:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    res = subprocess.run([sys.executable, "-m", "dftseq", "tasks"], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines()[0].startswith("four_behaviors ")
+
+
+def test_completion_is_offered_and_flags_show_no_bool_metavar() -> None:
+    """typer 0.28 labels every flag `<bool>` (pyproject bounds typer below it)."""
+    res = cli("--help")
+    assert "--install-completion" in res.stdout and "--show-completion" in res.stdout
+    for command in ["train", "plot", "compare", "validate", "ls", "show", "schema", "tasks",
+                    "sweep", "reproduce", "demo", "calibrate"]:
+        text = cli(command, "--help").stdout
+        assert "Usage: " in text, command
+        assert "<bool>" not in text and "--help" in text, command
