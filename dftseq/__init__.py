@@ -6,3 +6,21 @@ that T(lambda) or SARSA(lambda) learn from (shaped) reward.
 """
 
 __version__ = "0.1.0"
+
+
+def open_run(path):  # noqa: ANN001, ANN201 - the annotations would import h5py at start-up
+    """Read a run directory: its arrays and metadata as a ``dftseq.record.reader.RunRecord``.
+
+    ``run.transitions`` (C,), ``run.curves[name]`` (T, C), ``run.policy_correctness``,
+    ``run.margins`` (T, C, D), ``run.values`` (T, C, S, K) or None, ``run.trials[name]``
+    (T,), ``run.trial_index``, ``run.names`` (states, targets, behaviours,
+    decision_states, sequence), ``run.manifest``, ``run.attrs``, ``run.status``. Only
+    complete checkpoints are returned; a run still being written reads as of its last one.
+    See docs/hdf5.md.
+    """
+    from dftseq.record.reader import read_run
+
+    return read_run(path)
+
+
+__all__ = ["__version__", "open_run"]

@@ -31,14 +31,19 @@ def _as_mapping(log: Any) -> Mapping[str, Any]:
 
 
 def write_field_log(writer: RunWriter, log: Any, prefix: str = "") -> None:
-    """Append every array of ``log`` under ``fields/<prefix><name>``."""
+    """Append every array of ``log`` under ``fields/<prefix><name>``; label its dimensions."""
+    _write(writer, log, prefix)
+    writer.label_field_log(f"fields/{prefix}".rstrip("/"))
+
+
+def _write(writer: RunWriter, log: Any, prefix: str) -> None:
     attrs: dict[str, Any] = {}
     for name, value in _as_mapping(log).items():
         key = f"{prefix}{name}"
         if isinstance(value, np.ndarray) and value.ndim >= 1:
             writer.append_series(key, value)
         elif isinstance(value, Mapping) or dataclasses.is_dataclass(value):
-            write_field_log(writer, value, prefix=f"{key}/")
+            _write(writer, value, f"{key}/")
         elif isinstance(value, (list, tuple)) and value and isinstance(value[0], str):
             attrs[name] = np.array(value, dtype=h5py.string_dtype())
         elif isinstance(value, (str, int, float, bool, np.generic)):

@@ -39,13 +39,14 @@ STALE_AFTER_S = 60.0
 
 
 def utc_now() -> str:
-    """The current UTC time in ISO 8601 with a ``Z`` suffix (second resolution)."""
-    return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    """The current UTC time in ISO 8601 with a ``Z`` suffix, to the millisecond."""
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds").replace("+00:00", "Z")
 
 
 def parse_utc(text: str) -> datetime:
-    """Inverse of :func:`utc_now`."""
-    return datetime.strptime(text, "%Y-%m-%dT%H:%M:%SZ").replace(tzinfo=timezone.utc)
+    """Inverse of :func:`utc_now` (also reads whole-second times of older manifests)."""
+    form = "%Y-%m-%dT%H:%M:%S.%fZ" if "." in text else "%Y-%m-%dT%H:%M:%SZ"
+    return datetime.strptime(text, form).replace(tzinfo=timezone.utc)
 
 
 @dataclass

@@ -18,6 +18,7 @@ from typing import Any, Protocol
 import h5py
 import numpy as np
 
+from dftseq.record import dims
 from dftseq.record import schema as S
 
 
@@ -77,6 +78,8 @@ class RunWriter:
         self._appendable: dict[str, h5py.Dataset] = {}
         file.visititems(self._register)
         self._rows = [(file["checkpoints/transition"], 0, "transition")]
+        if dims.CHECKPOINT in file:  # the checkpoint axis' dimension scale (files since 0.1)
+            self._rows.append((file[dims.CHECKPOINT], 0, "transition"))
         self._rows += [(file[f"curves/{c.name}"], 1, c.name) for c in S.CURVES]
         self._rows.append((file["curves/margins"], 1, "margins"))
         if "values" in file:
@@ -124,6 +127,7 @@ class RunWriter:
         for key, attr in NAME_ATTRS.items():
             f.attrs[attr] = _str_list(names[key])
         f.attrs["n_checkpoints"] = 0
+        scale = dims.root_scales(f, trial_ids, names)
 
         trials = f.create_group("trials")
         trials.attrs["description"] = "per-trial summaries, rewritten at every checkpoint"
@@ -132,11 +136,13 @@ class RunWriter:
             # rewritten in place at every checkpoint: contiguous, unfiltered (crash safety)
             ds = trials.create_dataset(name, data=data.astype(dtype))
             ds.attrs["description"] = desc
+            dims.attach(ds, [scale["trial"]])
 
         cps = f.create_group("checkpoints")
         ds = _appendable(cps, "transition", (0,), "i8", 0, (S.CHECKPOINT_CHUNK,), -1)
         ds.attrs["description"] = "per-trial transition count at each checkpoint (x axis)"
         ds.attrs["unit"] = "transitions"
+        dims.attach(ds, [scale["checkpoint"]])
 
         rows = S.chunk_rows(S.CHECKPOINT_CHUNK * 8, n)
         curves = f.create_group("curves")
@@ -146,6 +152,7 @@ class RunWriter:
                              (rows, S.CHECKPOINT_CHUNK), _fill(curve.dtype))
             ds.attrs.update(description=curve.description, unit=curve.unit,
                             dims="trial,checkpoint")
+            dims.attach(ds, [scale["trial"], scale["checkpoint"]])
         d = len(names["decision_states"])
         ds = _appendable(curves, "margins", (n, 0, d), "f8", 1,
                          (S.chunk_rows(S.CHECKPOINT_CHUNK * d * 8, n), S.CHECKPOINT_CHUNK, d),
@@ -153,6 +160,7 @@ class RunWriter:
         ds.attrs.update(description="robustness margin per decision state: value of the "
                         "correct choice minus the best wrong one", dims="trial,checkpoint,"
                         "decision_state", decision_state_names=_str_list(names["decision_states"]))
+        dims.attach(ds, [scale["trial"], scale["checkpoint"], scale["decision_state"]])
 
         if value_shape is not None:
             s, k = value_shape
@@ -162,6 +170,7 @@ class RunWriter:
                             "Q(s, b) for sarsa/qlambda", dims="trial,checkpoint,state,target",
                             state_names=_str_list(names["states"]),
                             target_names=_str_list(names["targets"]))
+            dims.attach(ds, [scale[k] for k in ("trial", "checkpoint", "state", "target")])
 
         if events:
             ev = f.create_group("events")
@@ -250,6 +259,13 @@ class RunWriter:
         start = ds.shape[0]
         ds.resize((start + len(data), *ds.shape[1:]))
         ds[start:] = data
+
+    def label_field_log(self, root: str) -> None:
+        """Dimension scales for the field log just written under ``root`` (see ``dims``)."""
+        group = self.f.get(root)
+        if isinstance(group, h5py.Group):
+            dims.label_field_log(group)
+            group.visititems(self._register)  # a new growing scale (``attempt``)
 
     def set_attrs(self, path: str, attrs: Mapping[str, Any]) -> None:
         """Set attributes on a group or dataset (created as a group if missing)."""
