@@ -5,10 +5,18 @@ satisfaction (CoS), condition of dissatisfaction (CoD) -- chained by adaptive we
 that T(lambda) or SARSA(lambda) learn from (shaped) reward.
 """
 
+from __future__ import annotations
+
+from os import PathLike
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # h5py is imported only when a run is opened
+    from dftseq.record.reader import RunRecord
+
 __version__ = "0.1.0"
 
 
-def open_run(path):  # noqa: ANN001, ANN201 - the annotations would import h5py at start-up
+def open_run(path: str | PathLike[str]) -> RunRecord:
     """Read a run directory: its arrays and metadata as a ``dftseq.record.reader.RunRecord``.
 
     ``run.transitions`` (C,), ``run.curves[name]`` (T, C), ``run.policy_correctness``,

@@ -264,8 +264,8 @@ class RunWriter:
         """Dimension scales for the field log just written under ``root`` (see ``dims``)."""
         group = self.f.get(root)
         if isinstance(group, h5py.Group):
-            dims.label_field_log(group)
-            group.visititems(self._register)  # a new growing scale (``attempt``)
+            dims.label_field_log(group)  # may add a growing scale (``attempt``): register it
+            group.visititems(lambda _, obj: self._register(obj.name.lstrip("/"), obj))
 
     def set_attrs(self, path: str, attrs: Mapping[str, Any]) -> None:
         """Set attributes on a group or dataset (created as a group if missing)."""
