@@ -20,7 +20,8 @@ INTRO = """\
 
 Every key of a task file, as `--set`, sweeps and the docs spell it. Generated from the
 schema (`python -m dftseq.spec.reference`); `dftseq schema` prints the same as JSON
-Schema for editors (`# yaml-language-server: $schema=dftseq.schema.json`).
+Schema (Draft 2020-12) for editors: the shipped tasks start with
+`# yaml-language-server: $schema=./dftseq-task.schema.json` ([install.md](install.md#editors)).
 
 Unknown keys are errors. Lists and mappings under `failure`, `preconditions` and
 `durations` are keyed by behaviour or state names; `failure` is the reserved name of
