@@ -6,22 +6,21 @@ Exit codes (uv / ruff / Click convention): 0 ok, 1 a failed run or an internal e
 
 from __future__ import annotations
 
-import errno
+import difflib
+import io
 import sys
 import traceback
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
-from typing import NoReturn
+from typing import NoReturn, TextIO
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 
-from dftseq.errors import UserError
+from dftseq.errors import SpecError, StorageError, UserError, is_filesystem_error
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
-# an unwritable or full place is the user's to fix (exit 2), not an internal error
-FILESYSTEM_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC, errno.EDQUOT}
 
 
 class State:
@@ -31,14 +30,43 @@ class State:
     quiet: bool = False
 
 
-PIPE_WIDTH = 200  # tables are as wide as their content; do not squeeze them when piped
+UNLIMITED = 100_000  # piped (or --wide): tables as wide as their content, never squeezed
 
 
-def out() -> Console:
-    """Console on stdout (tables, results; plain text when piped)."""
-    console = Console(file=sys.stdout, highlight=False, soft_wrap=False)
-    if not console.is_terminal:
-        console.width = PIPE_WIDTH
+class _StrippedLines(io.TextIOBase):
+    """A text stream that drops trailing spaces from each line it passes on (piped output
+    is not padded to the width of a table or its title)."""
+
+    def __init__(self, target: TextIO) -> None:
+        super().__init__()
+        self._target, self._pending = target, ""
+
+    def isatty(self) -> bool:
+        return False
+
+    def write(self, text: str) -> int:
+        self._pending += text
+        *lines, self._pending = self._pending.split("\n")
+        for line in lines:
+            self._target.write(line.rstrip(" ") + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        if self._pending:
+            self._target.write(self._pending.rstrip(" "))
+            self._pending = ""
+        self._target.flush()
+
+
+def out(wide: bool = False) -> Console:
+    """Console on stdout: tables and results at the terminal's width; when piped, plain
+    text as wide as its content with no trailing spaces. ``wide``: never squeeze."""
+    if sys.stdout.isatty():
+        console = Console(file=sys.stdout, highlight=False, soft_wrap=False)
+    else:
+        console = Console(file=_StrippedLines(sys.stdout), highlight=False, soft_wrap=False)
+    if wide or not console.is_terminal:
+        console.width = UNLIMITED
     return console
 
 
@@ -56,6 +84,26 @@ def reflow(text: str) -> str:
     return "\n\n".join(p if any(line[:1].isspace() for line in p.splitlines())
                        else " ".join(line.strip() for line in p.splitlines())
                        for p in paragraphs)
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str | None:
+    """``did you mean 'tlearn'?`` for a close match among ``choices`` (difflib), else None."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f"did you mean '{close[0]}'?" if close else None
+
+
+@contextmanager
+def in_user_words(typed: dict[str, str]) -> Iterator[None]:
+    """Blame a spec error on what the user typed: ``typed`` maps an override dftseq made
+    (``run.trials=0``) to the user's words (``--trials 0``); the internal key path is
+    then left out of the message."""
+    try:
+        yield
+    except SpecError as exc:
+        made = (exc.file or "").removeprefix("--set ")
+        if exc.file and exc.file.startswith("--set ") and made in typed:
+            exc.file, exc.key = typed[made], None
+        raise
 
 
 def print_error(message: str, hint: str | None = None) -> None:
@@ -90,11 +138,10 @@ def guard() -> Iterator[None]:
     except OSError as exc:
         if State.debug:
             traceback.print_exc()
-        if exc.errno not in FILESYSTEM_ERRNOS:
+        if not is_filesystem_error(exc):
             _internal_error(exc)
-        where = f"{exc.filename}: " if exc.filename else ""
-        print_error(f"{where}{exc.strerror}",
-                    "check the path's permissions and free space, or write elsewhere")
+        storage = StorageError.from_os_error(exc)
+        print_error(str(storage), storage.hint)
         raise typer.Exit(EXIT_BAD_INPUT) from None
     except Exception as exc:
         if State.debug:
