@@ -95,8 +95,11 @@ def test_completion_is_offered_and_flags_show_no_bool_metavar() -> None:
         "`pip install -r requirements/test.lock && pip install --no-deps -e .`")
     res = cli("--help")
     assert "--install-completion" in res.stdout and "--show-completion" in res.stdout
-    for command in ["train", "plot", "compare", "validate", "ls", "show", "schema", "tasks",
-                    "sweep", "reproduce", "demo", "calibrate"]:
+    import typer
+
+    commands = sorted(typer.main.get_command(app).commands)
+    assert {"train", "plot", "compare", "tasks", "schema", "reproduce"} <= set(commands)
+    for command in commands:
         text = cli(command, "--help").stdout
         assert "Usage: " in text, command
         assert "<bool>" not in text and "--help" in text, command
