@@ -146,11 +146,24 @@ def train(
         "--init-from", metavar="RUN_DIR",
         help="youBot tasks: start from the final values of another run (e.g. one on the "
         "calibrated abstract task); shorthand for --set bullet.init_values=RUN_DIR.")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", metavar="N", help="Trials split over N worker processes (default: all "
+        "cores for neural and physics runs; transition-level runs stay in this process "
+        "unless N is given).")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", metavar="tcp://HOST:8786", help="Run the trials' blocks on this Dask "
+        "cluster (one block per worker, or --workers blocks); run directories stay here.")
+    ] = None,
+    progress_every: Annotated[float, typer.Option(
+        "--progress-every", metavar="SECONDS", min=0.0, help="When stderr is not a terminal: "
+        "a plain progress line this often (0: none).")] = 30.0,
 ) -> None:
     """Train a learner on a task; write a run directory with manifest.json and data.h5.
 
     Ctrl-C (or SIGTERM) stops within a second with everything up to the last
     checkpoint saved; `--resume` continues to exactly the uninterrupted result.
+    Neural and physics runs put their trials on all cores (`--workers`) or on a Dask
+    cluster (`--scheduler`); the data are the same whatever the split.
     """
     from dftseq import run as orchestration
 
@@ -162,8 +175,11 @@ def train(
                 raise UserError("--resume continues a run exactly as recorded; it takes no "
                                 "TASK, --set, --trials, --seed, --transitions, --name or "
                                 "--init-from")
-            with RunProgress(err(), "resume", not State.quiet) as bar:
-                outcome = orchestration.resume(resume_dir, argv=_argv(), progress=bar)
+            kind = _recorded_kind(resume_dir)
+            with _runners(kind, workers, scheduler) as factory, \
+                    _progress("resume", progress_every, factory) as bar:
+                outcome = orchestration.resume(resume_dir, argv=_argv(), progress=bar,
+                                               runner_factory=factory)
         else:
             if task is None:
                 raise UserError("missing TASK.yaml",
@@ -174,12 +190,56 @@ def train(
                 raise UserError("--init-from applies to tasks with world: bullet",
                                 hint="abstract tasks always start from initial_value")
             label = loaded.spec.learner.kind
-            with RunProgress(err(), label, not State.quiet) as bar:
+            kind = (loaded.spec.agent, loaded.spec.world)
+            with _runners(kind, workers, scheduler) as factory, \
+                    _progress(label, progress_every, factory) as bar:
                 outcome = orchestration.train(loaded, runs_dir, name=name, argv=_argv(),
-                                        progress=bar)
+                                              progress=bar, runner_factory=factory)
         out().print(tables.run_summary(outcome.path.name, outcome.status, outcome.result,
                                        time.perf_counter() - t0))
         _finish(outcome)
+
+
+def _recorded_kind(run_dir: Path) -> tuple[str | None, str | None]:
+    """(agent, world) from a run's manifest; (None, None) if unreadable (resume says why)."""
+    try:
+        data = json.loads((run_dir / "manifest.json").read_text(encoding="utf-8"))
+        return str(data.get("agent")), str(data.get("world"))
+    except (OSError, ValueError, AttributeError):
+        return None, None
+
+
+@contextmanager
+def _runners(kind: tuple[str | None, str | None], workers: int | None,
+             scheduler: str | None) -> Iterator[Any]:
+    """Trials on workers (a runner factory) for neural and physics runs or when asked;
+    None (trials in this process) for transition-level runs by default."""
+    if workers is not None and workers < 1:
+        raise UserError(f"--workers must be at least 1, got {workers}",
+                        hint="give the number of worker processes, e.g. --workers 2")
+    agent, world = kind
+    if workers is None and scheduler is None and agent != "neural" and world != "bullet":
+        yield None
+        return
+    from dftseq.run.parallel import block_runners
+
+    with block_runners(workers, scheduler) as factory:
+        yield factory
+
+
+@contextmanager
+def _progress(label: str, every: float, factory: Any) -> Iterator[Any]:
+    """The progress bar on a terminal, else plain lines every ``every`` seconds."""
+    from dftseq.cli.progress import PlainProgress
+
+    time_steps = (lambda: factory.time_steps_done) if factory is not None else None
+    if State.quiet:
+        yield None
+    elif err().is_terminal:
+        with RunProgress(err(), label, True, time_steps) as bar:
+            yield bar
+    else:
+        yield PlainProgress(err(), label, every, time_steps) if every > 0 else None
 
 
 def _load(task: Path, overrides: list[str]):

@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 from dftseq.errors import UserError
 from dftseq.sweep import work
@@ -61,8 +62,8 @@ def local_executor(workers: int | None = None) -> Iterator[Workers]:
 
 
 @contextmanager
-def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Workers]:
-    """The executor of a Dask distributed cluster at ``scheduler`` (``tcp://host:8786``)."""
+def dask_client(scheduler: str, timeout: str = "10s") -> Iterator[Any]:
+    """A ``distributed.Client`` of the cluster at ``scheduler`` (``tcp://host:8786``)."""
     try:
         from distributed import Client
     except ImportError:
@@ -81,10 +82,17 @@ def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Workers]:
             hint="start one with `dask scheduler` and workers with `dask worker tcp://HOST:8786`",
         ) from None
     try:
-        # pure=False: two cells with equal arguments would still both run
-        yield Workers(client.get_executor(pure=False), _nothing)
+        yield client
     finally:
         client.close()
+
+
+@contextmanager
+def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Workers]:
+    """The executor of a Dask distributed cluster at ``scheduler`` (``tcp://host:8786``)."""
+    with dask_client(scheduler, timeout) as client:
+        # pure=False: two cells with equal arguments would still both run
+        yield Workers(client.get_executor(pure=False), _nothing)
 
 
 @contextmanager
