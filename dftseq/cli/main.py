@@ -20,6 +20,11 @@ from typing import Annotated, Any
 import typer
 from typer.core import TyperGroup
 
+try:  # typer >= 0.28 vendors Click as typer._click; earlier versions use the click package
+    from typer._click import exceptions as click_exceptions
+except ImportError:  # pragma: no cover - depends on the installed typer
+    from click import exceptions as click_exceptions
+
 import dftseq
 from dftseq.cli import tables
 from dftseq.cli.console import (
@@ -27,8 +32,10 @@ from dftseq.cli.console import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
     State,
+    did_you_mean,
     err,
     guard,
+    in_user_words,
     out,
     print_error,
     print_note,
@@ -39,8 +46,7 @@ from dftseq.errors import UserError
 
 DEFAULT_COMPARE_TASK = Path("tasks/pick_place_high_failure.yaml")
 
-# typer vendors click: its usage-error class is the base of the public typer.BadParameter
-_UsageError = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+GLOBAL_OPTIONS = ("-q", "--quiet", "--debug", "--version")
 
 
 @contextmanager
@@ -48,12 +54,23 @@ def _usage_errors() -> Iterator[None]:
     """Click's usage errors (bad option, missing argument) as one ``error:`` line."""
     try:
         yield
-    except _UsageError as exc:
-        if type(exc).__name__ == "NoArgsIsHelpError":  # `dftseq` alone: the help is shown
-            raise
+    except click_exceptions.NoArgsIsHelpError:  # `dftseq` alone: the help is shown
+        raise
+    except click_exceptions.UsageError as exc:
         command = exc.ctx.command_path if exc.ctx is not None else "dftseq"
-        print_error(exc.format_message(), f"see `{command} --help`")
+        print_error(exc.format_message(), _usage_hint(exc, command))
         raise typer.Exit(EXIT_BAD_INPUT) from None
+
+
+def _usage_hint(exc: click_exceptions.UsageError, command: str) -> str:
+    """Where a global option goes when it was typed after the command."""
+    name = getattr(exc, "option_name", None)
+    if isinstance(exc, click_exceptions.NoSuchOption) and name in GLOBAL_OPTIONS and \
+            command != "dftseq":
+        sub = command.removeprefix("dftseq ")
+        return (f"{name} is an option of dftseq itself: put it before the command, "
+                f"`dftseq {name} {sub} ...`")
+    return f"see `{command} --help`"
 
 
 class _Group(TyperGroup):
@@ -104,12 +121,17 @@ def _argv() -> list[str]:
     return ["dftseq", *sys.argv[1:]]
 
 
+def _shorthands(trials: int | None, seed: int | None, transitions: int | None
+                ) -> dict[str, str]:
+    """The ``--set`` each shorthand option stands for, mapped to what the user typed."""
+    return {f"run.{key}={value}": f"--{key} {value}" for key, value in
+            (("trials", trials), ("seed", seed), ("transitions", transitions))
+            if value is not None}
+
+
 def _overrides(sets: list[str], trials: int | None, seed: int | None,
                transitions: int | None) -> list[str]:
-    extra = [f"run.{key}={value}" for key, value in
-             (("trials", trials), ("seed", seed), ("transitions", transitions))
-             if value is not None]
-    return [*sets, *extra]
+    return [*sets, *_shorthands(trials, seed, transitions)]
 
 
 SetOpt = Annotated[list[str], typer.Option(
@@ -120,6 +142,10 @@ SeedOpt = Annotated[int | None, typer.Option(min=0, help="Shorthand for --set ru
 TransOpt = Annotated[int | None, typer.Option(
     min=1, help="Shorthand for --set run.transitions=N.")]
 RunsDirOpt = Annotated[Path, typer.Option("--runs-dir", help="Where run directories go.")]
+FormatOpt = Annotated[str | None, typer.Option(
+    "--format", metavar="png,svg,pdf", help="Figure formats, comma-separated [default: png,svg].")]
+DpiOpt = Annotated[int | None, typer.Option(
+    metavar="N", help="Resolution of PNG figures in dots per inch [default: 300].")]
 
 
 # ---------------------------------------------------------------------------- train
@@ -185,7 +211,11 @@ def train(
                 raise UserError("missing TASK.yaml",
                                 hint="e.g. `dftseq train tasks/pick_place.yaml`")
             sets = [*set_, f"bullet.init_values={init_from}"] if init_from else set_
-            loaded = _load(task, _overrides(sets, trials, seed, transitions))
+            typed = _shorthands(trials, seed, transitions)
+            if init_from:
+                typed[f"bullet.init_values={init_from}"] = f"--init-from {init_from}"
+            with in_user_words(typed):
+                loaded = _load(task, _overrides(sets, trials, seed, transitions))
             if init_from and loaded.spec.world != "bullet":
                 raise UserError("--init-from applies to tasks with world: bullet",
                                 hint="abstract tasks always start from initial_value")
@@ -256,6 +286,10 @@ def _finish(outcome) -> None:
         raise typer.Exit(EXIT_INTERRUPTED)
     if outcome.status == "failed":
         error = outcome.error or {}
+        if error.get("storage"):  # disk full, no permission: the user's to fix
+            print_error(error["storage"], f"the run is marked failed; what it flushed is "
+                        f"kept in {outcome.path}")
+            raise typer.Exit(EXIT_BAD_INPUT)
         print_error(f"run failed: {error.get('type')}: {error.get('message')}",
                     f"details in {outcome.path / 'manifest.json'}")
         if State.debug and error.get("traceback"):
@@ -265,22 +299,27 @@ def _finish(outcome) -> None:
 
 # ----------------------------------------------------------------------------- plot
 @app.command(epilog="Examples\n\n  dftseq plot runs/20261213-214005_pick_place_tlearn_a1b2c3\n\n"
-             "  dftseq plot runs/*/")
+             "  dftseq plot runs/*/\n\n  dftseq plot runs/<run> --format pdf,png --dpi 600")
 def plot(
     paths: Annotated[list[Path], typer.Argument(metavar="RUN_DIR...",
                                                 help="Run, comparison or sweep directories.")],
+    formats: FormatOpt = None,
+    dpi: DpiOpt = None,
 ) -> None:
-    """Draw a run's figures (PNG + SVG) into RUN_DIR/figures/ and print their paths.
+    """Draw a run's figures (PNG + SVG by default) into RUN_DIR/figures/ and print their paths.
 
     Policy correctness over transitions (mean, 95 % bootstrap band, single trials),
-    the value graph, the value table heat map, the histogram of discovery transitions,
-    and the neural-dynamics timeline when the run logged fields.
+    the value graph (converged trials and the rest), the value table heat map, the
+    histogram of discovery transitions, and the neural-dynamics timeline when the run
+    logged fields.
     """
     from dftseq.analysis.plots import plot_path
+    from dftseq.analysis.style import Output
 
     with guard():
+        output = Output.parse(formats, dpi)
         for path in paths:
-            for written in plot_path(path):
+            for written in plot_path(path, output):
                 typer.echo(str(written))
 
 
@@ -319,8 +358,9 @@ def compare(
             result = comparing.compare_existing([Path(p) for p in paths], runs_dir, _argv())
         else:
             overrides = _overrides(set_, trials, seed, transitions)
-            result = comparing.compare_learners(targets, task, overrides, runs_dir, _argv(),
-                                                not State.quiet)
+            with in_user_words(_shorthands(trials, seed, transitions)):
+                result = comparing.compare_learners(targets, task, overrides, runs_dir,
+                                                    _argv(), not State.quiet)
         code = result.exit_code
         for table in result.tables:
             out().print(table)
@@ -346,7 +386,8 @@ def validate(
 
 
 # ------------------------------------------------------------------------------- ls
-@app.command(name="ls", epilog="Examples\n\n  dftseq ls\n\n  dftseq ls sweeps/ --status failed")
+@app.command(name="ls", epilog="Examples\n\n  dftseq ls\n\n  dftseq ls sweeps/ --status failed\n\n"
+             "  dftseq ls --sort task --wide\n\n  dftseq ls --json | jq -r '.[].path'")
 def ls(
     root: Annotated[Path, typer.Argument(metavar="[RUNS_DIR]",
                                          help="Directory to list.")] = Path("runs"),
@@ -354,11 +395,18 @@ def ls(
         help="Only runs with this status (completed, running, interrupted, failed, dead, "
         "unreadable).")
     ] = None,
+    sort: Annotated[str, typer.Option(
+        metavar="time|status|task", help="Order of the rows (then by start time).")] = "time",
+    wide: Annotated[bool, typer.Option(
+        "--wide", help="Every column in full, however wide the terminal.")] = False,
+    as_json: Annotated[bool, typer.Option(
+        "--json", help="Print the runs as a JSON list (for scripts).")] = False,
 ) -> None:
-    """List runs with status, task, learner and result.
+    """List runs, one line each: run id, start time, status, task, learner and result.
 
-    A run still marked running whose process is gone or whose heartbeat is stale is
-    shown as dead?.
+    The run id is never wrapped or cut; on a narrow terminal the task is shortened and
+    the least useful columns are left out (`--wide` shows all). A run still marked
+    running whose process is gone or whose heartbeat is stale is shown as dead?.
     """
     from dftseq.record.catalog import UNREADABLE, find_runs
     from dftseq.record.manifest import COMPLETED, DEAD, FAILED, INTERRUPTED, RUNNING
@@ -367,13 +415,23 @@ def ls(
         known = (COMPLETED, RUNNING, INTERRUPTED, FAILED, DEAD, UNREADABLE)
         if status is not None and status not in known:
             raise UserError(f"--status {status}: unknown status",
-                            hint="one of " + ", ".join(known))
+                            hint=did_you_mean(status, known) or "one of " + ", ".join(known))
+        if sort not in tables.SORT_KEYS:
+            raise UserError(f"--sort {sort}: unknown order",
+                            hint=did_you_mean(sort, tables.SORT_KEYS)
+                            or "one of " + ", ".join(tables.SORT_KEYS))
         entries = [e for e in find_runs(root) if status is None or e.status == status]
+        rows = tables.sort_listing([tables.listing_row(
+            {"name": e.name, "path": e.path, "status": e.status, "manifest": e.manifest})
+            for e in entries], sort)
+        if as_json:
+            typer.echo(json.dumps(rows, indent=2))
+            return
         if not entries:
             print_note(f"no runs under {root}" + (f" with status {status}" if status else ""))
             return
-        out().print(tables.runs_table([{"name": e.name, "status": e.status,
-                                        "manifest": e.manifest} for e in entries]))
+        console = out(wide)
+        console.print(tables.runs_table(rows, None if wide else console.width))
 
 
 # ----------------------------------------------------------------------------- show
@@ -381,16 +439,20 @@ def ls(
              "  dftseq show runs/<run> --json | jq .result")
 def show(
     run_dir: Annotated[Path, typer.Argument(metavar="RUN_DIR", help="A run directory.")],
-    as_json: Annotated[bool, typer.Option("--json", help="Print manifest.json as is.")] = False,
+    as_json: Annotated[bool, typer.Option(
+        "--json", help="Print manifest.json as is, plus the effective status (for scripts).")
+    ] = False,
 ) -> None:
     """Show a run: status, command, seed, versions and the result summary."""
     from dftseq.record.manifest import effective_status, read_manifest
+    from dftseq.record.reader import with_recorded_result
 
     with guard():
         m = read_manifest(run_dir)
         if as_json:
-            typer.echo(json.dumps(m, indent=2))
+            typer.echo(json.dumps({**m, "effective_status": effective_status(m)}, indent=2))
             return
+        m = with_recorded_result(run_dir, m)  # progress and result as data.h5 holds them
         console = out()
         console.print(tables.run_summary(m.get("run_id", run_dir.name), effective_status(m),
                                          m.get("result"), m.get("duration_s")))
