@@ -170,6 +170,8 @@ def result_note(comparison: Comparison, metric: str = "final policy correctness"
               f"{p_text(p.p)}" for p in pairs[:3]]
     if len(pairs) > 3:
         lines.append(f"(+{len(pairs) - 3} more pairs in compare.json)")
+    lines.append("converged: " + ", ".join(
+        f"{display[r.label]} {100 * r.convergence_rate:.0f} %" for r in comparison.rows))
     return "\n".join(lines)
 
 
