@@ -135,20 +135,22 @@ def timeline_figure(data: FieldData, trial: int, sequence: Sequence[int] | None 
             ax = axes[0, col]
             _bars(ax, tl, sel, data.behaviours, data.outcomes, t0)
             first, last = int(tl["transition"][sel[0]]), int(tl["transition"][sel[-1]])
-            ax.set_title(f"{label}: transitions {first}-{last}")
+            ax.set_title(f"{label}: transitions {first:,}–{last:,}")
             if col == 1:
                 ax.set_yticklabels([])
             for row, kind in ((1, "intention"), (2, "cos")):
                 if not _traces(axes[row, col], data, trial, t0, t1, kind):
                     axes[row, col].text(0.5, 0.5, "activations not logged here",
                                         transform=axes[row, col].transAxes, ha="center")
-            axes[2, col].set_xlabel(f"time step - {t0:,}" if t0 else "time step")
+            axes[2, col].set_xlabel(f"time steps after step {t0:,}" if t0 else "time step")
             axes[0, col].set_xlim(0, t1 - t0)
         handles = [Patch(color=c, label=n) for n, c in OUTCOME_COLOURS.items()]
         axes[0, 0].legend(handles=handles, loc="lower right", fontsize=7, frameon=False,
                           title="attempt ended by", title_fontsize=7)
-        if axes[1, 1].get_lines():
-            axes[1, 1].legend(loc="upper right", fontsize=6, frameon=False, ncol=2)
+        named = [ln for ln in axes[1, 1].get_lines() if not ln.get_label().startswith("_")]
+        if named:  # outside the axes: it would cover the activations
+            fig.legend(handles=named, loc="outside right lower", fontsize=7, frameon=False,
+                       title="node of", title_fontsize=7)
         fig.suptitle(title or f"elementary behaviours over time, trial {trial}")
     return fig
 
