@@ -86,5 +86,5 @@ def test_timeline_titles_say_whether_the_sequence_was_performed():
     def titles(seq):
         return [ax.get_title() for ax in timeline_figure(data, 0, seq).axes[:2]]
 
-    assert titles([0, 1])[1] == "learned sequence: transitions 3-4"
-    assert titles([1, 0])[1] == "last attempts (sequence not performed): transitions 5-6"
+    assert titles([0, 1])[1] == "learned sequence: transitions 3–4"
+    assert titles([1, 0])[1] == "last attempts (sequence not performed): transitions 5–6"
