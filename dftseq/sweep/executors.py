@@ -8,7 +8,8 @@ which is also a ``concurrent.futures.Executor``, so the sweep loop is one code p
 Stopping (Ctrl-C, SIGTERM): local workers ignore SIGINT and watch a shared stop event
 instead, which the driver sets; running cells then stop within about a second (status
 ``interrupted``) and queued ones do not start. On Dask, closing the client cancels the
-cells that have not run.
+cells that have not run. A driver killed outright (SIGKILL) takes its local workers
+with it: each dies with its parent (:mod:`dftseq.run.hygiene`).
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ def local_executor(workers: int | None = None) -> Iterator[Workers]:
     ctx = multiprocessing.get_context("spawn")
     stop = ctx.Event()
     pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=work.worker_init,
-                               initargs=(stop,))
+                               initargs=(stop, os.getpid()))
     try:
         yield Workers(pool, stop.set)
     finally:

@@ -30,10 +30,12 @@ from pathlib import Path
 from typing import Any
 
 from ruamel.yaml import YAML
+from ruamel.yaml.error import YAMLError
 
-from dftseq.errors import UserError
+from dftseq.errors import SpecError, UserError
 from dftseq.record import manifest as M
 from dftseq.record.atomic import write_json_atomic, write_text_atomic
+from dftseq.spec.limits import check_flow_depth, read_task_text
 
 SCHEMA = "dftseq.sweep/1"
 CELL_SCHEMA = "dftseq.sweep-cell/1"
@@ -83,10 +85,45 @@ def read_config(sweep_dir: Path) -> dict[str, Any]:
     if not path.is_file():
         raise UserError(f"{sweep_dir}: not a dftseq sweep directory (no {SWEEP_FILE})",
                         hint="sweep directories are made by `dftseq sweep TASK.yaml --grid ...`")
-    data = YAML(typ="safe", pure=True).load(path.read_text(encoding="utf-8"))
+    try:
+        text = read_task_text(path)
+        check_flow_depth(text, str(path))
+        data = YAML(typ="safe", pure=True).load(text)
+    except SpecError as exc:
+        raise UserError(f"{path}: {exc.message}") from None
+    except (YAMLError, RecursionError) as exc:
+        raise UserError(f"{path}: damaged sweep file ({str(exc).splitlines()[0]})") from None
     if not isinstance(data, dict) or data.get("schema") != SCHEMA:
         raise UserError(f"{path}: not a {SCHEMA} file")
+    problem = _config_problem(data)
+    if problem:
+        raise UserError(f"{path}: damaged sweep file ({problem})")
     return data
+
+
+def _config_problem(data: dict[str, Any]) -> str | None:
+    """What is wrong with the fields of sweep.yaml that a resume relies on."""
+    task = data.get("task")
+    if not isinstance(task, dict) or not isinstance(task.get("path"), str):
+        return "task.path: expected a string"
+    if not isinstance(data.get("spec_text"), str):
+        return "spec_text: expected the task's text"
+    base = data.get("base_overrides")
+    if not isinstance(base, list) or not all(isinstance(o, str) for o in base):
+        return "base_overrides: expected a list of strings"
+    if not isinstance(data.get("grid"), dict):
+        return "grid: expected a mapping"
+    cells = data.get("cells")
+    if not isinstance(cells, list) or not cells:
+        return "cells: expected a list of cells"
+    for i, cell in enumerate(cells):
+        ok = (isinstance(cell, dict) and isinstance(cell.get("index"), int)
+              and isinstance(cell.get("label"), str) and isinstance(cell.get("key"), str)
+              and isinstance(cell.get("overrides"), list)
+              and all(isinstance(o, str) and "=" in o for o in cell["overrides"]))
+        if not ok:
+            return f"cells[{i}]: expected index, label, key and overrides KEY=VALUE"
+    return None
 
 
 @dataclass(frozen=True)

@@ -22,9 +22,14 @@ from dftseq.sweep import layout
 _STOP: Any = None  # this worker process's stop event (local pools only), see worker_init
 
 
-def worker_init(stop: Any) -> None:
-    """Local worker start-up: Ctrl-C reaches the driver only, which sets ``stop``."""
+def worker_init(stop: Any, parent_pid: int | None = None) -> None:
+    """Local worker start-up: Ctrl-C reaches the driver only, which sets ``stop``; the
+    worker dies with the driver (``parent_pid``), even when that is killed with SIGKILL."""
     global _STOP
+    if parent_pid is not None:
+        from dftseq.run.hygiene import die_with_parent
+
+        die_with_parent(parent_pid)
     _STOP = stop
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
