@@ -59,11 +59,12 @@ class SpecError(UserError):
 
 
 def os_errno(exc: BaseException) -> int | None:
-    """The errno of an OSError, also when h5py only names it in its message."""
-    if not isinstance(exc, OSError):
-        return None
-    if exc.errno is not None:
+    """The errno of an OSError, also when h5py only names it in its message (h5py raises
+    ``RuntimeError`` or ``OSError`` with ``errno = 28`` in the text for a failed write)."""
+    if isinstance(exc, OSError) and exc.errno is not None:
         return exc.errno
+    if not isinstance(exc, OSError | RuntimeError):
+        return None
     match = _H5_ERRNO.search(str(exc))
     return int(match.group(1)) if match else None
 
@@ -78,12 +79,13 @@ class StorageError(UserError):
     """Writing failed for a reason of the file system (``path: errno text``): exit 2."""
 
     @classmethod
-    def from_os_error(cls, exc: OSError, path: str | os.PathLike[str] | None = None
+    def from_os_error(cls, exc: BaseException, path: str | os.PathLike[str] | None = None
                       ) -> UserError:
-        """``path: strerror`` for a file-system error; a plain UserError otherwise."""
+        """``path: errno text`` for a file-system error (an OSError, or h5py's wording)."""
         code = os_errno(exc)
-        where = path or exc.filename
-        text = exc.strerror or (os.strerror(code) if code is not None else str(exc))
+        where = path or getattr(exc, "filename", None)
+        text = getattr(exc, "strerror", None) or (os.strerror(code) if code is not None
+                                                  else str(exc))
         message = f"{where}: {text}" if where else text
         return cls(message, hint="check the free space and permissions there, or write "
                    "elsewhere")

@@ -313,3 +313,32 @@ def to_event_rows(events: Mapping[str, np.ndarray] | np.ndarray) -> np.ndarray:
 def json_attr(obj: Any) -> str:
     """A JSON string for a root attribute."""
     return json.dumps(obj, sort_keys=True)
+
+
+def _h5_teardown_error(exc: BaseException | None, where: object) -> bool:
+    """h5py failing to release an object of a file whose last write failed (disk full)."""
+    return (isinstance(exc, RuntimeError | OSError) and "errno = " in str(exc)
+            and "h5py" in repr(where))
+
+
+def quiet_h5_teardown() -> None:
+    """After a failed write, keep h5py's complaints about releasing that file's objects
+    (printed from ``__dealloc__``, long after the error was reported) off stderr."""
+    import sys
+
+    if getattr(sys.unraisablehook, "_dftseq", False):
+        return
+    unraisable, excepthook = sys.unraisablehook, sys.excepthook
+
+    def on_unraisable(info: Any) -> None:
+        if not _h5_teardown_error(info.exc_value, info.object):
+            unraisable(info)
+
+    def on_exception(kind: Any, value: BaseException, tb: Any) -> None:
+        import traceback
+
+        if not _h5_teardown_error(value, traceback.extract_tb(tb)):
+            excepthook(kind, value, tb)
+
+    on_unraisable._dftseq = True  # type: ignore[attr-defined]
+    sys.unraisablehook, sys.excepthook = on_unraisable, on_exception

@@ -10,16 +10,20 @@ from __future__ import annotations
 
 import time
 import traceback
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from dftseq.errors import RunInterrupted, StorageError, is_filesystem_error, os_errno
 from dftseq.record import manifest as M
+from dftseq.record import schema as S
 from dftseq.record.lock import RunLock
 from dftseq.record.result import ConvergenceTracker, result_summary
+from dftseq.record.resume import FILENAME as RESUME_FILE
 from dftseq.record.resume import save_resume
-from dftseq.record.writer import RunWriter
+from dftseq.record.space import ensure_space
+from dftseq.record.writer import RunWriter, quiet_h5_teardown
 from dftseq.run.block import BlockStep, checkpoint_step
 from dftseq.run.events import ProgressEvent, ProgressFn, RunOutcome, StopEvent
 from dftseq.run.stopping import Stop, stop_on_signals
@@ -27,13 +31,15 @@ from dftseq.run.stopping import Stop, stop_on_signals
 TARGET_CALL_S = 0.1  # wall time per runner.advance call: bounds the reaction to a stop
 
 
-def error_record(exc: BaseException) -> dict[str, Any]:
+def error_record(exc: BaseException, path: Path | None = None) -> dict[str, Any]:
     """The manifest's ``error`` field for an exception (file-system errors: with the
     errno and a one-line ``path: errno text`` message, which the CLI shows)."""
     record = {"type": type(exc).__name__, "message": str(exc),
               "traceback": "".join(traceback.format_exception(exc))}
     if is_filesystem_error(exc):
-        record.update(errno=os_errno(exc), storage=str(StorageError.from_os_error(exc)))
+        where = getattr(exc, "filename", None) or path
+        record.update(errno=os_errno(exc), storage=str(StorageError.from_os_error(exc, where)))
+        quiet_h5_teardown()
     return record
 
 
@@ -51,6 +57,7 @@ class Driver:
         self.x: list[int] = []
         self.converged = ConvergenceTracker(np.full(int(runner.n_trials), -1, dtype=np.int64))
         self.chunk = 1
+        self.resume_bytes = 0  # size of the last resume.npz (the next one is as large)
         self.result: dict[str, Any] | None = None
 
     def load_curves(self) -> None:
@@ -68,7 +75,11 @@ class Driver:
 
     def fail_at_start(self, exc: BaseException) -> RunOutcome:
         """End a run that could not start (e.g. its manifest could not be rewritten)."""
-        return self._end(M.FAILED, error_record(exc))
+        return self._end(M.FAILED, error_record(exc, self.manifest.path))
+
+    @property
+    def h5_path(self) -> Path:
+        return self.manifest.path.parent / S.FILENAME
 
     def run(self, stop_event: StopEvent | None, handle_signals: bool) -> RunOutcome:
         stop = Stop(stop_event)
@@ -78,7 +89,7 @@ class Driver:
         except (KeyboardInterrupt, RunInterrupted):
             return self._end(M.INTERRUPTED)
         except Exception as exc:  # recorded, not swallowed: the caller reports it
-            return self._end(M.FAILED, error_record(exc))
+            return self._end(M.FAILED, error_record(exc, self.h5_path))
         if not finished:
             # The resume point stays at the last checkpoint: the partial interval since
             # then is dropped (and recomputed on resume), so logs drained per interval
@@ -120,6 +131,7 @@ class Driver:
 
     def _record(self, step: BlockStep) -> None:
         """Write one checkpoint's logs, rows and per-trial summaries into data.h5."""
+        ensure_space(self.h5_path, _step_bytes(step) + self.resume_bytes)
         if step.events is not None:
             self.writer.append_events(step.events)
         if step.field_log is not None:
@@ -141,8 +153,10 @@ class Driver:
 
     def _save_resume(self) -> None:
         """Save the resume point: the runner now, and data.h5 as just flushed."""
-        save_resume(self.manifest.path.parent, self.runner.state_dict(), self.writer.lengths(),
+        run_dir = self.manifest.path.parent
+        save_resume(run_dir, self.runner.state_dict(), self.writer.lengths(),
                     run_id=self.manifest.data.get("run_id"))
+        self.resume_bytes = (run_dir / RESUME_FILE).stat().st_size
 
     def _progress_fields(self, final: bool = False) -> dict[str, int]:
         done = int(self.runner.transitions_done)
@@ -161,16 +175,30 @@ class Driver:
         """Close data.h5 and record the end; on a full disk each step that still can."""
         try:
             self.writer.close()
-        except OSError as exc:
+        except Exception as exc:  # h5py: RuntimeError or OSError on a full disk
             if status != M.FAILED:
-                status, error = M.FAILED, error_record(exc)
+                status, error = M.FAILED, error_record(exc, self.h5_path)
         try:
             self.manifest.finish(status, error=error, result=self.result,
                                  progress=self._progress_fields(final=True))
         except OSError as exc:  # the manifest keeps its last version (status running: dead)
             if error is None or not is_filesystem_error(exc):
-                status, error = M.FAILED, error_record(exc)
+                status, error = M.FAILED, error_record(exc, self.manifest.path)
         finally:
             if self.lock is not None:
                 self.lock.release()
         return RunOutcome(self.manifest.path.parent, status, self.result, error)
+
+
+def _step_bytes(step: BlockStep) -> int:
+    """Uncompressed bytes a checkpoint adds to data.h5 (an upper bound of the real size)."""
+    cp = step.checkpoint
+    arrays = [cp.policy_correctness, cp.margins, cp.cumulative_reward, cp.epsilon,
+              cp.episodes, cp.time_steps, cp.values]
+    total = sum(int(np.asarray(a).nbytes) for a in arrays)
+    if step.events is not None:
+        events = step.events
+        columns = [events[k] for k in events.dtype.names] if getattr(events, "dtype", None) \
+            is not None and events.dtype.names else list(dict(events).values())
+        total += sum(int(np.asarray(c).nbytes) for c in columns)
+    return total

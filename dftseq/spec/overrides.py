@@ -11,14 +11,16 @@ from ruamel.yaml.error import YAMLError
 
 from dftseq.errors import SpecError
 from dftseq.spec.keys import allowed_keys, model_at
+from dftseq.spec.limits import check_flow_depth
 
 
 def parse_value(text: str, override: str) -> Any:
     """A YAML scalar or flow collection (``0.1``, ``1e-3``, ``true``, ``[a, b]``)."""
+    check_flow_depth(text, f"--set {override}")
     try:
         value = YAML(typ="safe", pure=True).load(text)
-    except YAMLError:
-        raise SpecError(f"cannot parse value {text!r}", file=f"--set {override}") from None
+    except (YAMLError, RecursionError):
+        raise SpecError(f"cannot parse value {text[:80]!r}", file=f"--set {override}") from None
     return value
 
 

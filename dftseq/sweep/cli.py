@@ -58,7 +58,8 @@ def sweep(
     seed: int | None = typer.Option(None, help="Root seed of every cell (run.seed)."),
     transitions: int | None = typer.Option(
         None, help="Transitions per trial of every cell (run.transitions)."),
-    workers: int | None = typer.Option(None, help="Local worker processes (default: all cores)."),
+    workers: int | None = typer.Option(None, min=1,
+                                       help="Local worker processes (default: all cores)."),
     scheduler: str | None = typer.Option(None, metavar="tcp://HOST:8786",
                                             help="Run the cells on this Dask scheduler."),
     sweeps_dir: Path = typer.Option(Path("sweeps"), help="Where sweep directories go."),

@@ -35,7 +35,7 @@ from ruamel.yaml.error import YAMLError
 from dftseq.errors import SpecError, UserError
 from dftseq.record import manifest as M
 from dftseq.record.atomic import write_json_atomic, write_text_atomic
-from dftseq.spec.limits import check_flow_depth, read_task_text
+from dftseq.spec.limits import check_flow_depth, check_overridden, read_task_text
 
 SCHEMA = "dftseq.sweep/1"
 CELL_SCHEMA = "dftseq.sweep-cell/1"
@@ -89,6 +89,7 @@ def read_config(sweep_dir: Path) -> dict[str, Any]:
         text = read_task_text(path)
         check_flow_depth(text, str(path))
         data = YAML(typ="safe", pure=True).load(text)
+        check_overridden(data, str(path))  # the node limit, aliases expanded
     except SpecError as exc:
         raise UserError(f"{path}: {exc.message}") from None
     except (YAMLError, RecursionError) as exc:
@@ -101,8 +102,15 @@ def read_config(sweep_dir: Path) -> dict[str, Any]:
     return data
 
 
+_CONFIG_KEYS = {"schema", "created_utc", "task", "base_overrides", "grid", "seeds", "trials",
+                "spec_text", "cells"}
+
+
 def _config_problem(data: dict[str, Any]) -> str | None:
     """What is wrong with the fields of sweep.yaml that a resume relies on."""
+    unknown = sorted(set(data) - _CONFIG_KEYS)
+    if unknown:
+        return f"unknown key {unknown[0]!r}"
     task = data.get("task")
     if not isinstance(task, dict) or not isinstance(task.get("path"), str):
         return "task.path: expected a string"

@@ -9,6 +9,7 @@ sweep them: ``--grid run.seed=0,1,2``.
 from __future__ import annotations
 
 import hashlib
+import shutil
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, as_completed
@@ -174,6 +175,26 @@ def run_sweep(
     calls are moved to ``stale/`` first.
     """
     t0 = time.perf_counter()
+    try:
+        todo, results = _run_locked(plan, workers, scheduler, on_result, on_plan)
+    except UserError:  # e.g. an unreachable --scheduler: leave no empty sweep behind
+        if plan.created and not _has_runs(plan.path):
+            shutil.rmtree(plan.path, ignore_errors=True)
+        raise
+    ordered = [results[j.index] for j in plan.jobs if j.index in results]
+    return SweepOutcome(plan.path, ordered, ran=[j.index for j in todo],
+                        reused=sorted(i for i, r in results.items() if r.get("reused")),
+                        wall_s=time.perf_counter() - t0)
+
+
+def _has_runs(path: Path) -> bool:
+    runs = path / layout.RUNS
+    return runs.is_dir() and any(runs.iterdir())
+
+
+def _run_locked(plan: SweepPlan, workers: int | None, scheduler: str | None,
+                on_result: ResultFn | None, on_plan: Callable[[int, int], None] | None
+                ) -> tuple[list[CellJob], dict[int, dict[str, Any]]]:
     with layout.SweepLock(plan.path):
         keys = {j.key for j in plan.jobs}
         done = layout.done_cells(plan.path, keys)
@@ -188,15 +209,14 @@ def run_sweep(
         layout.write_results(plan.path, list(results.values()))
         if todo:
             _drive(plan, todo, results, workers, scheduler, on_result)
-    ordered = [results[j.index] for j in plan.jobs if j.index in results]
-    return SweepOutcome(plan.path, ordered, ran=[j.index for j in todo],
-                        reused=sorted(i for i, r in results.items() if r.get("reused")),
-                        wall_s=time.perf_counter() - t0)
+    return todo, results
 
 
 def _drive(plan: SweepPlan, todo: list[CellJob], results: dict[int, dict[str, Any]],
            workers: int | None, scheduler: str | None, on_result: ResultFn | None) -> None:
-    n = None if scheduler else min(len(todo), workers or default_workers())
+    if workers is not None and workers < 1:
+        raise UserError(f"--workers must be at least 1, got {workers}")
+    n = None if scheduler else min(len(todo), default_workers() if workers is None else workers)
     with open_executor(n, scheduler) as pool:
         futures: dict[Future, CellJob] = {}
         try:
