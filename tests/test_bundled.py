@@ -103,3 +103,54 @@ def test_completion_is_offered_and_flags_show_no_bool_metavar() -> None:
         text = cli(command, "--help").stdout
         assert "Usage: " in text, command
         assert "<bool>" not in text and "--help" in text, command
+
+
+def test_ci_runs_the_readme_commands_on_the_lock_files() -> None:
+    """The README's quick-start commands install the pinned versions, and .ci/run runs its
+    test command exactly as written."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    commands = [line for line in readme.splitlines() if line.startswith("python3 -m venv .venv")]
+    assert len(commands) == 2, commands
+    run_cmd, test_cmd = commands
+    assert "pip install -r requirements/run.lock" in run_cmd
+    assert "pip install -r requirements/test.lock" in test_cmd and test_cmd.endswith("&& pytest")
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    assert test_cmd in ci
+    for lock in ("run.lock", "test.lock"):
+        pins = [line for line in (ROOT / "requirements" / lock).read_text().splitlines()
+                if line and not line.startswith((" ", "#"))]
+        assert pins and all("==" in p for p in pins), lock
+        assert "--hash=sha256:" in (ROOT / "requirements" / lock).read_text()
+
+
+def _pins(lock: str) -> dict[str, str]:
+    """name -> version of the lock's pins that apply to this interpreter."""
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    out = {}
+    for line in (ROOT / "requirements" / lock).read_text().splitlines():
+        if line and not line.startswith((" ", "#")):
+            req = Requirement(line.rstrip(" \\"))
+            if req.marker is None or req.marker.evaluate():
+                out[canonicalize_name(req.name)] = str(req.specifier).removeprefix("==")
+    return out
+
+
+def test_lock_files_cover_and_satisfy_pyproject() -> None:
+    """A dependency added to pyproject.toml without `bash requirements/refresh.sh` fails here
+    (the README installs dftseq itself with --no-deps after the lock)."""
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    tomllib = pytest.importorskip("tomllib")
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    wanted = {"run.lock": project["dependencies"],
+              "test.lock": [*project["dependencies"], *project["optional-dependencies"]["test"]]}
+    for lock, requirements in wanted.items():
+        pins = _pins(lock)
+        for text in requirements:
+            req = Requirement(text)
+            name = canonicalize_name(req.name)
+            assert name in pins, f"{lock} lacks {name}: run `bash requirements/refresh.sh`"
+            assert req.specifier.contains(pins[name], prereleases=True), (lock, text, pins[name])
