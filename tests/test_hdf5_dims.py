@@ -104,6 +104,8 @@ def test_manifest_times_to_the_millisecond(trained) -> None:
     span = M.parse_utc(m["stopped_utc"]) - M.parse_utc(m["started_utc"])
     assert abs(span - timedelta(seconds=m["duration_s"])) < timedelta(microseconds=1)
     assert M.parse_utc("2026-12-13T21:40:05Z").second == 5  # older manifests still read
+    shown = CliRunner().invoke(app, ["show", str(trained)], catch_exceptions=False).stdout
+    assert f"{m['duration_s']:,.3f} s" in shown and m["started_utc"] in shown
 
 
 def test_open_run_is_the_documented_api(trained) -> None:

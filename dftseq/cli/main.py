@@ -454,7 +454,7 @@ def show(
         m = with_recorded_result(run_dir, m)  # progress and result as data.h5 holds them
         console = out()
         console.print(tables.run_summary(m.get("run_id", run_dir.name), effective_status(m),
-                                         m.get("result"), m.get("duration_s")))
+                                         m.get("result"), m.get("duration_s"), digits=3))
         console.print(tables.run_details(m))
 
 

@@ -33,8 +33,8 @@ def status_text(status: str) -> str:
 
 
 def run_summary(run_id: str, status: str, result: dict[str, Any] | None,
-                elapsed_s: float | None) -> Table:
-    """The table ``dftseq train`` prints at the end."""
+                elapsed_s: float | None, digits: int = 1) -> Table:
+    """The table ``dftseq train`` prints at the end (``show``: wall time to the ms)."""
     table = Table(title=f"run {run_id}", show_header=False, title_justify="left")
     table.add_column("", style="bold")
     table.add_column("")
@@ -56,7 +56,7 @@ def run_summary(run_id: str, status: str, result: dict[str, Any] | None,
                       _num(r["convergence_transition_median"]) + _iqr(
                           r.get("convergence_transition_iqr")))
     if elapsed_s is not None:
-        table.add_row("wall time", f"{elapsed_s:.1f} s")
+        table.add_row("wall time", f"{elapsed_s:,.{digits}f} s")
     return table
 
 
