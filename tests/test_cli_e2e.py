@@ -59,6 +59,22 @@ def test_plot_writes_byte_stable_figures(trained):
     assert {p.name: p.read_bytes() for p in written} == first
 
 
+def test_plot_formats_and_dpi(trained, tmp_path):
+    import shutil
+
+    run = tmp_path / trained.name
+    shutil.copytree(trained, run, ignore=shutil.ignore_patterns("figures"))
+    res = cli("plot", run, "--format", "pdf,png", "--dpi", "72")
+    assert res.exit_code == 0, res.output
+    written = [Path(p) for p in res.stdout.split()]
+    assert {p.suffix for p in written} == {".pdf", ".png"} and len(written) == 8
+    assert not list((run / "figures").glob("*.svg"))
+    from PIL import Image
+
+    with Image.open(run / "figures" / "policy_correctness.png") as im:
+        assert im.size == (460, 259)  # 6.4 x 3.6 in at 72 dpi
+
+
 def test_png_size_is_as_designed(trained):
     from PIL import Image
 
