@@ -64,7 +64,7 @@ def test_output_options_are_checked_in_the_users_words():
 
 def test_every_format_is_byte_stable(tmp_path):
     def draw():
-        t = np.arange(0, 150_001, 1000)
+        t = np.arange(0, 150_001, 10_000)
         curves = np.clip(np.random.default_rng(0).random((5, t.size)), 0, 1)
         return F.curves_figure([F.CurveSet("T(λ)", t, curves)], "title", note="p < 0.001")
 

@@ -57,6 +57,10 @@ def test_plot_writes_byte_stable_figures(trained):
     assert "T(λ)" in (trained / "figures" / "policy_correctness.svg").read_text()
     assert cli("plot", trained).exit_code == 0
     assert {p.name: p.read_bytes() for p in written} == first
+    from PIL import Image
+
+    with Image.open(trained / "figures" / "policy_correctness.png") as im:
+        assert im.size == (1920, 1080)  # 6.4 x 3.6 in at the default 300 dpi
 
 
 def test_plot_formats_and_dpi(trained, tmp_path):
@@ -75,12 +79,6 @@ def test_plot_formats_and_dpi(trained, tmp_path):
         assert im.size == (460, 259)  # 6.4 x 3.6 in at 72 dpi
 
 
-def test_png_size_is_as_designed(trained):
-    from PIL import Image
-
-    cli("plot", trained)
-    with Image.open(trained / "figures" / "policy_correctness.png") as im:
-        assert im.size == (1920, 1080)  # 6.4 x 3.6 in at the default 300 dpi
 
 
 def test_compare_learners_then_existing_runs(tmp_path):

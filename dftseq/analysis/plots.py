@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from dftseq.analysis import figures as F
+from dftseq.analysis.compare import plot_comparison_dir
 from dftseq.analysis.layout import COMPARE_FILE, FIGURES, SWEEP_FILE
 from dftseq.analysis.names import learner_name, task_title
 from dftseq.analysis.style import Output, save
@@ -88,8 +89,6 @@ def plot_path(path: str | Path, output: Output | None = None) -> list[Path]:
     """Plot a run, comparison or sweep directory, whichever ``path`` is."""
     path = Path(path)
     if path.is_dir() and (path / COMPARE_FILE).is_file():
-        from dftseq.analysis.compare import plot_comparison_dir
-
         return plot_comparison_dir(path, output)
     if path.is_dir() and (path / SWEEP_FILE).is_file():
         from dftseq.analysis.sweep_plots import plot_sweep

@@ -20,7 +20,7 @@ from typing import Annotated, Any
 import typer
 from typer.core import TyperGroup
 
-try:  # typer >= 0.28 vendors Click as typer._click; earlier versions use the click package
+try:  # recent typer (0.27, 0.29) vendors Click as typer._click; older typer uses click
     from typer._click import exceptions as click_exceptions
 except ImportError:  # pragma: no cover - depends on the installed typer
     from click import exceptions as click_exceptions
