@@ -113,3 +113,15 @@ def test_probability_of_improvement_is_u_over_nm():
     mw = stats.mann_whitney(x, y)
     assert mw.prob == mw.u / 6 == pytest.approx(0.5)
     assert stats.mann_whitney(np.ones(2), np.ones(3)).prob == 0.5
+
+
+def test_compare_does_not_import_plots():
+    """plots -> compare only (the two imported each other before)."""
+    import ast
+    import inspect
+
+    import dftseq.analysis.compare as compare
+
+    tree = ast.parse(inspect.getsource(compare))
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert "dftseq.analysis.plots" not in imported and "dftseq.analysis.layout" in imported
