@@ -177,42 +177,79 @@ def test_cli_sweep_then_resume_and_plot(tmp_path):
     assert plot_sweep(path)[0].read_bytes() == figures[0].read_bytes()  # byte-stable
 
 
+def _group_alive(pgid: int) -> bool:
+    """Whether a process of group ``pgid`` still runs (zombies have closed their files)."""
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue  # exited while we looked
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            return True
+    return False
+
+
 @pytest.mark.slow
 def test_killed_sweep_reruns_only_the_unfinished_cells(tmp_path):
-    """SIGKILL a real `dftseq sweep` process group halfway, then resume it."""
+    """SIGKILL a real `dftseq sweep` process group while its third cell runs, then resume.
+
+    No race with the machine's speed: every cell pauses at its second checkpoint (the
+    test-only DFTSEQ_TEST_PAUSE_AT hook); the test lets the first two cells go on and
+    kills the group while the third one is paused, then waits until every process of
+    the group has died before the rerun checks which cells are still running."""
     import os
     import signal
     import subprocess
     import sys
     import time
 
+    from dftseq.record import runlock
+    from dftseq.run.driver import TEST_PAUSE_ENV, TEST_PAUSE_FILE
+
     args = [sys.executable, "-m", "dftseq.cli.main", "sweep", str(TASK),
             "--grid", "learner.alpha=0.05,0.1,0.2", "--grid", "learner.kind=tlearn,sarsa",
             "--trials", "20", "--set", "run.transitions=8000", "--set",
             "run.checkpoint_every=100", "--workers", "1", "--sweeps-dir", str(tmp_path)]
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    env = {**os.environ, TEST_PAUSE_ENV: "2"}
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
                             start_new_session=True)
     try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and proc.poll() is None:
-            sweeps = list(tmp_path.glob("*/" + layout.RESULTS_FILE))
-            if sweeps and sum(c.get("status") == "completed"
-                              for c in layout.read_results(sweeps[0].parent)) >= 2:
-                break
-            time.sleep(0.05)
-        assert proc.poll() is None, "the sweep finished before it could be killed"
-        os.killpg(proc.pid, signal.SIGKILL)
+        deadline = time.monotonic() + 300  # a hang guard only: the outcome is fixed
+        killed, paused = False, set()
+        while not killed and time.monotonic() < deadline and proc.poll() is None:
+            for marker in tmp_path.glob(f"*/runs/*/{TEST_PAUSE_FILE}"):
+                paused.add(marker.parent)  # one cell at a time (--workers 1)
+                if len(paused) == 3:
+                    os.killpg(proc.pid, signal.SIGKILL)  # the third cell is paused
+                    killed = True
+                else:
+                    marker.unlink()  # let this cell go on
+            time.sleep(0.02)
+        assert killed, proc.communicate()
     finally:
+        if proc.poll() is None and not killed:
+            os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
-    path = sweeps[0].parent
+    path = next(tmp_path.glob("*/" + layout.RESULTS_FILE)).parent
+    runs = sorted((path / layout.RUNS).iterdir())
+    deadline = time.monotonic() + 120  # a hang guard only
+    # The workers are not our children: wait until they are gone. A killed process
+    # closes its files (releasing run.lock) only when its last thread has exited, which
+    # can be after its main thread shows as a zombie, so wait for the locks as well.
+    while time.monotonic() < deadline and (_group_alive(proc.pid)
+                                           or any(runlock.held(r) for r in runs)):
+        time.sleep(0.02)
+    assert not _group_alive(proc.pid)
+    assert [runlock.held(r) for r in runs] == [False] * 3
     plan = open_sweep(path)
     done = set(layout.done_cells(path, {j.key for j in plan.jobs}))
-    assert 2 <= len(done) < 6
+    assert len(done) == 2
     again = run_sweep(plan, workers=2)
     assert sorted(again.ran) == sorted(j.index for j in plan.jobs if j.key not in done)
     assert not again.failed and len(again.results) == 6
     assert not (path / layout.LOCK_FILE).exists()
     assert len(list((path / layout.RUNS).iterdir())) == 6
+    assert len(list((path / layout.STALE).iterdir())) == 1  # the killed third cell
 
 
 @pytest.mark.slow

@@ -8,6 +8,7 @@ event) is honoured between ``advance`` calls, which are sized to take about
 
 from __future__ import annotations
 
+import os
 import time
 import traceback
 from typing import Any
@@ -18,12 +19,18 @@ from dftseq.errors import RunInterrupted
 from dftseq.record import manifest as M
 from dftseq.record.result import ConvergenceTracker, result_summary
 from dftseq.record.resume import save_resume
+from dftseq.record.runlock import RunLock
 from dftseq.record.writer import RunWriter
 from dftseq.run.block import BlockStep, checkpoint_step
 from dftseq.run.events import ProgressEvent, ProgressFn, RunOutcome, StopEvent
 from dftseq.run.stopping import Stop, stop_on_signals
 
 TARGET_CALL_S = 0.1  # wall time per runner.advance call: bounds the reaction to a stop
+# Test-only hook (never set it outside the test suite): with DFTSEQ_TEST_PAUSE_AT=k the
+# run pauses once, right after checkpoint k is flushed (the first checkpoint, at
+# transition 0, is k = 1), creates <run_dir>/test-paused and waits until a stop arrives
+# or the test deletes that file, so a test meets the run at a known point on any machine.
+TEST_PAUSE_ENV, TEST_PAUSE_FILE = "DFTSEQ_TEST_PAUSE_AT", "test-paused"
 
 
 def error_record(exc: BaseException) -> dict[str, Any]:
@@ -36,9 +43,10 @@ class Driver:
     """Advance a runner checkpoint by checkpoint, recording as it goes."""
 
     def __init__(self, runner: Any, writer: RunWriter, manifest: M.Manifest, spec: Any,
-                 progress: ProgressFn | None):
+                 progress: ProgressFn | None, lock: RunLock | None = None):
         self.runner, self.writer, self.manifest, self.spec = runner, writer, manifest, spec
-        self.progress = progress
+        self.progress, self.lock = progress, lock  # the run.lock, released at the end
+        self.pause_at = int(os.environ.get(TEST_PAUSE_ENV) or 0)  # test-only, see above
         self.total = int(spec.run.transitions)
         self.every = int(spec.run.checkpoint_every)
         self.last_pc: np.ndarray | None = None  # policy correctness at the last checkpoint
@@ -76,6 +84,7 @@ class Driver:
             self._checkpoint()
         self._report(False)  # show the bar at once (the first call may compile kernels)
         while self.runner.transitions_done < self.total:
+            self._test_pause(stop)
             if stop.is_set():
                 return False
             done = int(self.runner.transitions_done)
@@ -90,6 +99,18 @@ class Driver:
             self.manifest.heartbeat(progress=self._progress_fields())
             self._report(at_checkpoint)
         return True
+
+    def _test_pause(self, stop: Stop) -> None:
+        """The test-only pause of ``DFTSEQ_TEST_PAUSE_AT`` (once, at checkpoint k)."""
+        if not self.pause_at or self.writer.n_checkpoints != self.pause_at:
+            return
+        self.pause_at = 0
+        self.manifest.heartbeat(force=True, progress=self._progress_fields())
+        marker = self.manifest.path.parent / TEST_PAUSE_FILE
+        marker.touch()
+        while marker.exists() and not stop.is_set():
+            time.sleep(0.01)
+        marker.unlink(missing_ok=True)
 
     def _adapt(self, n: int, elapsed: float) -> None:
         if elapsed <= 0:
@@ -147,4 +168,6 @@ class Driver:
         finally:
             self.manifest.finish(status, error=error, result=self.result,
                                  progress=self._progress_fields(final=True))
+            if self.lock is not None:
+                self.lock.release()
         return RunOutcome(self.manifest.path.parent, status, self.result, error)

@@ -22,6 +22,7 @@ from dftseq.record import provenance
 from dftseq.record import schema as S
 from dftseq.record.resume import load_resume
 from dftseq.record.rundir import create_run_dir
+from dftseq.record.runlock import RunLock, still_running
 from dftseq.record.writer import RunWriter
 from dftseq.run.driver import Driver, error_record
 from dftseq.run.events import ProgressFn, RunnerFactory, RunOutcome, StopEvent
@@ -56,6 +57,7 @@ def train(
     trial_ids = np.arange(spec.run.trials, dtype=np.int64)
     runner = (runner_factory or _default_factory)(spec, trial_ids)
     run_dir = create_run_dir(Path(runs_dir), name or spec.name, spec.learner.kind)
+    lock = RunLock.take(run_dir)  # held until the run ends (the driver releases it)
     (run_dir / "spec.yaml").write_text(loaded.text, encoding="utf-8")
     resolved = dump_resolved(spec)
     (run_dir / "spec.resolved.yaml").write_text(resolved, encoding="utf-8")
@@ -76,8 +78,11 @@ def train(
         )
     except Exception as exc:
         manifest.finish(M.FAILED, error=error_record(exc))
+        if lock is not None:
+            lock.release()
         raise
-    return Driver(runner, writer, manifest, spec, progress).run(stop_event, handle_signals)
+    driver = Driver(runner, writer, manifest, spec, progress, lock)
+    return driver.run(stop_event, handle_signals)
 
 
 def resume(
@@ -97,10 +102,14 @@ def resume(
     status = M.effective_status(manifest.data)
     if status == M.COMPLETED:
         raise UserError(f"{run_dir}: the run is already completed; nothing to resume")
-    if status == M.RUNNING:
+    if still_running(run_dir, status):
         pid = manifest.data.get("host", {}).get("pid")
         raise UserError(f"{run_dir}: the run is still running (pid {pid})",
                         hint="wait for it, or stop it first")
+    lock = RunLock.take(run_dir)
+    if lock is None:
+        raise UserError(f"{run_dir}: the run is still running (its process holds "
+                        f"{run_dir / 'run.lock'})", hint="wait for it, or stop it first")
     point = load_resume(run_dir)
     loaded = load_task(run_dir / "spec.resolved.yaml")
     spec = loaded.spec
@@ -120,7 +129,7 @@ def resume(
                 "from_transition": int(runner.transitions_done)}]
     manifest.update(status=M.RUNNING, stopped_utc=None, duration_s=None, error=None,
                     host=provenance.host_info(), resumes=resumes, heartbeat_utc=M.utc_now())
-    driver = Driver(runner, writer, manifest, spec, progress)
+    driver = Driver(runner, writer, manifest, spec, progress, lock)
     driver.load_curves()
     return driver.run(stop_event, handle_signals)
 

@@ -34,6 +34,7 @@ from ruamel.yaml import YAML
 from dftseq.errors import UserError
 from dftseq.record import manifest as M
 from dftseq.record.atomic import write_json_atomic, write_text_atomic
+from dftseq.record.runlock import still_running
 
 SCHEMA = "dftseq.sweep/1"
 CELL_SCHEMA = "dftseq.sweep-cell/1"
@@ -139,7 +140,7 @@ def set_aside(sweep_dir: Path, keep: set[Path]) -> list[Path]:
     for a in attempts(sweep_dir):
         if a.path in keep:
             continue
-        if a.status == M.RUNNING:
+        if still_running(a.path, a.status):
             raise UserError(f"{a.path}: a cell of this sweep is still running",
                             hint="wait for the other sweep process, or stop it first")
         target = Path(sweep_dir) / STALE / a.path.name
