@@ -17,7 +17,7 @@ import pytest
 from conftest import TASKS
 
 from dftseq.errors import UserError
-from dftseq.record import runlock
+from dftseq.record import lock
 from dftseq.record.reader import read_run
 from dftseq.run import driver, resume, train
 from dftseq.spec import load_task
@@ -81,16 +81,14 @@ def test_a_live_run_holds_its_lock_and_cannot_be_resumed(tmp_path, monkeypatch):
     marker = _paused(tmp_path, thread)
     run = marker.parent
     try:
-        assert runlock.held(run) is True
-        assert runlock.still_running(run, "running")
+        assert lock.is_locked(run)
         with pytest.raises(UserError, match="still running"):
             resume(run, handle_signals=False)
     finally:
         marker.unlink()
         thread.join(timeout=300)
     assert out["outcome"].status == "completed"
-    assert runlock.held(run) is False  # released at the end: a stale 'running' is dead
-    assert not runlock.still_running(run, "running")
+    assert not lock.is_locked(run)  # released at the end
 
 
 def test_a_stop_while_paused_ends_the_run_at_that_checkpoint(tmp_path, monkeypatch):

@@ -203,7 +203,7 @@ def test_killed_sweep_reruns_only_the_unfinished_cells(tmp_path):
     import sys
     import time
 
-    from dftseq.record import runlock
+    from dftseq.record import lock
     from dftseq.run.driver import TEST_PAUSE_ENV, TEST_PAUSE_FILE
 
     args = [sys.executable, "-m", "dftseq.cli.main", "sweep", str(TASK),
@@ -237,10 +237,10 @@ def test_killed_sweep_reruns_only_the_unfinished_cells(tmp_path):
     # closes its files (releasing run.lock) only when its last thread has exited, which
     # can be after its main thread shows as a zombie, so wait for the locks as well.
     while time.monotonic() < deadline and (_group_alive(proc.pid)
-                                           or any(runlock.held(r) for r in runs)):
+                                           or any(lock.is_locked(r) for r in runs)):
         time.sleep(0.02)
     assert not _group_alive(proc.pid)
-    assert [runlock.held(r) for r in runs] == [False] * 3
+    assert [lock.is_locked(r) for r in runs] == [False] * 3
     plan = open_sweep(path)
     done = set(layout.done_cells(path, {j.key for j in plan.jobs}))
     assert len(done) == 2

@@ -32,9 +32,9 @@ from typing import Any
 from ruamel.yaml import YAML
 
 from dftseq.errors import UserError
+from dftseq.record import lock
 from dftseq.record import manifest as M
 from dftseq.record.atomic import write_json_atomic, write_text_atomic
-from dftseq.record.runlock import still_running
 
 SCHEMA = "dftseq.sweep/1"
 CELL_SCHEMA = "dftseq.sweep-cell/1"
@@ -134,13 +134,24 @@ def done_cells(sweep_dir: Path, keys: set[str]) -> dict[str, Attempt]:
     return done
 
 
+def still_running(a: Attempt) -> bool:
+    """Whether a process still drives this attempt. Its ``run.lock`` decides when it has
+    one: the kernel frees the lock exactly when the process is gone, whereas a killed
+    process's pid looks alive for a moment (threads still exiting) and can be reused."""
+    if a.status != M.RUNNING:
+        return False
+    if (a.path / lock.FILENAME).is_file():
+        return lock.is_locked(a.path)
+    return True  # no lock file (a run made before locks): trust pid and heartbeat
+
+
 def set_aside(sweep_dir: Path, keep: set[Path]) -> list[Path]:
     """Move every run directory not in ``keep`` to ``stale/``; refuse live ones."""
     moved = []
     for a in attempts(sweep_dir):
         if a.path in keep:
             continue
-        if still_running(a.path, a.status):
+        if still_running(a):
             raise UserError(f"{a.path}: a cell of this sweep is still running",
                             hint="wait for the other sweep process, or stop it first")
         target = Path(sweep_dir) / STALE / a.path.name
