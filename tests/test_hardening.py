@@ -195,7 +195,7 @@ def test_13_a_second_writer_of_one_run_is_refused_whatever_hdf5_locking_does(
 # ----------------------------------------------------------------------------- 14
 def test_14_an_unreachable_scheduler_leaves_no_sweep_directory(tmp_path, monkeypatch):
     pytest.importorskip("distributed")
-    from dftseq.sweep import executors
+    from dftseq.run import executors
 
     monkeypatch.setattr(executors.dask_executor.__wrapped__, "__defaults__", ("1s",))
     (tmp_path / "s").mkdir()

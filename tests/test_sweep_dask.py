@@ -10,8 +10,8 @@ import pytest
 
 from dftseq.errors import UserError
 from dftseq.record.reader import read_run
+from dftseq.run.executors import dask_executor
 from dftseq.sweep import layout
-from dftseq.sweep.executors import dask_executor
 from dftseq.sweep.runner import plan_sweep, run_sweep
 
 distributed = pytest.importorskip(

@@ -93,7 +93,7 @@ def test_cell_command_reproduces_the_cell(tmp_path):
 def test_scheduler_without_dask_is_a_clear_error(monkeypatch):
     import sys
 
-    from dftseq.sweep.executors import open_executor
+    from dftseq.run.executors import open_executor
 
     monkeypatch.setitem(sys.modules, "distributed", None)  # import fails as if not installed
     with pytest.raises(UserError, match="not installed") as info, \

@@ -132,7 +132,7 @@ def test_failed_cell_is_reported_and_others_finish(tmp_path):
 @pytest.mark.parametrize("workers", [0, -2])
 def test_fewer_than_one_worker_is_a_user_error(workers):
     from dftseq.errors import UserError
-    from dftseq.sweep.executors import local_executor
+    from dftseq.run.executors import local_executor
 
     with pytest.raises(UserError, match="--workers must be at least 1"):  # noqa: SIM117
         with local_executor(workers):

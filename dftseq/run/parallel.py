@@ -2,7 +2,7 @@
 
 :class:`BlockRunner` is a Runner (the protocol :class:`~dftseq.run.driver.Driver` drives) whose
 trials live elsewhere: the trial ids are cut into contiguous blocks, each block's runner is
-built once inside one worker (a one-process pool of :func:`dftseq.sweep.executors.local_executor`,
+built once inside one worker (a one-process pool of :func:`dftseq.run.executors.local_executor`,
 or one Dask worker through ``client.get_executor(workers=[address])``; both are
 ``concurrent.futures`` executors) and kept there between calls, since a physics trial's
 simulator state cannot travel. Every ``advance(n)`` advances all blocks by ``n`` transitions
@@ -93,7 +93,7 @@ def die_with_parent(parent: int) -> None:
 
 def block_call(call: BlockCall) -> BlockReply:
     """What a worker runs for one block (see :class:`BlockCall`); one core per block."""
-    from dftseq.sweep.work import one_thread
+    from dftseq.run.executors import one_thread
 
     if call.parent:
         die_with_parent(call.parent)
@@ -343,7 +343,7 @@ def block_runners(workers: int | None = None, scheduler: str | None = None
     """A runner factory whose runners put their trials on ``workers`` local processes
     (default: all cores) or on the Dask cluster at ``scheduler`` (default: one block per
     Dask worker); every worker process ends when the context does."""
-    from dftseq.sweep import executors
+    from dftseq.run import executors
 
     if workers is not None and workers < 1:
         raise UserError(f"--workers must be at least 1, got {workers}")
@@ -368,7 +368,7 @@ def block_runners(workers: int | None = None, scheduler: str | None = None
 
 
 def _local_block(stack: ExitStack, i: int, ids: np.ndarray) -> Block:
-    from dftseq.sweep import executors
+    from dftseq.run import executors
 
     w = stack.enter_context(executors.local_executor(1))
     pool = w.executor

@@ -11,6 +11,7 @@ Public API::
     plot_sweep(plan.path)
 
 Modules: ``grid`` (axes, Cartesian product), ``layout`` (the sweep directory), ``work``
-(one cell = one task), ``executors`` (local / Dask), ``runner`` (plan, resume, drive),
+(one cell = one task; executors: :mod:`dftseq.run.executors`), ``runner`` (plan, resume,
+drive),
 ``summary`` (per-cell rates and CIs), ``display`` (rich progress and tables), ``cli``.
 """

@@ -20,9 +20,9 @@ from typing import Any
 from dftseq.errors import SpecError, UserError
 from dftseq.record.manifest import utc_now
 from dftseq.record.rundir import safe_component
+from dftseq.run.executors import default_workers, open_executor
 from dftseq.spec import dump_resolved, load_task, spec_from_text
 from dftseq.sweep import layout
-from dftseq.sweep.executors import default_workers, open_executor
 from dftseq.sweep.grid import Cell, expand, grid_mapping, parse_grid
 from dftseq.sweep.work import CellJob, run_cell, train_command
 

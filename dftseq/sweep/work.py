@@ -8,30 +8,14 @@ the heavy data stays in the cell's ``data.h5``.
 
 from __future__ import annotations
 
-import signal
 import time
 import traceback
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from dftseq.run.executors import one_thread, worker_stop
 from dftseq.sweep import layout
-
-_STOP: Any = None  # this worker process's stop event (local pools only), see worker_init
-
-
-def worker_init(stop: Any, parent_pid: int | None = None) -> None:
-    """Local worker start-up: Ctrl-C reaches the driver only, which sets ``stop``; the
-    worker dies with the driver (``parent_pid``), even when that is killed with SIGKILL."""
-    global _STOP
-    if parent_pid is not None:
-        from dftseq.run.hygiene import die_with_parent
-
-        die_with_parent(parent_pid)
-    _STOP = stop
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @dataclass(frozen=True)
@@ -57,24 +41,6 @@ def train_command(task_path: str, overrides: list[str] | tuple[str, ...]) -> lis
     return cmd
 
 
-@contextmanager
-def one_thread() -> Iterator[None]:
-    """Compiled loops of this thread use one core: cells run side by side, one per core
-    (a local worker process or a Dask worker thread). Numba's setting is per thread."""
-    try:
-        import numba
-
-        previous = numba.get_num_threads()
-        numba.set_num_threads(1)
-    except (ImportError, ValueError):
-        yield
-        return
-    try:
-        yield
-    finally:
-        numba.set_num_threads(previous)
-
-
 def run_cell(job: CellJob) -> dict[str, Any]:
     """Run one cell on one core; never raises for a failing cell (the failure is the
     result)."""
@@ -85,7 +51,8 @@ def run_cell(job: CellJob) -> dict[str, Any]:
 def _run_cell(job: CellJob) -> dict[str, Any]:
     t0 = time.perf_counter()
     base = {"index": job.index, "label": job.label, "key": job.key, "values": dict(job.values)}
-    if _STOP is not None and _STOP.is_set():
+    stop = worker_stop()
+    if stop is not None and stop.is_set():
         return {**base, "status": "cancelled", "run_dir": None, "wall_s": 0.0, "error": None}
     try:
         from dftseq.run import train
@@ -95,7 +62,7 @@ def _run_cell(job: CellJob) -> dict[str, Any]:
         loaded = LoadedTask(spec=spec, path=Path(job.task_path), text=job.task_text,
                             overrides=list(job.overrides))
         outcome = train(loaded, job.runs_dir, name=job.label, argv=list(job.argv),
-                        stop_event=_STOP, handle_signals=False)
+                        stop_event=stop, handle_signals=False)
     except Exception as exc:  # a bad cell must not stop the others
         return {**base, "status": "failed", "run_dir": None, "wall_s": time.perf_counter() - t0,
                 "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}

@@ -1,4 +1,7 @@
-"""Where cells run: local processes or a Dask cluster, both as ``concurrent.futures``.
+"""Where work runs: local processes or a Dask cluster, both as ``concurrent.futures``.
+
+Used by sweeps (one cell per task) and by ``train --workers`` (one block of trials per
+worker); this is the one module that starts worker processes.
 
 Local: a :class:`~concurrent.futures.ProcessPoolExecutor` on all cores (``spawn``
 start method: the parent may hold threads, e.g. rich's refresh thread, which a
@@ -16,6 +19,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import contextmanager
@@ -23,7 +27,42 @@ from dataclasses import dataclass
 from typing import Any
 
 from dftseq.errors import UserError
-from dftseq.sweep import work
+from dftseq.run.hygiene import die_with_parent
+
+_STOP: Any = None  # this worker process's stop event (local pools only), see worker_init
+
+
+def worker_init(stop: Any, parent_pid: int | None = None) -> None:
+    """Local worker start-up: Ctrl-C reaches the driver only, which sets ``stop``; the
+    worker dies with the driver (``parent_pid``), even when that is killed with SIGKILL."""
+    global _STOP
+    if parent_pid is not None:
+        die_with_parent(parent_pid)
+    _STOP = stop
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def worker_stop() -> Any:
+    """This local worker's stop event (``None`` outside a local pool, e.g. on Dask)."""
+    return _STOP
+
+
+@contextmanager
+def one_thread() -> Iterator[None]:
+    """Compiled loops of this thread use one core: tasks run side by side, one per core
+    (a local worker process or a Dask worker thread). Numba's setting is per thread."""
+    try:
+        import numba
+
+        previous = numba.get_num_threads()
+        numba.set_num_threads(1)
+    except (ImportError, ValueError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        numba.set_num_threads(previous)
 
 
 @dataclass(frozen=True)
@@ -54,7 +93,7 @@ def local_executor(workers: int | None = None) -> Iterator[Workers]:
         raise UserError(f"--workers must be at least 1, got {n}")
     ctx = multiprocessing.get_context("spawn")
     stop = ctx.Event()
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=work.worker_init,
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=worker_init,
                                initargs=(stop, os.getpid()))
     try:
         yield Workers(pool, stop.set)
