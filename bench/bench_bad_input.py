@@ -3,8 +3,8 @@
 ``dftseq validate`` on a YAML alias bomb (anchors 10 deep, 9 copies each: 9^10 values
 once expanded) and on a 10,000-deep flow nesting, each as a whole CLI process (wall
 seconds, including Python start-up and imports) and in-process (CPU seconds of the
-rejection alone), next to the same command on the good task. The issue's target: < 1 s each, with exit code 2. Measured on a shared
-machine: compare the CPU figures.
+rejection alone), next to the same command on the good task. The issue's target: < 1 s
+each, with exit code 2. Measured on a shared machine: compare the CPU figures.
 """
 
 from __future__ import annotations
