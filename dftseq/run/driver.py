@@ -8,6 +8,7 @@ event) is honoured between ``advance`` calls, which are sized to take about
 
 from __future__ import annotations
 
+import os
 import time
 import traceback
 from pathlib import Path
@@ -29,6 +30,11 @@ from dftseq.run.events import ProgressEvent, ProgressFn, RunOutcome, StopEvent
 from dftseq.run.stopping import Stop, stop_on_signals
 
 TARGET_CALL_S = 0.1  # wall time per runner.advance call: bounds the reaction to a stop
+# Test-only hook (never set it outside the test suite): with DFTSEQ_TEST_PAUSE_AT=k the
+# run pauses once, right after checkpoint k is flushed (the first checkpoint, at
+# transition 0, is k = 1), creates <run_dir>/test-paused and waits until a stop arrives
+# or the test deletes that file, so a test meets the run at a known point on any machine.
+TEST_PAUSE_ENV, TEST_PAUSE_FILE = "DFTSEQ_TEST_PAUSE_AT", "test-paused"
 
 
 def error_record(exc: BaseException, path: Path | None = None) -> dict[str, Any]:
@@ -51,6 +57,7 @@ class Driver:
         self.runner, self.writer, self.manifest, self.spec = runner, writer, manifest, spec
         self.progress = progress
         self.lock = lock  # released when the run ends
+        self.pause_at = int(os.environ.get(TEST_PAUSE_ENV) or 0)  # test-only, see above
         self.total = int(spec.run.transitions)
         self.every = int(spec.run.checkpoint_every)
         self.last_pc: np.ndarray | None = None  # policy correctness at the last checkpoint
@@ -102,6 +109,7 @@ class Driver:
             self._checkpoint()
         self._report(False)  # show the bar at once (the first call may compile kernels)
         while self.runner.transitions_done < self.total:
+            self._test_pause(stop)
             if stop.is_set():
                 return False
             done = int(self.runner.transitions_done)
@@ -116,6 +124,18 @@ class Driver:
             self.manifest.heartbeat(progress=self._progress_fields())
             self._report(at_checkpoint)
         return True
+
+    def _test_pause(self, stop: Stop) -> None:
+        """The test-only pause of ``DFTSEQ_TEST_PAUSE_AT`` (once, at checkpoint k)."""
+        if not self.pause_at or self.writer.n_checkpoints != self.pause_at:
+            return
+        self.pause_at = 0
+        self.manifest.heartbeat(force=True, progress=self._progress_fields())
+        marker = self.manifest.path.parent / TEST_PAUSE_FILE
+        marker.touch()
+        while marker.exists() and not stop.is_set():
+            time.sleep(0.01)
+        marker.unlink(missing_ok=True)
 
     def _adapt(self, n: int, elapsed: float) -> None:
         if elapsed <= 0:
