@@ -2,7 +2,8 @@
 
 The layer order is defined here, once (docs/architecture.md shows it). A module belongs
 to the layer with the longest matching prefix; it may import its own layer and any layer
-listed before it. Imports inside functions count too: a lazy import is still a dependency.
+listed before it, and the package root (which every import loads anyway). Imports inside
+functions count too: a lazy import is still a dependency.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "dftseq"
 
 #: lowest first: (layer, module prefixes)
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("base", ("dftseq", "dftseq.errors")),
+    ("base", ("dftseq.errors",)),
     ("stats", ("dftseq.analysis.stats",)),  # statistics: numpy/scipy only, shared by sweeps
     ("spec", ("dftseq.spec",)),
     ("rng", ("dftseq.learn.rng",)),  # random streams, shared by learner and world kernels
@@ -31,6 +32,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("analysis", ("dftseq.analysis",)),
     ("demo", ("dftseq.worlds.bullet.replay",)),  # GIFs + timeline of a run: uses analysis
     ("cli", ("dftseq.cli", "dftseq.sweep.cli")),
+    ("api", ("dftseq", "dftseq.__main__")),  # the package root's facade (open_run), -m
 ]
 RANK = {name: i for i, (name, _) in enumerate(LAYERS)}
 
@@ -76,6 +78,8 @@ def test_no_module_imports_a_higher_layer():
     for name, path in sorted(mods.items()):
         mine = RANK[layer_of(name)]
         for target in sorted(imports(path, set(mods))):
+            if target == "dftseq":  # the root namespace (__version__) loads with any module
+                continue
             if RANK[layer_of(target)] > mine and (name, target) not in KNOWN_EXCEPTIONS:
                 bad.append(f"{name} ({layer_of(name)}) imports {target} ({layer_of(target)})")
     assert not bad, "\n".join(bad)
