@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "dftseq"
 
 #: lowest first: (layer, module prefixes)
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("base", ("dftseq.errors",)),
+    ("base", ("dftseq.errors", "dftseq.data")),  # data: the bundled files, stdlib only
     ("stats", ("dftseq.analysis.stats",)),  # statistics: numpy/scipy only, shared by sweeps
     ("spec", ("dftseq.spec",)),
     ("rng", ("dftseq.learn.rng",)),  # random streams, shared by learner and world kernels
