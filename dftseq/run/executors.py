@@ -1,4 +1,7 @@
-"""Where cells run: local processes or a Dask cluster, both as ``concurrent.futures``.
+"""Where work runs: local processes or a Dask cluster, both as ``concurrent.futures``.
+
+Used by sweeps (one cell per task) and by ``train --workers`` (one block of trials per
+worker); this is the one module that starts worker processes.
 
 Local: a :class:`~concurrent.futures.ProcessPoolExecutor` on all cores (``spawn``
 start method: the parent may hold threads, e.g. rich's refresh thread, which a
@@ -8,20 +11,58 @@ which is also a ``concurrent.futures.Executor``, so the sweep loop is one code p
 Stopping (Ctrl-C, SIGTERM): local workers ignore SIGINT and watch a shared stop event
 instead, which the driver sets; running cells then stop within about a second (status
 ``interrupted``) and queued ones do not start. On Dask, closing the client cancels the
-cells that have not run.
+cells that have not run. A driver killed outright (SIGKILL) takes its local workers
+with it: each dies with its parent (:mod:`dftseq.run.hygiene`).
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 from dftseq.errors import UserError
-from dftseq.sweep import work
+from dftseq.run.hygiene import die_with_parent
+
+_STOP: Any = None  # this worker process's stop event (local pools only), see worker_init
+
+
+def worker_init(stop: Any, parent_pid: int | None = None) -> None:
+    """Local worker start-up: Ctrl-C reaches the driver only, which sets ``stop``; the
+    worker dies with the driver (``parent_pid``), even when that is killed with SIGKILL."""
+    global _STOP
+    if parent_pid is not None:
+        die_with_parent(parent_pid)
+    _STOP = stop
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def worker_stop() -> Any:
+    """This local worker's stop event (``None`` outside a local pool, e.g. on Dask)."""
+    return _STOP
+
+
+@contextmanager
+def one_thread() -> Iterator[None]:
+    """Compiled loops of this thread use one core: tasks run side by side, one per core
+    (a local worker process or a Dask worker thread). Numba's setting is per thread."""
+    try:
+        import numba
+
+        previous = numba.get_num_threads()
+        numba.set_num_threads(1)
+    except (ImportError, ValueError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        numba.set_num_threads(previous)
 
 
 @dataclass(frozen=True)
@@ -52,8 +93,8 @@ def local_executor(workers: int | None = None) -> Iterator[Workers]:
         raise UserError(f"--workers must be at least 1, got {n}")
     ctx = multiprocessing.get_context("spawn")
     stop = ctx.Event()
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=work.worker_init,
-                               initargs=(stop,))
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=worker_init,
+                               initargs=(stop, os.getpid()))
     try:
         yield Workers(pool, stop.set)
     finally:
@@ -61,8 +102,8 @@ def local_executor(workers: int | None = None) -> Iterator[Workers]:
 
 
 @contextmanager
-def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Workers]:
-    """The executor of a Dask distributed cluster at ``scheduler`` (``tcp://host:8786``)."""
+def dask_client(scheduler: str, timeout: str = "10s") -> Iterator[Any]:
+    """A ``distributed.Client`` of the cluster at ``scheduler`` (``tcp://host:8786``)."""
     try:
         from distributed import Client
     except ImportError:
@@ -81,10 +122,17 @@ def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Workers]:
             hint="start one with `dask scheduler` and workers with `dask worker tcp://HOST:8786`",
         ) from None
     try:
-        # pure=False: two cells with equal arguments would still both run
-        yield Workers(client.get_executor(pure=False), _nothing)
+        yield client
     finally:
         client.close()
+
+
+@contextmanager
+def dask_executor(scheduler: str, timeout: str = "10s") -> Iterator[Workers]:
+    """The executor of a Dask distributed cluster at ``scheduler`` (``tcp://host:8786``)."""
+    with dask_client(scheduler, timeout) as client:
+        # pure=False: two cells with equal arguments would still both run
+        yield Workers(client.get_executor(pure=False), _nothing)
 
 
 @contextmanager
