@@ -1,10 +1,11 @@
 """Speed of the pybullet youBot world; prints ONE JSON line.
 
-* ``rtf_*``: real-time factor (simulated s / wall s) of the full loop - physics at 240 Hz, the
-  behaviour/DFT tick at 30 Hz (perceptual field + all EB nodes), IR, joints, grip force - while
-  the seven EBs execute the correct sequence. ``camera_every_tick`` renders the 80x60 camera and
-  its hue histogram at every tick; ``default`` renders every tick only while a vision EB (visual
-  search, approach target) is active. ``cpu`` variants divide by process CPU time (the machine
+* ``rtf_*``: real-time factor (simulated s / wall s) of the full loop - physics at 240 Hz with
+  every collision shape, the behaviour/DFT tick at 30 Hz (perceptual, container and heading
+  fields + all EB nodes), RGB-D localisation, IR, joints, grip force, bumper - while the seven
+  EBs execute the correct sequence. ``camera_every_tick`` renders the 80x60 camera and its hue
+  histogram at every tick; ``default`` renders every tick only while a vision EB (visual
+  search, approach target) is active or approach deposit has not localised the container. ``cpu`` variants divide by process CPU time (the machine
   is shared, so wall time includes other people's load). Target: >= 10x.
 * ``episode_wall_s``: wall time of one scripted pick-and-place episode (the correct sequence
   executed once by the EBs, default settings). Target: < 10 s.
