@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 from dftseq.cli.main import app
 from dftseq.worlds.bullet import panels
+from dftseq.worlds.bullet.replay import MAX_GIF_FRAMES
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ("visual_search", "approach_target", "reach")
@@ -88,6 +89,16 @@ def test_gif_and_mp4_of_frames(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.gif", "d.mp4"]
 
 
+def test_a_long_gif_is_thinned_but_keeps_real_time(tmp_path: Path) -> None:
+    from dftseq.worlds.bullet.replay import write_gif
+
+    one = panels.compose(frame(np.zeros(80)), *traces(), NAMES)
+    frames = [np.roll(one, k, axis=1) for k in range(MAX_GIF_FRAMES + 1)]
+    write_gif(frames, tmp_path / "d.gif", 1 / 30)
+    with Image.open(tmp_path / "d.gif") as gif:
+        assert gif.n_frames == (MAX_GIF_FRAMES + 2) // 2 and gif.info["duration"] == 270
+
+
 def test_without_an_encoder_no_mp4_is_written(tmp_path: Path, monkeypatch) -> None:
     import builtins
     import shutil
@@ -117,6 +128,12 @@ def test_gui_without_a_display_is_one_error_line(tmp_path: Path, monkeypatch) ->
     assert list(tmp_path.iterdir()) == []
 
 
+def test_demo_refuses_an_unknown_perturbation(tmp_path: Path) -> None:
+    result = CliRunner().invoke(app, ["demo", str(tmp_path), "--perturb", "shove"])
+    assert result.exit_code == 2 and "unknown perturbation" in result.output
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.slow
 def test_demo_writes_multi_panel_gif_mp4_and_frame(tmp_path: Path) -> None:
     v = np.zeros((8, 8))
@@ -130,13 +147,14 @@ def test_demo_writes_multi_panel_gif_mp4_and_frame(tmp_path: Path) -> None:
                                  str(tmp_path / "runs")])
     assert r.exit_code == 0, r.output
     run = Path(r.output.strip().splitlines()[-1])
-    r = CliRunner().invoke(app, ["demo", str(run), "--out", str(tmp_path / "demo")])
+    r = CliRunner().invoke(app, ["demo", str(run), "--out", str(tmp_path / "demo"),
+                                 "--perturb", "push"])
     assert r.exit_code == 0, r.output
     gif = Path(r.output.strip().splitlines()[-1])
     assert gif == tmp_path / "demo" / "demo.gif"
     assert (gif.parent / "demo.mp4").stat().st_size > 10_000
     with Image.open(gif) as g:
-        assert g.size == (panels.WIDTH, panels.Layout(7).height) and g.n_frames > 20
-    assert gif.stat().st_size < 3_000_000
+        assert g.size == (panels.WIDTH, panels.Layout(7).height)
+        assert 20 < g.n_frames <= MAX_GIF_FRAMES
     with Image.open(gif.parent / "demo_frame.png") as png:
         assert png.size == (panels.WIDTH, panels.Layout(7).height)

@@ -143,7 +143,8 @@ def test_results_never_replace_an_older_evaluation(tmp_path: Path) -> None:
         [Episode(0, deposited=True, attempts=[(0, 1, 0, 1, 0, 0, 0, 5)])], 0.1)}
     first = write_results(tmp_path, summary, [Episode(0, deposited=True)], spec, 0.1)
     second = write_results(tmp_path, summary, [Episode(0)], spec, 0.1)
-    assert first != second and first.name.startswith(second.name[:15])
+    assert first != second
+    assert first.name.endswith("_seed1_push") and "_seed1_push" in second.name
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([first.name, second.name])
     with h5py.File(first / "events.h5") as f:
         assert f["episodes/deposited"][:].tolist() == [True]

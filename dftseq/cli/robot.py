@@ -41,6 +41,9 @@ def demo(
         help="Also write demo.mp4 (needs imageio-ffmpeg or ffmpeg).")] = True,
     gui: Annotated[bool, typer.Option(
         "--gui", help="Watch the replay in pybullet's window instead (needs a display).")] = False,
+    perturb: Annotated[str, typer.Option(
+        help="Perturb the replay as `dftseq evaluate` does: none, push, drop, noise or "
+        "all.")] = "none",
 ) -> None:
     """Replay the run's learned policy in the youBot world: a multi-panel GIF (scene, robot
     camera with the perceptual peak, perceptual field, EB node outputs), MP4, timeline and
@@ -58,7 +61,7 @@ def demo(
             return
         from dftseq.worlds.bullet import demo as run_demo
 
-        gif = run_demo(run_dir, out=out, seed=seed, video=video)
+        gif = run_demo(run_dir, out=out, seed=seed, video=video, perturb=perturb)
         mp4 = gif.with_suffix(".mp4")
         print_note(f"wrote {gif}" + (f" and {mp4.name}" if video and mp4.is_file() else ""))
         if video and not mp4.is_file():

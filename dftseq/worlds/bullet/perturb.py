@@ -177,6 +177,9 @@ def attach(world, kinds: Sequence[str], rng: np.random.Generator,
     """Switch noise on and add the push/drop observers of ``kinds`` to ``world``; returns the
     observers added (remove them with :func:`detach`)."""
     if "noise" in kinds:
+        if not noise_available():
+            raise UserError("this youBot world has no sensor noise (sensors.SensorNoise)",
+                            hint="perturb with push or drop")
         set_noise(world, True)
         log.append(Perturbed("noise", int(world.ticks), 0.0, 0.0))
     added: list = []

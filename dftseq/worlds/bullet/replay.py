@@ -27,6 +27,7 @@ import numpy as np
 from dftseq.behavior.fieldlog import OUTCOMES, TIMELINE_COLUMNS, FieldLog
 from dftseq.errors import UserError
 from dftseq.worlds.bullet import panels
+from dftseq.worlds.bullet import perturb as pt
 from dftseq.worlds.bullet.runner import EpisodeLogic, load_values, outcome_of, trial_seeds
 from dftseq.worlds.bullet.world import BulletWorld
 
@@ -34,6 +35,7 @@ FRAME_EVERY = 4  # ticks between GIF frames (30 Hz ticks -> 7.5 frames per simul
 FIELD_EVERY = 2  # ticks between logged perceptual-field frames
 GIF_SIZE = (320, 240)  # third-person view
 GIF_COLOURS = 192  # one shared palette for every frame (small GIF, no flicker)
+MAX_GIF_FRAMES = 160  # a longer episode is thinned (lower frame rate, still real time)
 
 
 @dataclass
@@ -47,22 +49,35 @@ class Recording:
     percept: list[np.ndarray] = field(default_factory=list)
     profile: list[np.ndarray] = field(default_factory=list)
     timeline: list[tuple[int, ...]] = field(default_factory=list)
+    perturbed: list[pt.Perturbed] = field(default_factory=list)
     deposited: bool = False
 
 
-def overview_eye(world: BulletWorld) -> tuple[np.ndarray, np.ndarray]:
-    """A fixed camera above and beside the scene that frames the target, the container and the
-    robot's start (45 degrees vertical field of view)."""
-    lay = world.scene.layout
-    pts = np.vstack([lay.blocks[world.scene.target_index], lay.container, lay.robot[:2]])
-    centre = np.append(pts.mean(axis=0), 0.1)
-    radius = float(np.max(np.linalg.norm(pts - centre[:2], axis=1))) + 0.2
-    view = np.array([0.35, -0.6, 0.75])
-    return centre + view / np.linalg.norm(view) * radius / np.tan(np.radians(22.5)), centre
+class FollowCamera:
+    """A third-person camera that follows the robot smoothly from a fixed world direction
+    (above, behind-left of the scene), so grasp, lift and drop stay large in the frame."""
+
+    DIRECTION = np.array([0.35, -0.6, 0.75]) / np.linalg.norm([0.35, -0.6, 0.75])
+    DISTANCE = 1.9  # m from the look-at point
+    SMOOTHING = 0.15  # per frame: fraction of the way to the new look-at point
+
+    def __init__(self, world: BulletWorld) -> None:
+        self.look = self.target(world)
+
+    def target(self, world: BulletWorld) -> np.ndarray:
+        """Between the robot's base and its gripper, at table height."""
+        base = world.bot.pose()[:2]
+        tcp = world.bot.tcp_position()[:2]
+        return np.append(0.6 * base + 0.4 * tcp, 0.1)
+
+    def __call__(self, world: BulletWorld) -> tuple[np.ndarray, np.ndarray]:
+        """(eye, look-at point) for this frame."""
+        self.look = self.look + self.SMOOTHING * (self.target(world) - self.look)
+        return self.look + self.DISTANCE * self.DIRECTION, self.look
 
 
 def record_tick(world: BulletWorld, rec: Recording,
-                camera: tuple[np.ndarray, np.ndarray]) -> None:
+                camera: FollowCamera) -> None:
     """Store this tick's node activations, column profile, percept and (every few) a frame."""
     t = world.ticks
     rec.time.append(t)
@@ -72,7 +87,7 @@ def record_tick(world: BulletWorld, rec: Recording,
         rec.percept_time.append(t)
         rec.percept.append(world.arch.sim.fields["percept"].u.copy())
     if t % FRAME_EVERY == 0:
-        eye, centre = camera
+        eye, centre = camera(world)
         rgb, _ = world.sim.render(eye, centre, (0, 0, 1), *GIF_SIZE, fov=45.0, far=12.0)
         rec.frames.append(panels.FrameData(
             t=t * world.tick_dt, scene=rgb, camera=np.array(world.rgb, copy=True),
@@ -81,7 +96,7 @@ def record_tick(world: BulletWorld, rec: Recording,
 
 
 def status_lines(world: BulletWorld, rec: Recording) -> list[str]:
-    """The status box: transition count, the last event, failures so far."""
+    """The status box: transition count, the last event, failures (and perturbations)."""
     rows = rec.timeline
     lines = [f"transition {len(rows) + 1} of the greedy policy"]
     if rows:
@@ -89,7 +104,9 @@ def status_lines(world: BulletWorld, rec: Recording) -> list[str]:
         lines.append(f"last: {world.behaviours[b].replace('_', ' ')} -> "
                      f"{'CoS' if OUTCOMES[out] == 'success' else 'CoD ' + OUTCOMES[out]}")
     fails = sum(OUTCOMES[r[6]] != "success" for r in rows)
-    lines.append(f"failures {fails}" + ("   block deposited" if rec.deposited else ""))
+    acts = [p for p in rec.perturbed if p.kind != "noise"]
+    extra = f"   {acts[-1].kind} at {acts[-1].tick * world.tick_dt:.1f} s" if acts else ""
+    lines.append(f"failures {fails}" + ("   block deposited" if rec.deposited else extra))
     return lines
 
 
@@ -97,7 +114,7 @@ def run_greedy(world: BulletWorld, values: np.ndarray, logic: EpisodeLogic,
                max_transitions: int = 30, rec: Recording | None = None) -> Recording:
     """Execute the greedy policy (ties: lowest index) until the target is deposited."""
     rec = rec or Recording()
-    camera = overview_eye(world)
+    camera = FollowCamera(world)
 
     def observe(w: BulletWorld) -> None:
         record_tick(w, rec, camera)
@@ -160,17 +177,20 @@ def render_frames(world: BulletWorld, rec: Recording) -> list[np.ndarray]:
 
 def write_gif(frames: list[np.ndarray], path: Path, tick_dt: float) -> None:
     """An animated GIF played in real time (one frame per FRAME_EVERY ticks), looping; all
-    frames share one palette, so unchanged regions compress well and nothing flickers."""
+    frames share one palette, so unchanged regions compress well and nothing flickers. More
+    than MAX_GIF_FRAMES frames are thinned to every k-th, each shown k times as long."""
     from PIL import Image
 
     if not frames:
         raise RuntimeError("no frames recorded")
+    stride = -(-len(frames) // MAX_GIF_FRAMES)
+    frames = frames[::stride]
     picks = [frames[i] for i in np.linspace(0, len(frames) - 1, 6).astype(int)]
     palette = Image.fromarray(np.vstack(picks)).quantize(GIF_COLOURS,
                                                          method=Image.Quantize.MEDIANCUT)
     images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE)
               for f in frames]
-    ms = int(round(1000 * FRAME_EVERY * tick_dt))
+    ms = 10 * round(100 * FRAME_EVERY * stride * tick_dt)  # GIF delays are centiseconds
     images[0].save(path, save_all=True, append_images=images[1:], duration=ms, loop=0,
                    optimize=False)
 
@@ -299,16 +319,21 @@ def load_demo(run_dir: str | Path):
 
 
 def demo(run_dir: str | Path, out: str | Path | None = None, seed: int = 0,
-         video: bool = True) -> Path:
+         video: bool = True, perturb: str = "none") -> Path:
     """Replay the run's learned policy in physics; returns the GIF's path (see :func:`gif_path`
-    for ``out``). With ``video`` an MP4 is written beside it where an encoder exists."""
+    for ``out``). With ``video`` an MP4 is written beside it where an encoder exists;
+    ``perturb`` applies :mod:`perturb`'s perturbations as ``dftseq evaluate`` does."""
+    kinds = pt.kinds_of(perturb)
     run_dir = Path(run_dir)
     spec, values = load_demo(run_dir)
     gif = gif_path(run_dir, out)
     _, ws, ns = trial_seeds(seed, 0)
     world = BulletWorld(spec, ws, ns)
     try:
-        rec = run_greedy(world, values, EpisodeLogic(spec))
+        rec = Recording()
+        pt.attach(world, kinds, np.random.default_rng(np.random.SeedSequence(
+            seed, spawn_key=(0, 3))), rec.perturbed)
+        rec = run_greedy(world, values, EpisodeLogic(spec), rec=rec)
         frames = render_frames(world, rec)
         write_gif(frames, gif, world.tick_dt)
         if video:
@@ -373,4 +398,5 @@ def gui_world(spec, ws, ns) -> BulletWorld:
     finally:
         pb.DIRECT = direct
     world.sim.client.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0)
+    world.sim.client.configureDebugVisualizer(pb.COV_ENABLE_SHADOWS, 0)
     return world
