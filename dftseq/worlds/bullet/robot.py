@@ -12,9 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from dftseq.data import robot_urdf
 from dftseq.worlds.bullet.sim import Sim, pb
 
-ROBOT_URDF = Path(__file__).resolve().parents[3] / "robots" / "youbot.urdf"
+ROBOT_URDF = robot_urdf()  # robots/youbot.urdf, read as package data
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 ARM_JOINTS = ("arm_joint_1", "arm_joint_2", "arm_joint_3", "arm_joint_4")
 FINGERS = ("finger_left", "finger_right")
@@ -126,6 +127,18 @@ class YouBot:
 
     def tcp_position(self) -> np.ndarray:
         return self.link_pose(self.tcp)[0]
+
+    def bumper(self) -> float:
+        """Contact-normal force on base and arm links (not the finger pads) from other bodies:
+        the robot's collision sense."""
+        return self.sim.contact_normal_sum(self.uid, None, self.uid, skip_links=self.fingers)
+
+    def shoulder_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        """Shoulder (joint 2) position and the arm plane's horizontal unit direction."""
+        pos, rot = self.link_pose(self.link["arm_link_2"])
+        u = rot[:, 0].copy()
+        u[2] = 0.0
+        return pos, u / np.linalg.norm(u)
 
     def grip_forces(self) -> np.ndarray:
         """Contact-normal force on each finger from anything but the robot itself."""
