@@ -15,7 +15,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "dftseq"
 
 #: lowest first: (layer, module prefixes)
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("base", ("dftseq.errors",)),
+    # data: bundled tasks and robot files; worlds: the namespace of the two worlds
+    ("base", ("dftseq.errors", "dftseq.data", "dftseq.worlds")),
     ("stats", ("dftseq.analysis.stats",)),  # statistics: numpy/scipy only, shared by sweeps
     ("spec", ("dftseq.spec",)),
     ("rng", ("dftseq.learn.rng",)),  # random streams, shared by learner and world kernels
@@ -46,8 +47,9 @@ KNOWN_EXCEPTIONS = {
 
 
 def layer_of(module: str) -> str:
-    best = max(((p, name) for name, prefixes in LAYERS for p in prefixes
-                if module == p or module.startswith(p + ".")), key=lambda x: len(x[0]))
+    best = max(((p, name) for name, prefixes in LAYERS for p in prefixes  # the root: exact
+                if module == p or (p != "dftseq" and module.startswith(p + "."))),
+               key=lambda x: len(x[0]))
     return best[1]
 
 
