@@ -19,6 +19,7 @@ from dftseq.errors import UserError
 def test_names_as_the_paper_writes_them():
     assert [learner_name(k) for k in ("tlearn", "sarsa", "qlambda")] == [
         "T(λ)", "SARSA(λ)", "Q(λ)"]
+    assert learner_name("sarsa", 0.0) == "SARSA(0)" and learner_name("tlearn", 0.95) == "T(λ)"
     assert task_title("pick_place_high_failure") == "Pick and place, high failure"
     assert task_title("my_own_task") == "My own task"
 

@@ -13,7 +13,7 @@ from matplotlib.axes import Axes
 from matplotlib.colors import Normalize, SymLogNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.ticker import FuncFormatter
+from matplotlib.ticker import FuncFormatter, NullLocator
 
 from dftseq.analysis.names import state_label
 from dftseq.analysis.stats import bootstrap_band
@@ -218,6 +218,7 @@ def value_heatmap_figure(values: np.ndarray, rows: Sequence[str], cols: Sequence
         bar = fig.colorbar(im, ax=ax, shrink=0.8, ticks=ticks)
         bar.set_label(f"{value_name} (symmetric log scale)")
         bar.ax.yaxis.set_major_formatter(FuncFormatter(lambda x, _p: f"{x:,.3g}"))
+        bar.ax.yaxis.set_minor_locator(NullLocator())
         ax.set_title(title)
         ax.spines[:].set_visible(False)
     return fig

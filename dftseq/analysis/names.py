@@ -17,9 +17,11 @@ TASKS = {
 }
 
 
-def learner_name(kind: str) -> str:
-    """``tlearn`` -> ``T(λ)``; an unknown name is returned as it is."""
-    return LEARNERS.get(kind, kind)
+def learner_name(kind: str, lam: float | None = None) -> str:
+    """``tlearn`` -> ``T(λ)``, or ``T(0)`` without a trace (``lam`` 0); an unknown name is
+    returned as it is."""
+    name = LEARNERS.get(kind, kind)
+    return name.replace("(λ)", "(0)") if lam == 0 else name
 
 
 def task_title(name: str) -> str:

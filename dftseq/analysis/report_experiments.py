@@ -160,7 +160,7 @@ def pick_place_conditions(scale: Scale) -> list[Condition]:
                              f"{learner_name(kind)}, shaping + trace"))
         out.append(Condition(f"pp_{kind}_notrace", PICK, (f"learner.kind={kind}",
                                                           "learner.lambda=0"),
-                             n, 20_000, 200, f"{learner_name(kind)}, shaping, no trace"))
+                             n, 20_000, 200, f"{learner_name(kind, 0.0)}, shaping, no trace"))
     for ties in TIES:
         for kind, lam in (("tlearn", "0.95"), ("sarsa", "0.95"), ("tlearn", "0")):
             trace = "trace" if lam != "0" else "no trace"
@@ -168,7 +168,8 @@ def pick_place_conditions(scale: Scale) -> list[Condition]:
                 f"pp_noshaping_{kind}_{'trace' if lam != '0' else 'notrace'}_{ties}", PICK,
                 (f"learner.kind={kind}", f"learner.lambda={lam}",
                  "reward.shaping.enabled=false", f"learner.ties={ties}"),
-                n, 150_000, 1000, f"{learner_name(kind)}, no shaping, {trace}, ties {ties}"))
+                n, 150_000, 1000,
+                f"{learner_name(kind, float(lam))}, no shaping, {trace}, ties {ties}"))
     for ties in TIES:
         out.append(Condition(f"pp_noshaping_long_{ties}", PICK,
                              ("learner.kind=tlearn", "reward.shaping.enabled=false",
