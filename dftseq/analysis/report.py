@@ -66,6 +66,7 @@ def reproduce(out: Path | None = None, quick: bool = False, runs_dir: Path = Pat
     from dftseq.analysis.report_experiments import tasks_dir
 
     tasks_dir()  # fail before anything is written
+    meta = _meta(quick, seed)  # the checkout as it was before the report changed it
     path = _out_dir(out, runs_dir, quick)
     t0 = time.perf_counter()
     outcomes = run_all(all_conditions(quick), seed, log)
@@ -74,7 +75,7 @@ def reproduce(out: Path | None = None, quick: bool = False, runs_dir: Path = Pat
     fig_dir = path / FIGURES
     figures = _figures(outcomes, fig_dir, output)
     wall = time.perf_counter() - t0
-    meta = _meta(quick, seed, wall)
+    meta["wall_s"] = round(wall, 1)
     write_text_atomic(path / REPORT, render(claims, outcomes, figures, meta, path,
                                             [events.condition]))
     write_text_atomic(path / RESULTS, json.dumps(_json(claims, outcomes, meta), indent=2,
@@ -97,14 +98,14 @@ def _figures(out: dict[str, Outcome], fig_dir: Path, output: Output | None
     }
 
 
-def _meta(quick: bool, seed: int, wall: float) -> dict[str, Any]:
+def _meta(quick: bool, seed: int) -> dict[str, Any]:
     import dftseq
     from dftseq.record.manifest import utc_now
     from dftseq.record.provenance import git_info, host_info
 
     git, _ = git_info()
     host = host_info()
-    return {"mode": "quick" if quick else "full", "seed": seed, "wall_s": round(wall, 1),
+    return {"mode": "quick" if quick else "full", "seed": seed, "wall_s": None,
             "utc": utc_now(), "dftseq": dftseq.__version__,
             "git": (git or {}).get("commit"), "dirty": (git or {}).get("dirty"),
             "cpu_count": host["cpu_count"], "python": host["python"]}
