@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "dftseq"
 
 #: lowest first: (layer, module prefixes)
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    # data: bundled tasks and robot files; worlds: the namespace of the two worlds
+    # data: the bundled files, stdlib only; worlds: the namespace of the two worlds
     ("base", ("dftseq.errors", "dftseq.data", "dftseq.worlds")),
     ("stats", ("dftseq.analysis.stats",)),  # statistics: numpy/scipy only, shared by sweeps
     ("spec", ("dftseq.spec",)),
