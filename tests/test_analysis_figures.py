@@ -19,6 +19,7 @@ from dftseq.errors import UserError
 def test_names_as_the_paper_writes_them():
     assert [learner_name(k) for k in ("tlearn", "sarsa", "qlambda")] == [
         "T(λ)", "SARSA(λ)", "Q(λ)"]
+    assert learner_name("sarsa", 0.0) == "SARSA(0)" and learner_name("tlearn", 0.95) == "T(λ)"
     assert task_title("pick_place_high_failure") == "Pick and place, high failure"
     assert task_title("my_own_task") == "My own task"
 
@@ -64,7 +65,7 @@ def test_output_options_are_checked_in_the_users_words():
 
 def test_every_format_is_byte_stable(tmp_path):
     def draw():
-        t = np.arange(0, 150_001, 1000)
+        t = np.arange(0, 150_001, 10_000)
         curves = np.clip(np.random.default_rng(0).random((5, t.size)), 0, 1)
         return F.curves_figure([F.CurveSet("T(λ)", t, curves)], "title", note="p < 0.001")
 
@@ -113,3 +114,15 @@ def test_probability_of_improvement_is_u_over_nm():
     mw = stats.mann_whitney(x, y)
     assert mw.prob == mw.u / 6 == pytest.approx(0.5)
     assert stats.mann_whitney(np.ones(2), np.ones(3)).prob == 0.5
+
+
+def test_compare_does_not_import_plots():
+    """plots -> compare only (the two imported each other before)."""
+    import ast
+    import inspect
+
+    import dftseq.analysis.compare as compare
+
+    tree = ast.parse(inspect.getsource(compare))
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert "dftseq.analysis.plots" not in imported and "dftseq.analysis.layout" in imported
