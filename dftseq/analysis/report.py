@@ -31,6 +31,7 @@ from dftseq.errors import UserError
 from dftseq.record.atomic import write_text_atomic
 
 REPORT, RESULTS, FIGURES = "report.md", "results.json", "figures"
+LEVEL_DIRS = ("neural", "bullet")  # the other levels' reports may live inside (docs/reproduction)
 TIE_SENSITIVE = ("fig3_shaping_faster", "fig3_fast_decay_fails", "fig3_quick_shaping_faster",
                  "fig3_noshaping_fast_fails_half", "fig3_learning_rates", "pp_noshaping_not_found",
                  "pp_seventy_times")
@@ -49,8 +50,9 @@ def _report_dir(out: Path) -> Path:
     """``--out``: a new or empty directory, or one holding an earlier report (replaced)."""
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: not a directory")
+    known = (REPORT, RESULTS, FIGURES, *LEVEL_DIRS)
     foreign = sorted(p.name for p in out.iterdir()
-                     if p.name not in (REPORT, RESULTS, FIGURES)) if out.is_dir() else []
+                     if p.name not in known) if out.is_dir() else []
     if foreign:
         raise UserError(f"--out {out}: holds other files ({', '.join(foreign[:3])}"
                         f"{', ...' if len(foreign) > 3 else ''}); the report would mix with them",

@@ -44,6 +44,10 @@ Examples:
   dftseq reproduce --quick            # fewer trials, under a minute
 
   dftseq reproduce --out docs/reproduction
+
+  dftseq reproduce --level neural --trials 20   # the neural agent against the engine
+
+  dftseq reproduce --level bullet --trials 8    # the youBot task, trials on all cores
 """
 
 
@@ -134,14 +138,41 @@ def reproduce(
                                        "[default: png,svg]."),
     dpi: int | None = typer.Option(None, metavar="N", help="Resolution of PNG figures in "
                                    "dots per inch [default: 300]."),
+    level: str = typer.Option("transition", "--level", metavar="transition|neural|bullet",
+                              help="transition: the paper's experiments on the transition "
+                              "engine; neural: the abstract experiments by the neural agent, "
+                              "compared with the transition level; bullet: the youBot task "
+                              "for --trials seeds."),
+    trials: int | None = typer.Option(None, "--trials", min=1, help="--level neural/bullet: "
+                                      "trials per condition [default: the paper's; bullet 8]."),
+    workers: int | None = typer.Option(None, "--workers", metavar="N", help="--level bullet: "
+                                       "worker processes [default: all cores]."),
+    scheduler: str | None = typer.Option(None, "--scheduler", metavar="tcp://HOST:8786",
+                                         help="--level bullet: run the trials on this Dask "
+                                         "cluster."),
 ) -> None:
+    from dftseq.analysis import report_levels as RL
     from dftseq.analysis.report import reproduce as run_report
     from dftseq.analysis.style import Output
 
+    log = None if State.quiet else err().print
     with guard():
-        output = Output.parse(formats, dpi)
-        path = run_report(out=out, quick=quick, runs_dir=runs_dir, seed=seed,
-                          log=None if State.quiet else err().print, output=output)
+        if level not in RL.LEVELS:
+            raise UserError(f"--level {level!r}: expected one of {', '.join(RL.LEVELS)}")
+        if level != "bullet" and (workers is not None or scheduler is not None):
+            raise UserError("--workers and --scheduler apply to --level bullet")
+        if level == "transition" and trials is not None:
+            raise UserError("--trials applies to --level neural and bullet",
+                            hint="the transition-level report uses the paper's trial counts")
+        if level == "neural":
+            path = RL.reproduce_neural(out, quick, runs_dir, seed, trials, log)
+        elif level == "bullet":
+            path = RL.reproduce_bullet(out, quick, runs_dir, seed, trials, workers, scheduler,
+                                       log)
+        else:
+            output = Output.parse(formats, dpi)
+            path = run_report(out=out, quick=quick, runs_dir=runs_dir, seed=seed, log=log,
+                              output=output)
     typer.echo(str(path))
 
 
