@@ -163,9 +163,18 @@ def reproduce_neural(out: Path | None, quick: bool, runs_dir: Path, seed: int,
             log(f"[{i}/{len(conds)}] {c.name}: {c.trials} trials x {c.transitions:,} "
                 f"transitions, neural {neural[c.name].wall_s:.1f} s, transition level "
                 f"{engine[c.name].wall_s:.2f} s")
+        # rewritten after every condition: an interrupted long run leaves what it ran
+        _write_neural(path, neural, engine, quick, seed, time.perf_counter() - t0,
+                      len(conds))
+    return path
+
+
+def _write_neural(path: Path, neural: dict[str, RE.Outcome], engine: dict[str, RE.Outcome],
+                  quick: bool, seed: int, wall: float, planned: int) -> None:
     rows = compare_levels(neural, engine)
     fig = _curves_figure(neural, engine, path / "figures")
-    meta = _meta("neural", quick, seed, time.perf_counter() - t0)
+    meta = {**_meta("neural", quick, seed, wall), "conditions_done": len(neural),
+            "conditions_planned": planned}
     write_text_atomic(path / "report.md", render_neural(rows, neural, meta, fig, path))
     write_text_atomic(path / "results.json", json.dumps(_clean({
         "schema": "dftseq.reproduce-levels/1", **meta,
@@ -176,7 +185,6 @@ def reproduce_neural(out: Path | None, quick: bool, runs_dir: Path, seed: int,
                            "neural_wall_s": round(o.wall_s, 2),
                            "neural_time_steps_mean": float(o.results.time_steps[:, -1].mean())}
                        for n, o in neural.items()}}), indent=2, allow_nan=False) + "\n")
-    return path
 
 
 def _fmt(v: float, which: str) -> str:
@@ -203,6 +211,9 @@ def render_neural(rows: list[LevelComparison], neural: dict[str, RE.Outcome],
         f"{meta['dftseq']}, git {(meta['git'] or 'unknown')[:10]}"
         f"{' (dirty)' if meta['dirty'] else ''}, root seed {meta['seed']}, "
         f"{meta['wall_s']:.0f} s on {meta['cpu_count']} cores).", "",
+        *([f"**Partial report: {meta['conditions_done']} of {meta['conditions_planned']} "
+           "conditions ran.**", ""] if meta["conditions_done"] < meta["conditions_planned"]
+          else []),
         "Each condition is run twice with the same seeds: by the neural agent (every "
         "behaviour a DFT elementary behaviour whose task, intention, CoS and CoD nodes are "
         "integrated time step by time step; a CoS or CoD crossing threshold is the stable "

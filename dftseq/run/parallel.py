@@ -65,6 +65,7 @@ class BlockReply:
     time_steps: int  # simulated time steps of the block's trials, summed
     step: BlockStep | None  # at a checkpoint
     state: dict[str, np.ndarray] | None  # at a checkpoint
+    cpu_s: float = 0.0  # CPU time of the worker process so far (for benchmarks)
 
 
 def die_with_parent(parent: int) -> None:
@@ -115,7 +116,8 @@ def block_call(call: BlockCall) -> BlockReply:
         step = checkpoint_step(runner) if call.checkpoint else None
         ticks = step.checkpoint.time_steps if step else runner.snapshot().time_steps
         state = runner.state_dict() if call.checkpoint else None
-        return BlockReply(int(runner.transitions_done), int(np.sum(ticks)), step, state)
+        return BlockReply(int(runner.transitions_done), int(np.sum(ticks)), step, state,
+                          time.process_time())
     finally:
         if call.close:
             _RUNNERS.pop(call.key, None)
@@ -157,6 +159,7 @@ class BlockRunner:
         self._field_logs: list[Any] = []
         self._events: list[Any] = []
         self.time_steps_done = 0
+        self.worker_cpu_s = 0.0  # CPU seconds of the blocks' worker processes so far
 
     @property
     def transitions_done(self) -> int:
@@ -181,6 +184,7 @@ class BlockRunner:
         self._started = True
         self._done = replies[0].transitions_done
         self.time_steps_done = sum(r.time_steps for r in replies)
+        self.worker_cpu_s = sum(r.cpu_s for r in replies)
         if checkpoint:
             self._steps = [r.step for r in replies]
             self._states = [r.state for r in replies]
