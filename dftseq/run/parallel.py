@@ -13,18 +13,14 @@ workers; logs are put in a canonical order (trial, then time) so that holds for 
 
 Failures: a worker that dies (or a Dask worker that leaves the cluster) fails its block with
 a message naming the block's trials; the driver then marks the run failed, keeping every
-checkpoint written so far. Local workers die with the driver (parent-death signal plus a
-watchdog on the parent's pid), so a killed driver leaves no processes behind.
+checkpoint written so far. Local workers die with the driver
+(:func:`dftseq.run.hygiene.die_with_parent`, run by the sweep's local pools at start-up), so
+a killed driver leaves no processes behind.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
-import ctypes
-import os
-import signal
-import sys
-import threading
 import time
 import uuid
 from collections.abc import Callable, Iterator
@@ -42,7 +38,6 @@ POLL_S = 1.0  # how often a wait for a block checks that its worker is still the
 
 # ------------------------------------------------------------------------- worker side
 _RUNNERS: dict[str, Any] = {}  # this worker process's block runners, by block key
-_PARENT: int | None = None
 
 
 @dataclass(frozen=True)
@@ -56,7 +51,6 @@ class BlockCall:
     spec: Any | None = None  # first call only
     state: dict[str, np.ndarray] | None = None  # first call of a resumed run
     close: bool = False
-    parent: int = 0  # local workers: the driver's pid, to die with it
 
 
 @dataclass(frozen=True)
@@ -68,36 +62,10 @@ class BlockReply:
     cpu_s: float = 0.0  # CPU time of the worker process so far (for benchmarks)
 
 
-def die_with_parent(parent: int) -> None:
-    """End this process when ``parent`` (the driver that started it) ends.
-
-    Linux: ``PR_SET_PDEATHSIG`` = SIGKILL; everywhere: a daemon thread that polls the
-    parent's pid. Idempotent.
-    """
-    global _PARENT
-    if _PARENT is not None:
-        return
-    _PARENT = parent
-    if sys.platform.startswith("linux"):
-        with suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    if os.getppid() != parent:  # the driver died before the prctl took effect
-        os._exit(1)
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="dftseq-parent-watch", daemon=True).start()
-
-
 def block_call(call: BlockCall) -> BlockReply:
     """What a worker runs for one block (see :class:`BlockCall`); one core per block."""
     from dftseq.sweep.work import one_thread
 
-    if call.parent:
-        die_with_parent(call.parent)
     runner = _RUNNERS.get(call.key)
     if runner is None:
         if call.spec is None:
@@ -136,7 +104,6 @@ class Block:
     executor: cf.Executor
     where: str  # for messages: "worker process 2", "Dask worker tcp://..."
     alive: Callable[[], bool]
-    local: bool
 
 
 class BlockRunner:
@@ -175,8 +142,7 @@ class BlockRunner:
     def _call(self, n: int, checkpoint: bool, close: bool = False) -> None:
         calls = [BlockCall(f"{self._key}-{b.index}", b.trial_ids, n, checkpoint,
                            None if self._started else self.spec,
-                           None if self._started else self._start_states[b.index], close,
-                           os.getpid() if b.local else 0)
+                           None if self._started else self._start_states[b.index], close)
                  for b in self.blocks]
         futures = [b.executor.submit(block_call, c)
                    for b, c in zip(self.blocks, calls, strict=True)]
@@ -380,7 +346,7 @@ def _local_block(stack: ExitStack, i: int, ids: np.ndarray) -> Block:
     def alive() -> bool:  # a dead process breaks the pool; result() then says so
         return True
 
-    return Block(i, ids, pool, f"worker process {i}", alive, True)
+    return Block(i, ids, pool, f"worker process {i}", alive)
 
 
 def _dask_blocks(client: Any, trial_ids: np.ndarray, workers: int | None) -> list[Block]:
@@ -397,5 +363,5 @@ def _dask_blocks(client: Any, trial_ids: np.ndarray, workers: int | None) -> lis
         def alive(addr: str = addr) -> bool:
             return addr in client.scheduler_info()["workers"]
 
-        blocks.append(Block(i, ids, ex, f"Dask worker {addr}", alive, False))
+        blocks.append(Block(i, ids, ex, f"Dask worker {addr}", alive))
     return blocks
