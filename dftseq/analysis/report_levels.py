@@ -385,9 +385,16 @@ def _out_dir(out: Path | None, runs_dir: Path, level: str, quick: bool) -> Path:
 
 
 def _meta(level: str, quick: bool, seed: int, wall: float) -> dict[str, Any]:
-    from dftseq.analysis.report import _meta as report_meta
+    import dftseq
+    from dftseq.record.manifest import utc_now
+    from dftseq.record.provenance import git_info, host_info
 
-    return {**report_meta(quick, seed, wall), "level": level}
+    git, _ = git_info()
+    host = host_info()
+    return {"level": level, "mode": "quick" if quick else "full", "seed": seed,
+            "wall_s": round(wall, 1), "utc": utc_now(), "dftseq": dftseq.__version__,
+            "git": (git or {}).get("commit"), "dirty": (git or {}).get("dirty"),
+            "cpu_count": host["cpu_count"], "python": host["python"]}
 
 
 def _clean(x: Any) -> Any:
