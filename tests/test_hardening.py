@@ -113,6 +113,7 @@ def test_3_disk_full_while_preparing_the_run_leaves_no_directory(tmp_path, monke
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow  # a real training process
 @pytest.mark.skipif(not hasattr(resource, "RLIMIT_FSIZE"), reason="needs RLIMIT_FSIZE")
 def test_3_a_real_write_limit_keeps_data_h5_readable_and_stderr_clean(tmp_path):
     """A real failing write without root: a file-size limit (RLIMIT_FSIZE, SIGXFSZ
@@ -134,6 +135,7 @@ def test_3_a_real_write_limit_keeps_data_h5_readable_and_stderr_clean(tmp_path):
     assert json.loads((run / "manifest.json").read_text())["status"] == "failed"
     with h5py.File(run / "data.h5", "r") as f:
         assert f.attrs["n_checkpoints"] >= 1
+    assert resume(run, handle_signals=False).status == "completed"  # once there is room
 
 
 # ------------------------------------------------------------------------------ 5

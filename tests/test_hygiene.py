@@ -41,6 +41,7 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+@pytest.mark.slow  # ~12 s: a real sweep with two spawned workers
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs Linux /proc to find workers")
 def test_sigkill_of_the_sweep_driver_leaves_no_worker(tmp_path):
     args = [sys.executable, "-m", "dftseq.cli.main", "-q", "sweep", str(TASK),
