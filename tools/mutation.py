@@ -67,7 +67,8 @@ FIELDS, FIELD_DT = "tests/test_dft_fields.py", "tests/test_dft_field_dt.py"
 NODES = "tests/test_dft_nodes.py"
 SESSION, RUNDIR = "tests/test_record_session.py", "tests/test_record_rundir.py"
 REC_ENGINE, RESUME_LOGS = "tests/test_record_engine.py", "tests/test_resume_logs.py"
-FLUSH = "tests/test_run_flush.py"
+FLUSH, LIVENESS = "tests/test_run_flush.py", "tests/test_liveness.py"
+GAPS = "tests/test_mutation_gaps.py"  # tests written because a mutant survived
 
 L, D, W, R = "dftseq/learn/", "dftseq/dft/", "dftseq/worlds/abstract/", "dftseq/record/"
 
@@ -83,7 +84,7 @@ MUTANTS: tuple[Mutant, ...] = (
       "boot = row_max(values, s * K, n_choices)", RULES,
       why="eq. (2) bootstraps on the best instead of the realised successor"),
     M("rules-sarsa-bootstrap", L + "rules.py", "boot = values[s * K + b]",
-      "boot = row_max(values, s * K, n_choices)", RULES,
+      "boot = row_max(values, s * K, n_choices)", RULES, GAPS,
       why="SARSA becomes Q-learning"),
     M("rules-watkins-cut", L + "rules.py", "cut = values[s * K + b] != boot", "cut = False",
       RULES, why="Q(lambda) keeps traces after exploratory choices"),
@@ -96,7 +97,7 @@ MUTANTS: tuple[Mutant, ...] = (
     M("rules-replacing-clear", L + "rules.py", "if kind == REPLACING_CLEAR:",
       "if kind == -1:", RULES, why="replacing_clear does not clear the row"),
     M("rules-ties-first", L + "rules.py", "if count == 1 or ties == TIES_FIRST:",
-      "if count == 1:", RULES, why="ties=first draws like ties=random"),
+      "if count == 1:", RULES, GAPS, why="ties=first draws like ties=random"),
     M("rules-greedy-strict", L + "rules.py", "        if v > best:\n",
       "        if v >= best:\n", RULES, why="greedy choice miscounts exact ties"),
     M("rules-epsilon-compare", L + "rules.py", "if uniform(rng) < fvars[FV_EPS]:",
@@ -114,7 +115,7 @@ MUTANTS: tuple[Mutant, ...] = (
       why="failure_ends_episode does not cut traces"),
     M("rules-tmax-goal", L + "rules.py",
       "boot = 0.0 if terminal else row_max(values, s_next * K, n_choices)",
-      "boot = row_max(values, s_next * K, n_choices)", RULES,
+      "boot = row_max(values, s_next * K, n_choices)", RULES, GAPS,
       why="T-max bootstraps past the goal"),
     M("rules-gamma", L + "rules.py",
       "delta = fvars[FV_PEND_R] + p[P_GAMMA] * bootstrap_value - values[i]",
@@ -145,11 +146,11 @@ MUTANTS: tuple[Mutant, ...] = (
       "seq = np.random.SeedSequence(int(root_seed) + int(trial))", RNG,
       why="trial streams not spawned from the root seed"),
     # ---- dftseq/learn/batch.py: the batched kernel
-    M("batch-episode-reset", L + "batch.py", "s = B if terminal else s2", "s = s2", ENGINE,
+    M("batch-episode-reset", L + "batch.py", "s = B if terminal else s2", "s = s2", REF,
       why="the next episode starts in the goal, not in F"),
     M("batch-first-discovery", L + "batch.py", "if w[W_DISC_TRANSITION] < 0:", "if True:",
-      ENGINE, why="discovery = the last completion, not the first"),
-    M("batch-time", L + "batch.py", "time += dur", "time += 1", ENGINE,
+      REF, why="discovery = the last completion, not the first"),
+    M("batch-time", L + "batch.py", "time += dur", "time += 1", REF,
       why="world time counts transitions, not time steps"),
     # ---- dftseq/worlds/abstract: the world (compiled dynamics, plain-Python model)
     M("dyn-progress-restart", W + "dynamics.py", "return 1 if behaviour == sequence[0] else 0",
@@ -238,7 +239,7 @@ MUTANTS: tuple[Mutant, ...] = (
     M("manifest-stale", R + "manifest.py", "return DEAD if age > STALE_AFTER_S else RUNNING",
       "return RUNNING", RUNDIR, SESSION, why="a run on another host never looks dead"),
     M("manifest-zombie", R + "manifest.py", 'return stat.rsplit(")", 1)[-1].split()[0] != "Z"',
-      "return True", RUNDIR, SESSION, why="a zombie counts as alive"),
+      "return True", LIVENESS, SESSION, why="a zombie counts as alive"),
     M("reader-checkpoints", R + "reader.py",
       'values: bool) -> RunRecord:\n    c = int(f.attrs["n_checkpoints"])',
       'values: bool) -> RunRecord:\n    c = int(f.attrs["n_checkpoints"]) - 1', SESSION, FLUSH,
