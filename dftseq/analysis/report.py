@@ -31,6 +31,7 @@ from dftseq.errors import UserError
 from dftseq.record.atomic import write_text_atomic
 
 REPORT, RESULTS, FIGURES = "report.md", "results.json", "figures"
+LEVEL_DIRS = ("neural", "bullet")  # the other levels' reports may live inside (docs/reproduction)
 TIE_SENSITIVE = ("fig3_shaping_faster", "fig3_fast_decay_fails", "fig3_quick_shaping_faster",
                  "fig3_noshaping_fast_fails_half", "fig3_learning_rates", "pp_noshaping_not_found",
                  "pp_seventy_times")
@@ -49,8 +50,9 @@ def _report_dir(out: Path) -> Path:
     """``--out``: a new or empty directory, or one holding an earlier report (replaced)."""
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: not a directory")
+    known = (REPORT, RESULTS, FIGURES, *LEVEL_DIRS)
     foreign = sorted(p.name for p in out.iterdir()
-                     if p.name not in (REPORT, RESULTS, FIGURES)) if out.is_dir() else []
+                     if p.name not in known) if out.is_dir() else []
     if foreign:
         raise UserError(f"--out {out}: holds other files ({', '.join(foreign[:3])}"
                         f"{', ...' if len(foreign) > 3 else ''}); the report would mix with them",
@@ -66,6 +68,7 @@ def reproduce(out: Path | None = None, quick: bool = False, runs_dir: Path = Pat
     from dftseq.analysis.report_experiments import tasks_dir
 
     tasks_dir()  # fail before anything is written
+    meta = _meta(quick, seed)  # the checkout as it was before the report changed it
     path = _out_dir(out, runs_dir, quick)
     t0 = time.perf_counter()
     outcomes = run_all(all_conditions(quick), seed, log)
@@ -74,7 +77,7 @@ def reproduce(out: Path | None = None, quick: bool = False, runs_dir: Path = Pat
     fig_dir = path / FIGURES
     figures = _figures(outcomes, fig_dir, output)
     wall = time.perf_counter() - t0
-    meta = _meta(quick, seed, wall)
+    meta["wall_s"] = round(wall, 1)
     write_text_atomic(path / REPORT, render(claims, outcomes, figures, meta, path,
                                             [events.condition]))
     write_text_atomic(path / RESULTS, json.dumps(_json(claims, outcomes, meta), indent=2,
@@ -97,14 +100,14 @@ def _figures(out: dict[str, Outcome], fig_dir: Path, output: Output | None
     }
 
 
-def _meta(quick: bool, seed: int, wall: float) -> dict[str, Any]:
+def _meta(quick: bool, seed: int) -> dict[str, Any]:
     import dftseq
     from dftseq.record.manifest import utc_now
     from dftseq.record.provenance import git_info, host_info
 
     git, _ = git_info()
     host = host_info()
-    return {"mode": "quick" if quick else "full", "seed": seed, "wall_s": round(wall, 1),
+    return {"mode": "quick" if quick else "full", "seed": seed, "wall_s": None,
             "utc": utc_now(), "dftseq": dftseq.__version__,
             "git": (git or {}).get("commit"), "dirty": (git or {}).get("dirty"),
             "cpu_count": host["cpu_count"], "python": host["python"]}
