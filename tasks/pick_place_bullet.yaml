@@ -4,8 +4,10 @@
 # (pybullet, headless). The seven EBs run as neural dynamics (dftseq.behavior) on a
 # primitive-shape KUKA youBot; their CoS/CoD nodes are the learner's stable states. Failures
 # are not drawn from a table: they happen in physics (an unmet precondition - the target was
-# not found - or the 200-tick timer CoD when a behaviour cannot reach its goal). The final
-# reward comes only when open gripper leaves the yellow block inside the container.
+# not found -, a sensory CoD - block lost from the fingers, target lost from view, fingers
+# shut on nothing, a collision - or the 200-tick timer CoD when a behaviour cannot reach its
+# goal). The block must be lifted over the green container's 13 cm walls. The final reward
+# comes only when open gripper leaves the yellow block inside the container.
 #
 # Learner settings for physics (not the paper's simulator values gamma 0.5, alpha 0.05,
 # decay 0.9999): alpha 0.3, gamma 0.2, lambda 0.95, epsilon from 1 x 0.999 per transition.
