@@ -163,7 +163,7 @@ MUTANTS: tuple[Mutant, ...] = (
       "duration = lo + below(rng, duration_hi[behaviour] - lo)", WORLD,
       why="duration_hi never drawn"),
     M("dyn-first-reward", W + "dynamics.py", "reward = step_reward[new - 1] if new > 0 else 0.0",
-      "reward = step_reward[new - 1] if new > 1 else 0.0", WORLD,
+      "reward = step_reward[new - 1] if new > 1 else 0.0", WORLD, GAPS,
       why="no shaping reward for the first item"),
     M("dyn-terminal", W + "dynamics.py", "if new == sequence.shape[0]:",
       "if new == sequence.shape[0] - 1:", WORLD, why="the sequence ends one item early"),
@@ -188,12 +188,12 @@ MUTANTS: tuple[Mutant, ...] = (
       FIELDS, FIELD_DT, why="compiled Euler-Maruyama halves the noise"),
     M("kernels-logistic-theta", D + "kernels.py",
       "out[i] = 1.0 / (1.0 + np.exp(-beta * (u[i] - theta)))",
-      "out[i] = 1.0 / (1.0 + np.exp(-beta * u[i]))", FIELDS, NODES,
+      "out[i] = 1.0 / (1.0 + np.exp(-beta * u[i]))", FIELDS, NODES, GAPS,
       why="compiled field sigmoid ignores theta"),
     M("sigmoid-theta", D + "sigmoid.py",
       '"""Vectorised sigma(u) for either kind (numpy)."""\n    x = beta * (u - theta)',
       '"""Vectorised sigma(u) for either kind (numpy)."""\n    x = beta * (u + theta)', NODES,
-      FIELDS, why="numpy sigmoid shifts the wrong way"),
+      FIELDS, GAPS, why="numpy sigmoid shifts the wrong way"),
     M("kernel-global-inhibition", D + "kernel.py", "out += g * f.sum()", "out += g * f.mean()",
       FIELDS, why="global inhibition scaled by 1/N"),
     M("kernel-normalise", D + "kernel.py", "return g / g.sum() if normalized else g", "return g",
@@ -208,7 +208,7 @@ MUTANTS: tuple[Mutant, ...] = (
       why="compiled (dense) nodes ignore their stimulus"),
     M("fastnodes-noise", D + "fastnodes.py",
       "acc += w * out[j]\n        u[i] += rate[i] * acc + noise_scale[i] * xi[i]",
-      "acc += w * out[j]\n        u[i] += rate[i] * acc", NODES,
+      "acc += w * out[j]\n        u[i] += rate[i] * acc", NODES, GAPS,
       why="compiled (dense) nodes without noise"),
     M("projection-contract", D + "projection.py",
       'return x.sum(axis=ax) if self.mode == "sum" else x.max(axis=ax)',
@@ -226,16 +226,16 @@ MUTANTS: tuple[Mutant, ...] = (
     M("writer-grow", R + "writer.py", "shape[axis] = index + 1", "shape[axis] = index + 2",
       SESSION, REC_ENGINE, why="a checkpoint row too many"),
     M("writer-events-order", R + "writer.py", "ds[start:] = rows", "ds[start:] = rows[::-1]",
-      REC_ENGINE, why="events stored in reverse"),
+      REC_ENGINE, GAPS, why="events stored in reverse"),
     M("result-tracker", R + "result.py",
       "started = np.where(self.since >= 0, self.since, np.int64(transition))",
       "started = np.full_like(self.since, transition)", SESSION, REC_ENGINE,
       why="convergence restarts at every checkpoint"),
     M("result-discovery-rate", R + "result.py", '"discovery_rate": len(found) / n,',
-      '"discovery_rate": len(found) / max(len(found), 1),', SESSION,
+      '"discovery_rate": len(found) / max(len(found), 1),', SESSION, GAPS,
       why="discovery rate over the discovering trials"),
     M("result-perfect-rate", R + "result.py", "float(np.mean(final_pc >= 1.0))",
-      "float(np.mean(final_pc > 0.0))", SESSION, why="any correct state counts as perfect"),
+      "float(np.mean(final_pc > 0.0))", SESSION, GAPS, why="any correct state counts as perfect"),
     M("manifest-stale", R + "manifest.py", "return DEAD if age > STALE_AFTER_S else RUNNING",
       "return RUNNING", RUNDIR, SESSION, why="a run on another host never looks dead"),
     M("manifest-zombie", R + "manifest.py", 'return stat.rsplit(")", 1)[-1].split()[0] != "Z"',
@@ -256,10 +256,10 @@ MUTANTS: tuple[Mutant, ...] = (
 )
 
 
-def select(mutants: tuple[Mutant, ...], module: str | None, only: str | None
+def select(mutants: tuple[Mutant, ...], module: str | None, only: list[str] | None
            ) -> list[Mutant]:
     out = [m for m in mutants if module is None or m.file.startswith(module.rstrip("/"))]
-    return [m for m in out if only is None or m.name.startswith(only)]
+    return [m for m in out if only is None or m.name.startswith(tuple(only))]
 
 
 def compiled(path: Path) -> bool:
@@ -318,7 +318,7 @@ def patch(path: Path, m: Mutant) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--module", help="only mutants of files under this path (e.g. dftseq/dft)")
-    ap.add_argument("--only", help="only mutants whose name starts with this")
+    ap.add_argument("--only", nargs="+", help="only mutants whose name starts with one of these")
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
     ap.add_argument("--fresh-cache", action="store_true",
                     help="an empty NUMBA_CACHE_DIR for every mutant, compiled file or not")
