@@ -26,6 +26,7 @@ from dftseq.analysis.report_experiments import (
     run_all,
     run_events,
 )
+from dftseq.analysis.report_robust import section as robust_section
 from dftseq.errors import UserError
 from dftseq.record.atomic import write_text_atomic
 
@@ -174,6 +175,7 @@ def render(claims: list[Claim], out: dict[str, Outcome], figures: dict[str, Any]
                   f"- **Verdict:** {_verdict(c.verdict)}.",
                   f"- Conditions: {', '.join(f'`{n}`' for n in c.conditions)}.", ""]
     lines += _figures_section(figures, base, _fig3_notes(out))
+    lines += robust_section(out, base / FIGURES, base)
     lines += ["## Conditions", "", "| condition | trials | transitions | wall s | learned | "
               "command |", "|---|---|---|---|---|---|"]
     for n, o in out.items():

@@ -352,10 +352,12 @@ def schema() -> None:
 def _register_extensions() -> None:
     """Commands of other layers: ``sweep``/``reproduce`` and ``demo``/``calibrate``."""
     from dftseq.cli.robot import register as register_robot
+    from dftseq.cli.study import register as register_study
     from dftseq.sweep.cli import register as register_sweep
 
     register_sweep(app)
     register_robot(app)
+    register_study(app)
 
 
 _register_extensions()

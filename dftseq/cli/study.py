@@ -1,0 +1,70 @@
+"""``dftseq study NAME``: run one of the studies beyond the paper and write its section
+of ``beyond.md`` (thin: parse, call :func:`dftseq.study.run.run_study`, print)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from dftseq.cli.console import State, err, guard
+from dftseq.errors import UserError
+
+STUDY_HELP = """Run a study beyond the paper and write its section of beyond.md.
+
+Studies: scaling (sequence length n, shaping on/off, T(λ) vs SARSA(λ)),
+failure (where SARSA(λ) breaks as the hard steps' failure grows),
+landscape (α × γ and λ × decay heat maps), or all. Each study is a batch of
+sweeps (resumable: rerunning finishes and reuses the cells), run on all local
+cores or a Dask cluster (--scheduler). The last line printed is beyond.md.
+
+Examples:
+
+  dftseq study --list
+
+  dftseq study scaling                 # full: docs/reproduction/beyond.md
+
+  dftseq study failure --quick --out /tmp/beyond   # small, < 1 min
+"""
+
+
+def study(
+    name: str | None = typer.Argument(None, metavar="NAME",
+                                      help="scaling, failure, landscape or all."),
+    quick: bool = typer.Option(False, "--quick", help="Few trials, short runs (< 1 min)."),
+    out: Path | None = typer.Option(
+        None, help="Directory for beyond.md and beyond/ (default: docs/reproduction, "
+        "with --quick runs/beyond-quick)."),
+    sweeps_dir: Path = typer.Option(Path("sweeps"), help="Where the studies' sweeps go."),
+    workers: int | None = typer.Option(None, help="Local worker processes (default: all "
+                                       "cores)."),
+    scheduler: str | None = typer.Option(None, metavar="tcp://HOST:8786",
+                                         help="Run the cells on this Dask scheduler."),
+    seed: int = typer.Option(0, help="Root seed of every cell."),
+    list_: bool = typer.Option(False, "--list", help="List the studies and exit."),
+) -> None:
+    from dftseq.study.core import Context
+    from dftseq.study.run import get, run_study, studies
+
+    with guard():
+        if list_:
+            for s in studies().values():
+                typer.echo(f"{s.name:<10} {s.title}: {s.summary}")
+            return
+        if name is None:
+            raise UserError("missing study NAME", hint="dftseq study --list")
+        if workers is not None and workers < 1:
+            raise UserError(f"--workers must be at least 1, got {workers}")
+        names = list(studies()) if name == "all" else [get(name).name]
+        default = Path("runs/beyond-quick") if quick else Path("docs/reproduction")
+        ctx = Context(quick=quick, out=out or default, sweeps_dir=sweeps_dir, workers=workers,
+                      scheduler=scheduler, seed=seed)
+        log = None if State.quiet else err().print
+        for n in names:
+            path = run_study(n, ctx, log)
+    typer.echo(str(path))
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``study`` to ``app``."""
+    app.command("study", help=STUDY_HELP)(study)

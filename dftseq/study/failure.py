@@ -1,0 +1,290 @@
+"""Study 2: where SARSA(λ) breaks. The paper's high-failure task with the failure
+probability p of its two hard steps (orient_arm → reach, reach → close_gripper) swept
+from 0 to 0.9, with the reliable wrong option (searching again from any state, 5 %
+failure) on and off; T(λ), SARSA(λ) and Q(λ) on the same seeds. The measured crossover
+is checked against the expected-value argument of :mod:`dftseq.study.expected`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from dftseq.analysis import robust
+from dftseq.analysis.style import PALETTE, new_figure, save
+from dftseq.build import world_model
+from dftseq.spec import spec_from_text
+from dftseq.study import expected
+from dftseq.study import measures as M
+from dftseq.study.core import FIG_DIR, Context, Planned, Section, cost_line, plan
+from dftseq.study.execute import Cost
+from dftseq.study.tasks import HARD, PICK, high_failure_task, task_text, write_task
+
+KINDS = ("tlearn", "sarsa", "qlambda")
+LEARNER = {"tlearn": "T(λ)", "sarsa": "SARSA(λ)", "qlambda": "Q(λ)"}
+GAMMA, EPS0, DECAY = 0.5, 0.999, 0.99999
+
+
+@dataclass(frozen=True)
+class Scale:
+    ps: tuple[float, ...]
+    trials: int
+    budget: int
+    every: int
+
+    @staticmethod
+    def of(quick: bool) -> Scale:
+        if quick:
+            return Scale((0.0, 0.5, 0.9), 10, 20_000, 500)
+        return Scale(tuple(round(0.1 * i, 1) for i in range(10)), 100, 150_000, 1000)
+
+
+class FailureStudy:
+    name = "failure"
+    title = "Where SARSA(λ) breaks"
+    summary = "high-failure task, p of the two hard steps 0…0.9, reliable wrong option on/off"
+
+    def plans(self, ctx: Context) -> list[Planned]:
+        s = Scale.of(ctx.quick)
+        tasks = ctx.study_dir(self.name) / "tasks"
+        out = []
+        for wrong in (True, False):
+            for p in s.ps:
+                task, _ = write_task(high_failure_task(p, wrong), tasks)
+                sets = {"run.trials": s.trials, "run.transitions": s.budget,
+                        "run.checkpoint_every": s.every}
+                out.append(plan(ctx, self.name, task, {"learner.kind": list(KINDS)}, sets,
+                                {"p": p, "wrong": wrong}))
+        return out
+
+    def analyse(self, ctx: Context, planned: list[Planned], cost: Cost) -> Section:
+        s = Scale.of(ctx.quick)
+        rows = [{**p.meta, "kind": c.values["learner.kind"], "cell": c, "rate": M.rate(c),
+                 "correct": M.quantiles(c.convergence), "pc": float(c.final_pc.mean())}
+                for p in planned for c in p.cells]
+        theory = _theory(s)
+        fig = _figure(rows, theory, ctx)
+        prof = _profile(rows, ctx)
+        md = _markdown(ctx, s, rows, theory, planned, cost, fig, prof)
+        plain = [{k: v for k, v in r.items() if k != "cell"} for r in rows]
+        return Section(self.name, md, [fig, prof], {"rows": plain, "theory": theory})
+
+
+def _world(p: float, wrong: bool = True):  # noqa: ANN202
+    return world_model(spec_from_text(task_text(high_failure_task(p, wrong)), "generated"))
+
+
+def _theory(s: Scale) -> dict[str, Any]:
+    """Predicted SARSA crossovers: at the fixed point and at the frontier, ε = 0 and the
+    run's final ε."""
+    eps_end = EPS0 * DECAY ** s.budget
+    hard = [PICK.index(b) for _, b in HARD]
+    out: dict[str, Any] = {"eps_end": eps_end}
+    for tag, eps in (("eps0", 0.0), ("eps_end", eps_end)):
+        out[f"fixed_{tag}"] = expected.crossover(_world, GAMMA, eps)
+        front = [expected.crossover(lambda p, j=j: expected.frontier(_world(p), j), GAMMA, eps)
+                 for j in hard]
+        out[f"frontier_{tag}"] = min((f for f in front if f is not None), default=None)
+        out[f"nowrong_{tag}"] = expected.crossover(lambda p: _world(p, False), GAMMA, eps)
+    return out
+
+
+def _series(rows, wrong: bool, kind: str) -> list[dict[str, Any]]:  # noqa: ANN001
+    return sorted((r for r in rows if r["wrong"] == wrong and r["kind"] == kind),
+                  key=lambda r: r["p"])
+
+
+def measured_crossover(rows, wrong: bool, kind: str) -> float | None:  # noqa: ANN001
+    """The p at which the learned fraction first falls below 50 % (linear interpolation
+    between the swept p on either side); ``None`` if it never does."""
+    rs = _series(rows, wrong, kind)
+    for a, b in zip([None, *rs[:-1]], rs, strict=True):
+        if b["rate"][0] < 0.5:
+            if a is None:
+                return float(b["p"])
+            fa, fb = a["rate"][0], b["rate"][0]
+            return float(a["p"] + (fa - 0.5) / (fa - fb) * (b["p"] - a["p"]))
+    return None
+
+
+def _fmt_p(p: float | None) -> str:
+    return "none below 0.999" if p is None else f"{p:.2f}"
+
+
+def _figure(rows, theory, ctx: Context):  # noqa: ANN001, ANN202
+    fig = new_figure(10, 6.5)
+    axes = fig.subplots(2, 2, squeeze=False)
+    for col, wrong in enumerate((True, False)):
+        a_rate, a_med = axes[0, col], axes[1, col]
+        for j, kind in enumerate(KINDS):
+            rs = _series(rows, wrong, kind)
+            ps = np.array([r["p"] for r in rs])
+            rate = np.array([r["rate"] for r in rs])
+            st = dict(color=PALETTE[j], marker="os^"[j], label=LEARNER[kind])
+            a_rate.errorbar(ps + (j - 1) * 0.008, rate[:, 0], capsize=2, **st,
+                            yerr=np.clip([rate[:, 0] - rate[:, 1], rate[:, 2] - rate[:, 0]],
+                                         0, None))
+            q = np.array([r["correct"] for r in rs])
+            ok = np.isfinite(q[:, 1])
+            if ok.any():
+                lo = np.where(np.isfinite(q[:, 0]), q[:, 0], q[:, 1])[ok]
+                hi = np.where(np.isfinite(q[:, 2]), q[:, 2], q[:, 1])[ok]
+                a_med.errorbar(ps[ok], q[ok, 1], yerr=[q[ok, 1] - lo, hi - q[ok, 1]],
+                               capsize=2, **st)
+        if wrong:
+            for key, ls, text in (("fixed_eps0", ":", "fixed point, ε=0"),
+                                  ("frontier_eps0", "--", "frontier, ε=0"),
+                                  ("frontier_eps_end", "-.", "frontier, final ε")):
+                if theory.get(key) is not None:
+                    a_rate.axvline(theory[key], color="grey", ls=ls, lw=1,
+                                   label=f"SARSA predicted: {text}")
+        a_rate.axhline(0.5, color="black", lw=0.5)
+        on = "on" if wrong else "off"
+        a_rate.set(xlabel="failure probability p of the two hard steps",
+                   ylabel="fraction learned (Wilson 95 %)", ylim=(-0.03, 1.03),
+                   title=f"reliable wrong option {on}")
+        a_med.set(xlabel="failure probability p of the two hard steps", yscale="log",
+                  ylabel="transitions to a correct policy", title=f"median [IQR], wrong option "
+                  f"{on} (shown where half learned)")
+        a_rate.legend(fontsize=7, loc="lower left")
+    return save(fig, ctx.fig_dir, "failure")[0]
+
+
+def _scores(rows, wrong: bool) -> dict[str, np.ndarray]:  # noqa: ANN001
+    """Final policy correctness (trials × p) per learner."""
+    return {k: np.column_stack([r["cell"].final_pc for r in _series(rows, wrong, k)])
+            for k in KINDS}
+
+
+def _profile(rows, ctx: Context):  # noqa: ANN001, ANN202
+    taus = np.linspace(0.0, 1.0, 29)
+    fig = new_figure(10, 3.4)
+    axes = fig.subplots(1, 2, squeeze=False)[0]
+    for i, wrong in enumerate((True, False)):
+        for j, (kind, sc) in enumerate(_scores(rows, wrong).items()):
+            pts, lo, hi = robust.profile_band(sc, taus - 1e-9)
+            axes[i].plot(taus, pts, color=PALETTE[j], label=LEARNER[kind], drawstyle="steps")
+            axes[i].fill_between(taus, lo, hi, color=PALETTE[j], alpha=0.15, step="pre")
+        axes[i].set(xlabel="final policy correctness τ", ylabel="fraction of trials (all p) ≥ τ",
+                    title=f"performance profile, wrong option {'on' if wrong else 'off'}")
+        axes[i].legend(fontsize=7)
+    return save(fig, ctx.fig_dir, "failure_profile")[0]
+
+
+def _markdown(ctx, s: Scale, rows, theory, planned, cost, fig, prof) -> str:  # noqa: ANN001
+    cross = {(w, k): measured_crossover(rows, w, k) for w in (True, False) for k in KINDS}
+    lines = [
+        f"## 2. {FailureStudy.title}", "",
+        "**Question.** The paper: T-learning \"enables learning in cases with a high "
+        "probability of failure\" where SARSA does not (70 % at two steps). At which failure "
+        "probability does SARSA(λ) break, and is the reliable wrong option the reason?", "",
+        "**Tasks** (`dftseq.study.tasks.high_failure_task`): `tasks/pick_place_high_failure"
+        ".yaml` with orient_arm → reach and reach → close_gripper failing with p; *wrong "
+        "option on*: visual search possible from every state (5 % failure), as in the paper; "
+        "*off*: only from the failure state. Paper's learner parameters (α 0.05, γ 0.5, "
+        f"λ 0.95, shaping 1), ε0 0.999, decay 0.99999 (ε = {theory['eps_end']:.2f} at the "
+        f"end), {s.trials} trials × {s.budget:,} transitions per cell (checkpoint every "
+        f"{s.every:,}), root seed {ctx.seed}, T(λ), SARSA(λ), Q(λ) on the same seeds.", "",
+        cost_line(ctx, cost, FailureStudy.name), "",
+        f"![failure]({FIG_DIR}/{fig.name})", "",
+        "**Finding.** Learned fraction falls below 50 % at p ≈ "
+        + "; ".join(f"{LEARNER[k]}: {_fmt_p(cross[(True, k)])}" for k in KINDS)
+        + " with the reliable wrong option; without it at p ≈ "
+        + "; ".join(f"{LEARNER[k]}: {_fmt_p(cross[(False, k)])}" for k in KINDS) + ".", "",
+    ]
+    lines += _separation(rows)
+    lines += _derivation(theory, cross)
+    lines += ["", "**Robust aggregates over all p** (final policy correctness, IQM with "
+              f"stratified bootstrap 95 % CI, {robust.backend()}):", "",
+              "| wrong option | " + " | ".join(LEARNER[k] for k in KINDS) + " |",
+              "|---|---|---|---|"]
+    for wrong in (True, False):
+        est = robust.intervals(_scores(rows, wrong))
+        lines.append(f"| {'on' if wrong else 'off'} | " + " | ".join(
+            f"{e.point:.3f} [{e.lo:.3f}, {e.hi:.3f}]" for e in est.values()) + " |")
+    lines += ["", f"![performance profiles]({FIG_DIR}/{prof.name})", "",
+              "**Every cell** (learned: Wilson 95 % interval; correct policy: median "
+              "[quartiles] of the transitions to a correct policy):", "",
+              "| p | wrong option | learner | learned | correct policy | final policy "
+              "correctness |", "|---|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (not r["wrong"], r["p"], KINDS.index(r["kind"]))):
+        lines.append(f"| {r['p']:.1f} | {'on' if r['wrong'] else 'off'} | {r['kind']} | "
+                     f"{M.fmt_rate(r['rate'])} | {M.fmt_quartiles(r['correct'])} | "
+                     f"{r['pc']:.3f} |")
+    lines += ["", "<details><summary>The sweeps</summary>", ""]
+    lines += [f"    {p.command}" for p in planned]
+    lines += ["", "</details>", ""]
+    return "\n".join(lines)
+
+
+def _separation(rows) -> list[str]:  # noqa: ANN001
+    """T(λ) against SARSA(λ), with and without the wrong option: probability of
+    improvement of the final policy correctness over all p."""
+    out = ["**T(λ) against SARSA(λ)** (probability that a T(λ) trial ends with a higher "
+           "policy correctness than a SARSA(λ) trial of the same p, averaged over p, "
+           "stratified bootstrap 95 % CI; 0.5 = no difference):", ""]
+    for wrong in (True, False):
+        sc = _scores(rows, wrong)
+        e = robust.probability_of_improvement(sc["tlearn"], sc["sarsa"], reps=500)
+        diff = max(abs(a["rate"][0] - b["rate"][0]) for a, b in
+                   zip(_series(rows, wrong, "tlearn"), _series(rows, wrong, "sarsa"),
+                       strict=True))
+        verdict = ("they separate" if e.lo > 0.5 or e.hi < 0.5
+                   else "they do not separate (the CI contains 0.5)")
+        out.append(f"- wrong option {'on' if wrong else 'off'}: P(T > SARSA) = {e.point:.3f} "
+                   f"[{e.lo:.3f}, {e.hi:.3f}]: {verdict}; the largest gap in learned "
+                   f"fraction at one p is {100 * diff:.0f} points.")
+    return [*out, ""]
+
+
+def _derivation(theory: dict[str, Any], cross: dict) -> list[str]:  # noqa: ANN001
+    m = cross[(True, "sarsa")]
+    return [
+        "**Why SARSA breaks: the expected-value argument.** SARSA learns Q(s, b) = "
+        "E[r + γ Q(s', b')] of the policy it follows. After orient_arm (values as the "
+        "learner sees them, F the failure state, V(x) the value of the greedy choice in x):",
+        "",
+        "    Q(orient, reach)  = (1 − p)·(1 + γ·V(reach)) + p·γ·V(F)",
+        "    Q(orient, search) = 0.95·γ·V(search) + 0.05·γ·V(F)      (search: reward 0, "
+        "back to the start of the sequence)",
+        "",
+        "The first falls linearly in p, the second does not depend on it, so above a "
+        "crossover p* the reliable wrong option wins and the correct policy stops being "
+        "SARSA's fixed point. T(λ) chooses by T(s, CoS(b)), which only successful "
+        "transitions into CoS(b) update (a failure updates T(s, F)): p does not enter, and "
+        "T(λ) has no crossover. Q(λ) learns the optimal Q*, which prefers searching again "
+        "above the same p* as SARSA at ε = 0. `dftseq.study.expected` evaluates these "
+        "values exactly on the world's hidden (state, progress) chain and bisects for p*:",
+        "",
+        f"- with every value learned (the fixed point of the correct policy): p* = "
+        f"{_fmt_p(theory['fixed_eps0'])} at ε = 0 (also Q(λ)'s), "
+        f"{_fmt_p(theory['fixed_eps_end'])} at the run's final ε = {theory['eps_end']:.2f};",
+        f"- at the frontier (when the learner first reaches a hard step and nothing after "
+        f"it has value yet, so V(reach) is only its shaping step): p* = "
+        f"{_fmt_p(theory['frontier_eps0'])} at ε = 0, {_fmt_p(theory['frontier_eps_end'])} "
+        f"at the final ε;",
+        f"- without the reliable wrong option: p* = {_fmt_p(theory['nowrong_eps0'])} "
+        "(the alternatives fail for sure, so the correct choice stays the best).",
+        "",
+        f"Measured: SARSA(λ) falls below 50 % learned at p ≈ {_fmt_p(m)}. "
+        + _check(m, theory),
+    ]
+
+
+def _check(m: float | None, theory: dict[str, Any]) -> str:
+    found = [v for v in (theory["frontier_eps0"], theory["frontier_eps_end"],
+                         theory["fixed_eps0"], theory["fixed_eps_end"]) if v is not None]
+    if m is None:
+        return "It never does within the swept p, so the prediction is not tested here."
+    if not found:
+        return "The argument predicts no crossover."
+    lo, hi = min(found), max(found)
+    if lo - 0.05 <= m <= hi + 0.05:
+        return (f"That lies in the predicted range [{lo:.2f}, {hi:.2f}] between the frontier "
+                "and the fixed-point values: the argument explains the direction and the "
+                "size of the effect; the exploration schedule decides where in that range "
+                "a finite run lands.")
+    return (f"That is outside the predicted range [{lo:.2f}, {hi:.2f}]: at this budget the "
+            "argument does not explain the measured crossover.")
