@@ -116,3 +116,23 @@ def test_crossover_exists_only_with_the_reliable_wrong_option():
     assert expected.crossover(lambda q: _world(q, False), 0.5, 0.0) is None
     front = expected.crossover(lambda q: expected.frontier(_world(q), 3), 0.5, 0.0)
     assert front < p  # before the later values are learned the wrong option wins earlier
+
+
+def test_reproduce_robust_section_reports_the_runs_iqm(tmp_path):
+    from dataclasses import replace
+
+    from dftseq.analysis import report_robust
+    from dftseq.analysis.report_experiments import all_conditions, run_condition
+
+    conds = {c.name: c for c in all_conditions(True)}
+    out = {n: run_condition(replace(conds[n], trials=8, transitions=3000), 0)
+           for n in ("pp_tlearn_trace", "pp_sarsa_trace")}
+    lines = report_robust.section(out, tmp_path / "figures", tmp_path)
+    row = next(line for line in lines if "`pp_tlearn_trace` vs `pp_sarsa_trace`" in line)
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    iqm_a = stats.trim_mean(out["pp_tlearn_trace"].final_pc, 0.25)
+    assert cells[1].startswith(f"{iqm_a:.3f} [")
+    speed_b = report_robust.speed(out["pp_sarsa_trace"])
+    assert cells[5].startswith(f"{stats.trim_mean(speed_b, 0.25):.3f} [")
+    assert "](figures/robust_profiles.png)" in "\n".join(lines)
+    assert (tmp_path / "figures" / "robust_profiles.png").stat().st_size > 5000

@@ -146,9 +146,9 @@ def _figure(rows, theory, ctx: Context):  # noqa: ANN001, ANN202
                    ylabel="fraction learned (Wilson 95 %)", ylim=(-0.03, 1.03),
                    title=f"reliable wrong option {on}")
         a_med.set(xlabel="failure probability p of the two hard steps", yscale="log",
-                  ylabel="transitions to a correct policy", title=f"median [IQR], wrong option "
-                  f"{on} (shown where half learned)")
-        a_rate.legend(fontsize=7, loc="lower left")
+                  ylabel="transitions to a correct policy",
+                  title=f"median [IQR] where half learned, wrong option {on}")
+        a_rate.legend(fontsize=7, loc="best")
     return save(fig, ctx.fig_dir, "failure")[0]
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from pathlib import Path
 
@@ -53,10 +54,23 @@ def run_study(name: str, ctx: Context, log: Callable[[str], None] | None = None)
     data = {"study": name, "quick": ctx.quick, "wall_s": round(cost.wall_s, 1),
             "cpu_s": round(cost.cpu_s, 1), **section.data}
     write_text_atomic(ctx.fig_dir / f"{name}.json",
-                      json.dumps(data, indent=1, default=_json) + "\n")
+                      json.dumps(_finite(data), indent=1, default=_json, allow_nan=False) + "\n")
     if log is not None:
         log(f"{name}: {cost.wall_s:.0f} s wall, {cost.cpu_s:.0f} s CPU -> {path}")
     return path
+
+
+def _finite(x: object) -> object:
+    """Plain data with non-finite floats (a median over the budget) as ``None``."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {str(k): _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    if hasattr(x, "tolist"):
+        return _finite(x.tolist())
+    return x
 
 
 def _json(x: object) -> object:

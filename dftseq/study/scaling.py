@@ -149,7 +149,9 @@ def _figure(rows, fits, s: Scale, ctx: Context):  # noqa: ANN001, ANN202
                    title=f"{b_text}: learned within the budget", ylim=(-0.03, 1.03))
         a_med.set(xlabel="sequence length n", ylabel="transitions to a correct policy",
                   yscale="log", title=f"{b_text}: median [IQR]; wide line = exponential fit")
-        a_rate.legend(fontsize=7, loc="lower left")
+        for ax in (a_rate, a_med):
+            ax.set_xticks(s.ns)
+        a_rate.legend(fontsize=7, loc="best")
     return save(fig, ctx.fig_dir, "scaling")[0]
 
 
