@@ -21,7 +21,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from dftseq.analysis.style import PALETTE, new_figure, save, style
+from dftseq.analysis.names import task_title
+from dftseq.analysis.style import PALETTE, Output, new_figure, save, style
 
 OUTCOME_COLOURS = {"success": "#2ca02c", "timer": "#d62728", "precondition": "#ff7f0e"}
 EXPLORATION_ATTEMPTS = 14
@@ -134,20 +135,22 @@ def timeline_figure(data: FieldData, trial: int, sequence: Sequence[int] | None 
             ax = axes[0, col]
             _bars(ax, tl, sel, data.behaviours, data.outcomes, t0)
             first, last = int(tl["transition"][sel[0]]), int(tl["transition"][sel[-1]])
-            ax.set_title(f"{label}: transitions {first}-{last}")
+            ax.set_title(f"{label}: transitions {first:,}–{last:,}")
             if col == 1:
                 ax.set_yticklabels([])
             for row, kind in ((1, "intention"), (2, "cos")):
                 if not _traces(axes[row, col], data, trial, t0, t1, kind):
                     axes[row, col].text(0.5, 0.5, "activations not logged here",
                                         transform=axes[row, col].transAxes, ha="center")
-            axes[2, col].set_xlabel(f"time step - {t0:,}" if t0 else "time step")
+            axes[2, col].set_xlabel(f"time steps after step {t0:,}" if t0 else "time step")
             axes[0, col].set_xlim(0, t1 - t0)
         handles = [Patch(color=c, label=n) for n, c in OUTCOME_COLOURS.items()]
         axes[0, 0].legend(handles=handles, loc="lower right", fontsize=7, frameon=False,
                           title="attempt ended by", title_fontsize=7)
-        if axes[1, 1].get_lines():
-            axes[1, 1].legend(loc="upper right", fontsize=6, frameon=False, ncol=2)
+        named = [ln for ln in axes[1, 1].get_lines() if not ln.get_label().startswith("_")]
+        if named:  # outside the axes: it would cover the activations
+            fig.legend(handles=named, loc="outside right lower", fontsize=7, frameon=False,
+                       title="node of", title_fontsize=7)
         fig.suptitle(title or f"elementary behaviours over time, trial {trial}")
     return fig
 
@@ -190,7 +193,7 @@ def space_time_figure(frames: np.ndarray, time: np.ndarray, title: str,
     return fig
 
 
-def plot_fields(run, out: Path) -> list[Path]:
+def plot_fields(run, out: Path, output: Output | None = None) -> list[Path]:
     """Fig. 5 for each logged trial, and snapshot + space-time plots of every logged field."""
     data = read_fields(Path(run.path))
     if data is None or not data.timeline:
@@ -201,16 +204,17 @@ def plot_fields(run, out: Path) -> list[Path]:
     paths: list[Path] = []
     for trial in np.unique(data.timeline["trial"]):
         fig = timeline_figure(data, int(trial), sequence,
-                              title=f"{getattr(run, 'task', '')}: elementary behaviours, "
-                                    f"trial {int(trial)}")
-        paths += save(fig, out, f"timeline_trial{int(trial)}")
+                              title=f"{task_title(str(getattr(run, 'task', '')))}: "
+                                    f"elementary behaviours, trial {int(trial)}")
+        paths += save(fig, out, f"timeline_trial{int(trial)}", output)
     for name, frames in data.fields.items():
         if frames.shape[0] == 0:
             continue
         stem = name.replace("/", "_").replace(".", "_")
         last = int(np.argmax(np.max(frames.reshape(frames.shape[0], -1), axis=1)))
         paths += save(field_snapshot_figure(frames[last], f"{name} at its strongest peak"),
-                      out, f"field_{stem}_snapshot")
+                      out, f"field_{stem}_snapshot", output)
         paths += save(space_time_figure(frames, data.time[: frames.shape[0]],
-                                        f"{name} over time"), out, f"field_{stem}_spacetime")
+                                        f"{name} over time"), out, f"field_{stem}_spacetime",
+                      output)
     return paths
