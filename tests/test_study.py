@@ -148,7 +148,9 @@ def test_rerun_reuses_every_cell(quick, tmp_path):
     res = _invoke("study", "failure", "--quick", "--out", tmp_path, "--sweeps-dir", sw,
                   "--workers", 1)
     assert res.exit_code == 0, res.output
-    assert "0 cells run, 18 reused" in _section(tmp_path, "failure")
+    md = _section(tmp_path, "failure")
+    assert "(18 cells reused, 0 run)" in md
+    assert "computing the 18 cells took" in md  # the first run's recorded cost
 
 
 def _one_error(res) -> None:

@@ -8,12 +8,16 @@ back from their run directories and renders a Markdown section with figures.
 
 from __future__ import annotations
 
+import json
+import os
 import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
 from dftseq.errors import UserError
+from dftseq.record.atomic import write_text_atomic
+from dftseq.record.manifest import utc_now
 from dftseq.study.execute import CellData, Cost, read_cells
 from dftseq.sweep.runner import SweepPlan, plan_sweep
 
@@ -111,11 +115,49 @@ def check_out(out: Path) -> None:
                         hint="give a directory; beyond.md and beyond/ are written into it")
 
 
+COST_FILE = "cost.json"
+
+
+def record_cost(ctx: Context, study: str, cost: Cost) -> None:
+    """Append a run that computed cells to the study's ``cost.json`` (kept across
+    reruns, so a section regenerated from reused cells still reports their cost)."""
+    if not cost.cells_run:
+        return
+    path = ctx.study_dir(study) / COST_FILE
+    runs = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else []
+    runs.append({"utc": utc_now(), "wall_s": round(cost.wall_s, 1),
+                 "cpu_s": round(cost.cpu_s, 1), "cells_run": cost.cells_run,
+                 "workers": ctx.workers, "scheduler": ctx.scheduler,
+                 "load_average": [round(x, 1) for x in os.getloadavg()]})
+    write_text_atomic(path, json.dumps(runs, indent=1) + "\n")
+
+
+def _cell_seconds(ctx: Context, study: str) -> tuple[float, int]:
+    """Sum of the cells' run durations (their manifests) and the number of cells."""
+    total, n = 0.0, 0
+    for m in ctx.study_dir(study).glob("sweeps/*/runs/*/manifest.json"):
+        total += float(json.loads(m.read_text(encoding="utf-8")).get("duration_s") or 0.0)
+        n += 1
+    return total, n
+
+
 def cost_line(ctx: Context, cost: Cost, study: str) -> str:
-    """How long the study took, honestly labelled."""
-    where = f"Dask scheduler {ctx.scheduler}" if ctx.scheduler else "local worker processes"
-    return (f"Cost of this run: {cost.wall_s:.0f} s wall, {cost.cpu_s:.0f} s CPU "
-            f"(this process and its {where}; measured while other jobs shared the 2 cores, "
-            f"so wall time is inflated, CPU time much less), {cost.cells_run} cells run, "
-            f"{cost.cells_reused} reused from an earlier run. Rerun: "
-            f"`dftseq study {study}{' --quick' if ctx.quick else ''}`.")
+    """What computing the study's cells cost, honestly labelled."""
+    path = ctx.study_dir(study) / COST_FILE
+    runs = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else []
+    cell_s, n = _cell_seconds(ctx, study)
+    if runs:
+        wall, cpu = sum(r["wall_s"] for r in runs), sum(r["cpu_s"] for r in runs)
+        loads = ", ".join(f"{r['load_average'][0]:.0f}" for r in runs)
+        how = (f"computing the {n} cells took {wall:.0f} s wall and {cpu:.0f} s CPU "
+               f"(this process and its local workers) in {len(runs)} run(s) with load "
+               f"average {loads} on the 2 cores at their end (other jobs shared the machine, "
+               "so the wall time is inflated; the CPU time is not)")
+    else:
+        how = (f"the {n} cells were computed before the study recorded its cost: their run "
+               f"durations (manifests) add up to {cell_s:.0f} s on the workers, measured "
+               "while other jobs loaded the 2 cores (load average ≈ 20), so they overstate "
+               "the time on idle cores; CPU time was not recorded for that run")
+    return (f"**Cost.** {how[0].upper()}{how[1:]}. This section was written in "
+            f"{cost.wall_s:.0f} s wall ({cost.cells_reused} cells reused, {cost.cells_run} "
+            f"run). Rerun: `dftseq study {study}{' --quick' if ctx.quick else ''}`.")

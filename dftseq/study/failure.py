@@ -228,14 +228,20 @@ def _separation(rows) -> list[str]:  # noqa: ANN001
     for wrong in (True, False):
         sc = _scores(rows, wrong)
         e = robust.probability_of_improvement(sc["tlearn"], sc["sarsa"], reps=500)
-        diff = max(abs(a["rate"][0] - b["rate"][0]) for a, b in
-                   zip(_series(rows, wrong, "tlearn"), _series(rows, wrong, "sarsa"),
-                       strict=True))
+        diff, at = max((abs(a["rate"][0] - b["rate"][0]), a["p"]) for a, b in
+                       zip(_series(rows, wrong, "tlearn"), _series(rows, wrong, "sarsa"),
+                           strict=True))
         verdict = ("they separate" if e.lo > 0.5 or e.hi < 0.5
                    else "they do not separate (the CI contains 0.5)")
+        apart = [f"{a['p']:.1f}" for a, b in zip(_series(rows, wrong, "tlearn"),
+                                                 _series(rows, wrong, "sarsa"), strict=True)
+                 if a["rate"][1] > b["rate"][2] or b["rate"][1] > a["rate"][2]]
+        verdict += ("; learned fractions with non-overlapping Wilson intervals at p = "
+                    + ", ".join(apart) if apart else "; the Wilson intervals of the learned "
+                    "fractions overlap at every p")
         out.append(f"- wrong option {'on' if wrong else 'off'}: P(T > SARSA) = {e.point:.3f} "
                    f"[{e.lo:.3f}, {e.hi:.3f}]: {verdict}; the largest gap in learned "
-                   f"fraction at one p is {100 * diff:.0f} points.")
+                   f"fraction at one p is {100 * diff:.0f} points (p = {at:.1f}).")
     return [*out, ""]
 
 

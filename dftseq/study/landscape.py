@@ -129,7 +129,8 @@ def _figure(ctx: Context, panels: list[dict[str, Any]], grid: dict[str, list[str
             cm.set_bad("lightgrey")
             im = ax.imshow(data, origin="lower", cmap=cm, aspect="auto",
                            vmin=0 if col == 0 else None, vmax=1 if col == 0 else None)
-            fig.colorbar(im, ax=ax, shrink=0.85)
+            if np.isfinite(data).any():
+                fig.colorbar(im, ax=ax, shrink=0.85)
             for i in range(len(q["xs"])):
                 for j in range(len(q["ys"])):
                     v = q["rate"][i, j] if col == 0 else q["median"][i, j]
@@ -138,11 +139,11 @@ def _figure(ctx: Context, panels: list[dict[str, Any]], grid: dict[str, list[str
                     dark = col == 0 and v < 0.6
                     ax.text(j, i, txt, ha="center", va="center", fontsize=6,
                             color="white" if dark else "black")
-            pp = paper_point(q)
-            if pp is not None:
-                ax.add_patch(_box(pp[1], pp[0], "red"))
             b = best(q)
-            ax.add_patch(_box(q["ys"].index(b[1]), q["xs"].index(b[0]), "cyan"))
+            ax.add_patch(_box(q["ys"].index(b[1]), q["xs"].index(b[0]), "cyan", 0.5))
+            pp = paper_point(q)
+            if pp is not None:  # inside the cyan box when the paper's point is the best
+                ax.add_patch(_box(pp[1], pp[0], "red", 0.4))
             ax.set_xticks(range(len(q["ys"])), q["ys"], fontsize=7)
             ax.set_yticks(range(len(q["xs"])), q["xs"], fontsize=7)
             ax.set(xlabel=SHORT[ky], ylabel=SHORT[kx], title=title)
@@ -153,10 +154,11 @@ def _figure(ctx: Context, panels: list[dict[str, Any]], grid: dict[str, list[str
     return save(fig, ctx.fig_dir, stem)[0]
 
 
-def _box(x: int, y: int, color: str):  # noqa: ANN202
+def _box(x: int, y: int, color: str, half: float):  # noqa: ANN202
     from matplotlib.patches import Rectangle
 
-    return Rectangle((x - 0.5, y - 0.5), 1, 1, fill=False, edgecolor=color, lw=2)
+    return Rectangle((x - half, y - half), 2 * half, 2 * half, fill=False, edgecolor=color,
+                     lw=2)
 
 
 def _markdown(ctx, s: Scale, panels, planned, cost, figs) -> str:  # noqa: ANN001

@@ -10,7 +10,7 @@ from pathlib import Path
 from dftseq.errors import UserError
 from dftseq.record.atomic import write_text_atomic
 from dftseq.study import beyond
-from dftseq.study.core import Context, Study, check_out
+from dftseq.study.core import Context, Study, check_out, record_cost
 from dftseq.study.execute import run_plans
 
 
@@ -42,6 +42,7 @@ def run_study(name: str, ctx: Context, log: Callable[[str], None] | None = None)
     if log is not None:
         log(f"{name}: {len(planned)} sweeps, {n_cells} cells under {ctx.study_dir(name)}")
     cost = run_plans([p.plan for p in planned], ctx.workers, ctx.scheduler)
+    record_cost(ctx, name, cost)
     for p in planned:
         p.load()
     missing = [p.plan.path.name for p in planned if len(p.cells) < len(p.plan.jobs)]
