@@ -19,7 +19,6 @@ from dftseq.errors import UserError
 from dftseq.learn.engine import Results
 from dftseq.learn.metrics import first_correct_transition, robustness
 
-TASKS = Path(__file__).resolve().parents[2] / "tasks"  # the checkout's shipped tasks
 FOUR, PICK, HIGH = "four_behaviors.yaml", "pick_place.yaml", "pick_place_high_failure.yaml"
 TIES = ("random", "first")
 
@@ -161,7 +160,7 @@ def pick_place_conditions(scale: Scale) -> list[Condition]:
                              f"{learner_name(kind)}, shaping + trace"))
         out.append(Condition(f"pp_{kind}_notrace", PICK, (f"learner.kind={kind}",
                                                           "learner.lambda=0"),
-                             n, 20_000, 200, f"{learner_name(kind)}, shaping, no trace"))
+                             n, 20_000, 200, f"{learner_name(kind, 0.0)}, shaping, no trace"))
     for ties in TIES:
         for kind, lam in (("tlearn", "0.95"), ("sarsa", "0.95"), ("tlearn", "0")):
             trace = "trace" if lam != "0" else "no trace"
@@ -169,7 +168,8 @@ def pick_place_conditions(scale: Scale) -> list[Condition]:
                 f"pp_noshaping_{kind}_{'trace' if lam != '0' else 'notrace'}_{ties}", PICK,
                 (f"learner.kind={kind}", f"learner.lambda={lam}",
                  "reward.shaping.enabled=false", f"learner.ties={ties}"),
-                n, 150_000, 1000, f"{learner_name(kind)}, no shaping, {trace}, ties {ties}"))
+                n, 150_000, 1000,
+                f"{learner_name(kind, float(lam))}, no shaping, {trace}, ties {ties}"))
     for ties in TIES:
         out.append(Condition(f"pp_noshaping_long_{ties}", PICK,
                              ("learner.kind=tlearn", "reward.shaping.enabled=false",
@@ -188,13 +188,14 @@ def all_conditions(quick: bool) -> list[Condition]:
 
 
 def tasks_dir() -> Path:
-    """The shipped ``tasks/`` (of the checkout, else of the working directory)."""
-    for candidate in (TASKS, Path.cwd() / "tasks"):
-        if all((candidate / t).is_file() for t in (FOUR, PICK, HIGH)):
-            return candidate
-    raise UserError("dftseq reproduce needs the shipped tasks/ directory "
-                    f"({FOUR}, {PICK}, {HIGH})",
-                    hint="run it from a dftseq checkout (or a directory holding tasks/)")
+    """The bundled tasks (the repository's ``tasks/``, installed as package data)."""
+    from dftseq.data import tasks_dir as bundled
+
+    folder = bundled()
+    if not all((folder / t).is_file() for t in (FOUR, PICK, HIGH)):
+        raise UserError(f"dftseq reproduce needs the bundled tasks {FOUR}, {PICK}, {HIGH} "
+                        f"(not in {folder})", hint="reinstall dftseq")
+    return folder
 
 
 def run_condition(cond: Condition, seed: int) -> Outcome:

@@ -2,7 +2,7 @@
 
 :class:`BlockRunner` is a Runner (the protocol :class:`~dftseq.run.driver.Driver` drives) whose
 trials live elsewhere: the trial ids are cut into contiguous blocks, each block's runner is
-built once inside one worker (a one-process pool of :func:`dftseq.sweep.executors.local_executor`,
+built once inside one worker (a one-process pool of :func:`dftseq.run.executors.local_executor`,
 or one Dask worker through ``client.get_executor(workers=[address])``; both are
 ``concurrent.futures`` executors) and kept there between calls, since a physics trial's
 simulator state cannot travel. Every ``advance(n)`` advances all blocks by ``n`` transitions
@@ -13,18 +13,14 @@ workers; logs are put in a canonical order (trial, then time) so that holds for 
 
 Failures: a worker that dies (or a Dask worker that leaves the cluster) fails its block with
 a message naming the block's trials; the driver then marks the run failed, keeping every
-checkpoint written so far. Local workers die with the driver (parent-death signal plus a
-watchdog on the parent's pid), so a killed driver leaves no processes behind.
+checkpoint written so far. Local workers die with the driver
+(:func:`dftseq.run.hygiene.die_with_parent`, run by the sweep's local pools at start-up), so
+a killed driver leaves no processes behind.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
-import ctypes
-import os
-import signal
-import sys
-import threading
 import time
 import uuid
 from collections.abc import Callable, Iterator
@@ -42,7 +38,6 @@ POLL_S = 1.0  # how often a wait for a block checks that its worker is still the
 
 # ------------------------------------------------------------------------- worker side
 _RUNNERS: dict[str, Any] = {}  # this worker process's block runners, by block key
-_PARENT: int | None = None
 
 
 @dataclass(frozen=True)
@@ -56,7 +51,6 @@ class BlockCall:
     spec: Any | None = None  # first call only
     state: dict[str, np.ndarray] | None = None  # first call of a resumed run
     close: bool = False
-    parent: int = 0  # local workers: the driver's pid, to die with it
 
 
 @dataclass(frozen=True)
@@ -65,38 +59,13 @@ class BlockReply:
     time_steps: int  # simulated time steps of the block's trials, summed
     step: BlockStep | None  # at a checkpoint
     state: dict[str, np.ndarray] | None  # at a checkpoint
-
-
-def die_with_parent(parent: int) -> None:
-    """End this process when ``parent`` (the driver that started it) ends.
-
-    Linux: ``PR_SET_PDEATHSIG`` = SIGKILL; everywhere: a daemon thread that polls the
-    parent's pid. Idempotent.
-    """
-    global _PARENT
-    if _PARENT is not None:
-        return
-    _PARENT = parent
-    if sys.platform.startswith("linux"):
-        with suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    if os.getppid() != parent:  # the driver died before the prctl took effect
-        os._exit(1)
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="dftseq-parent-watch", daemon=True).start()
+    cpu_s: float = 0.0  # CPU time of the worker process so far (for benchmarks)
 
 
 def block_call(call: BlockCall) -> BlockReply:
     """What a worker runs for one block (see :class:`BlockCall`); one core per block."""
-    from dftseq.sweep.work import one_thread
+    from dftseq.run.executors import one_thread
 
-    if call.parent:
-        die_with_parent(call.parent)
     runner = _RUNNERS.get(call.key)
     if runner is None:
         if call.spec is None:
@@ -115,7 +84,8 @@ def block_call(call: BlockCall) -> BlockReply:
         step = checkpoint_step(runner) if call.checkpoint else None
         ticks = step.checkpoint.time_steps if step else runner.snapshot().time_steps
         state = runner.state_dict() if call.checkpoint else None
-        return BlockReply(int(runner.transitions_done), int(np.sum(ticks)), step, state)
+        return BlockReply(int(runner.transitions_done), int(np.sum(ticks)), step, state,
+                          time.process_time())
     finally:
         if call.close:
             _RUNNERS.pop(call.key, None)
@@ -134,7 +104,6 @@ class Block:
     executor: cf.Executor
     where: str  # for messages: "worker process 2", "Dask worker tcp://..."
     alive: Callable[[], bool]
-    local: bool
 
 
 class BlockRunner:
@@ -157,6 +126,7 @@ class BlockRunner:
         self._field_logs: list[Any] = []
         self._events: list[Any] = []
         self.time_steps_done = 0
+        self.worker_cpu_s = 0.0  # CPU seconds of the blocks' worker processes so far
 
     @property
     def transitions_done(self) -> int:
@@ -172,8 +142,7 @@ class BlockRunner:
     def _call(self, n: int, checkpoint: bool, close: bool = False) -> None:
         calls = [BlockCall(f"{self._key}-{b.index}", b.trial_ids, n, checkpoint,
                            None if self._started else self.spec,
-                           None if self._started else self._start_states[b.index], close,
-                           os.getpid() if b.local else 0)
+                           None if self._started else self._start_states[b.index], close)
                  for b in self.blocks]
         futures = [b.executor.submit(block_call, c)
                    for b, c in zip(self.blocks, calls, strict=True)]
@@ -181,6 +150,7 @@ class BlockRunner:
         self._started = True
         self._done = replies[0].transitions_done
         self.time_steps_done = sum(r.time_steps for r in replies)
+        self.worker_cpu_s = sum(r.cpu_s for r in replies)
         if checkpoint:
             self._steps = [r.step for r in replies]
             self._states = [r.state for r in replies]
@@ -343,7 +313,7 @@ def block_runners(workers: int | None = None, scheduler: str | None = None
     """A runner factory whose runners put their trials on ``workers`` local processes
     (default: all cores) or on the Dask cluster at ``scheduler`` (default: one block per
     Dask worker); every worker process ends when the context does."""
-    from dftseq.sweep import executors
+    from dftseq.run import executors
 
     if workers is not None and workers < 1:
         raise UserError(f"--workers must be at least 1, got {workers}")
@@ -368,7 +338,7 @@ def block_runners(workers: int | None = None, scheduler: str | None = None
 
 
 def _local_block(stack: ExitStack, i: int, ids: np.ndarray) -> Block:
-    from dftseq.sweep import executors
+    from dftseq.run import executors
 
     w = stack.enter_context(executors.local_executor(1))
     pool = w.executor
@@ -376,7 +346,7 @@ def _local_block(stack: ExitStack, i: int, ids: np.ndarray) -> Block:
     def alive() -> bool:  # a dead process breaks the pool; result() then says so
         return True
 
-    return Block(i, ids, pool, f"worker process {i}", alive, True)
+    return Block(i, ids, pool, f"worker process {i}", alive)
 
 
 def _dask_blocks(client: Any, trial_ids: np.ndarray, workers: int | None) -> list[Block]:
@@ -393,5 +363,5 @@ def _dask_blocks(client: Any, trial_ids: np.ndarray, workers: int | None) -> lis
         def alive(addr: str = addr) -> bool:
             return addr in client.scheduler_info()["workers"]
 
-        blocks.append(Block(i, ids, ex, f"Dask worker {addr}", alive, False))
+        blocks.append(Block(i, ids, ex, f"Dask worker {addr}", alive))
     return blocks
