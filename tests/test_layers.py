@@ -31,6 +31,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("run", ("dftseq.run",)),
     ("sweep", ("dftseq.sweep",)),
     ("analysis", ("dftseq.analysis",)),
+    ("study", ("dftseq.study",)),  # studies beyond the paper: batches of sweeps + analysis
     ("demo", ("dftseq.worlds.bullet.replay",)),  # GIFs + timeline of a run: uses analysis
     ("cli", ("dftseq.cli", "dftseq.sweep.cli")),
     ("api", ("dftseq", "dftseq.__main__")),  # the package root's facade (open_run), -m
