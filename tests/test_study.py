@@ -177,8 +177,8 @@ def test_quick_out_pointing_at_a_file_is_refused(tmp_path):
 
 
 def test_unreachable_scheduler_is_one_error_line(tmp_path, monkeypatch):
+    from dftseq.run import executors
     from dftseq.study import execute
-    from dftseq.sweep import executors
 
     # the executor's own 10 s connection timeout, shortened so the test stays short
     monkeypatch.setattr(execute, "open_executor",

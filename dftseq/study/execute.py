@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from dftseq.run.executors import default_workers, open_executor
 from dftseq.sweep import layout
-from dftseq.sweep.executors import default_workers, open_executor
 from dftseq.sweep.runner import SweepPlan
 from dftseq.sweep.work import CellJob, run_cell
 
