@@ -150,7 +150,7 @@ def test_rerun_reuses_every_cell(quick, tmp_path):
     assert res.exit_code == 0, res.output
     md = _section(tmp_path, "failure")
     assert "(18 cells reused, 0 run)" in md
-    assert "computing the 18 cells took" in md  # the first run's recorded cost
+    assert "Computing the 18 cells took" in md  # the first run's recorded cost
 
 
 def _one_error(res) -> None:
