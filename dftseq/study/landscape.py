@@ -125,8 +125,7 @@ def _figure(ctx: Context, panels: list[dict[str, Any]], grid: dict[str, list[str
                 (np.log10(np.where(np.isfinite(q["median"]), q["median"], np.nan)),
                  f"{sh}: log10 median transitions to a correct policy", "YlOrRd"))):
             ax = axes[row, col]
-            cm = matplotlib.colormaps[cmap].copy()
-            cm.set_bad("lightgrey")
+            cm = matplotlib.colormaps[cmap].with_extremes(bad="lightgrey")
             im = ax.imshow(data, origin="lower", cmap=cm, aspect="auto",
                            vmin=0 if col == 0 else None, vmax=1 if col == 0 else None)
             if np.isfinite(data).any():
