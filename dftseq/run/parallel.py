@@ -144,8 +144,7 @@ class BlockRunner:
                            None if self._started else self.spec,
                            None if self._started else self._start_states[b.index], close)
                  for b in self.blocks]
-        futures = [b.executor.submit(block_call, c)
-                   for b, c in zip(self.blocks, calls, strict=True)]
+        futures = [self._submit(b, c) for b, c in zip(self.blocks, calls, strict=True)]
         replies = [self._result(b, f) for b, f in zip(self.blocks, futures, strict=True)]
         self._started = True
         self._done = replies[0].transitions_done
@@ -161,10 +160,22 @@ class BlockRunner:
                 if s.events is not None:
                     self._events.append(s.events)
 
+    @staticmethod
+    def _what(block: Block) -> str:
+        first, last = int(block.trial_ids[0]), int(block.trial_ids[-1])
+        return f"block {block.index} (trials {first}..{last}) on {block.where}"
+
+    def _submit(self, block: Block, call: BlockCall) -> cf.Future:
+        """Send one call to the block's worker; a clear error if the worker already died
+        (a pool whose process was killed between two calls refuses the submission)."""
+        try:
+            return block.executor.submit(block_call, call)
+        except cf.process.BrokenProcessPool as exc:
+            raise RuntimeError(f"{self._what(block)}: the worker process died ({exc})") from None
+
     def _result(self, block: Block, future: cf.Future) -> BlockReply:
         """The block's reply; a clear error if its worker died or left."""
-        first, last = int(block.trial_ids[0]), int(block.trial_ids[-1])
-        what = f"block {block.index} (trials {first}..{last}) on {block.where}"
+        what = self._what(block)
         while True:
             done, _ = cf.wait([future], timeout=POLL_S)
             if done:
