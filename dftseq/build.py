@@ -11,7 +11,8 @@ from typing import Any
 import numpy as np
 
 from dftseq.learn import params as lp
-from dftseq.spec.model import FAILURE_STATE, TaskSpec
+from dftseq.spec.arrays import names, step_rewards  # noqa: F401  (re-exported)
+from dftseq.spec.model import TaskSpec
 from dftseq.worlds.abstract.model import FAIL_PRECONDITION, FAIL_TIMER, WorldModel
 
 
@@ -40,19 +41,6 @@ def failure_tables(spec: TaskSpec) -> tuple[np.ndarray, np.ndarray]:
     return prob, kind
 
 
-def step_rewards(spec: TaskSpec) -> np.ndarray:
-    """Reward for completing each item of the sequence (shaping, then the final reward)."""
-    n = len(spec.sequence)
-    shaping = spec.reward.shaping
-    rewards = np.zeros(n, dtype=np.float64)
-    if shaping.enabled:
-        rewards[:] = shaping.step
-        if not shaping.reward_first:
-            rewards[0] = 0.0
-    rewards[-1] = spec.reward.final
-    return rewards
-
-
 def world_model(spec: TaskSpec) -> WorldModel:
     """The abstract world's arrays for a task."""
     prob, kind = failure_tables(spec)
@@ -72,34 +60,7 @@ def world_model(spec: TaskSpec) -> WorldModel:
 
 def learner_params(spec: TaskSpec) -> lp.LearnerParams:
     """Learner parameters as kernel codes."""
-    learner, exploration = spec.learner, spec.exploration
-    return lp.LearnerParams(
-        kind=lp.KINDS[learner.kind],
-        alpha=learner.alpha,
-        gamma=learner.gamma,
-        lam=learner.lambda_,
-        trace=lp.TRACES[learner.trace],
-        ties=lp.TIES[learner.ties],
-        bootstrap=lp.BOOTSTRAPS[learner.bootstrap],
-        epsilon0=exploration.epsilon0,
-        decay=exploration.decay,
-        epsilon_min=exploration.epsilon_min,
-        trace_cutoff=learner.trace_cutoff,
-        initial_value=learner.initial_value,
-    )
-
-
-def names(spec: TaskSpec) -> dict[str, list[str]]:
-    """Names stored beside the arrays: states, value-table targets, behaviours."""
-    targets = spec.states if spec.learner.kind == "tlearn" else list(spec.behaviours)
-    decision = [FAILURE_STATE, *spec.sequence[:-1]]
-    return {
-        "states": spec.states,
-        "targets": targets,
-        "behaviours": list(spec.behaviours),
-        "decision_states": decision,
-        "sequence": list(spec.sequence),
-    }
+    return lp.params_of(spec)
 
 
 def make_runner(spec: TaskSpec, trial_ids: np.ndarray) -> Any:

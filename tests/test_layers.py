@@ -39,12 +39,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
 RANK = {name: i for i, (name, _) in enumerate(LAYERS)}
 
 #: imports that break the order today, each with its reason; keep this list short
-KNOWN_EXCEPTIONS = {
-    # The physics runner takes learner parameters, step rewards and names from build's
-    # spec -> arrays helpers while build constructs it (owned by the bullet world's
-    # engineer; the fix is for build to pass those arrays in).
-    ("dftseq.worlds.bullet.runner", "dftseq.build"),
-}
+KNOWN_EXCEPTIONS: set[tuple[str, str]] = set()
 
 
 def layer_of(module: str) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 # learner kinds
 TLEARN = 0
@@ -43,3 +44,23 @@ class LearnerParams:
     epsilon_min: float = 0.0
     trace_cutoff: float = 1e-12  # traces below this are set to 0 (keeps the active set small)
     initial_value: float = 0.0
+
+
+def params_of(spec: Any) -> LearnerParams:
+    """Learner parameters as kernel codes, from a task spec's ``learner`` and
+    ``exploration`` sections (read by attribute; this layer does not import the spec)."""
+    learner, exploration = spec.learner, spec.exploration
+    return LearnerParams(
+        kind=KINDS[learner.kind],
+        alpha=learner.alpha,
+        gamma=learner.gamma,
+        lam=learner.lambda_,
+        trace=TRACES[learner.trace],
+        ties=TIES[learner.ties],
+        bootstrap=BOOTSTRAPS[learner.bootstrap],
+        epsilon0=exploration.epsilon0,
+        decay=exploration.decay,
+        epsilon_min=exploration.epsilon_min,
+        trace_cutoff=learner.trace_cutoff,
+        initial_value=learner.initial_value,
+    )

@@ -22,12 +22,13 @@ from pathlib import Path
 
 import numpy as np
 
-from dftseq import build
 from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
 from dftseq.errors import UserError
 from dftseq.learn import trials
 from dftseq.learn.agent import Learner
 from dftseq.learn.metrics import Checkpoint, TrialSummary
+from dftseq.learn.params import params_of
+from dftseq.spec.arrays import names, step_rewards
 from dftseq.spec.model import TaskSpec
 from dftseq.worlds.abstract.dynamics import PRECONDITION, SUCCESS, TIMER, next_progress
 from dftseq.worlds.bullet.world import Attempt, BulletWorld, TickObserver
@@ -53,7 +54,7 @@ class EpisodeLogic:
     def __init__(self, spec: TaskSpec) -> None:
         self.sequence = np.array([spec.behaviours.index(n) for n in spec.sequence],
                                  dtype=np.int64)
-        self.step_reward = build.step_rewards(spec)
+        self.step_reward = step_rewards(spec)
         self.failure = len(spec.behaviours)
         self.ends_on_failure = spec.failure.ends_episode
         self.requires_sequence = spec.bullet.reward_requires_sequence
@@ -81,11 +82,11 @@ class BulletRunner:
         self.trial_ids = np.asarray(trial_ids, dtype=np.int64)
         self.n_trials = int(self.trial_ids.size)
         self.root_seed = int(spec.run.seed)
-        self.params = build.learner_params(spec)
+        self.params = params_of(spec)
         self.n_behaviours = len(spec.behaviours)
         self.logic = EpisodeLogic(spec)
-        names = build.names(spec)
-        self._dec = np.array([spec.states.index(s) for s in names["decision_states"]])
+        decision_states = names(spec)["decision_states"]
+        self._dec = np.array([spec.states.index(s) for s in decision_states])
         self._corr = np.array([spec.behaviours.index(b) for b in spec.sequence])
         self.learners: list[Learner] = []
         self.worlds: list[BulletWorld] = []
@@ -229,12 +230,12 @@ class BulletRunner:
         rows, self._timeline = self._timeline, []
         samples, self._samples = self._samples, []
         arr = np.array(rows, dtype=np.int64).reshape(-1, len(TIMELINE_COLUMNS))
-        names = self.worlds[0].arch.node_names
-        u = np.array([x[2] for x in samples]).reshape(len(samples), len(names))
+        node_names = self.worlds[0].arch.node_names
+        u = np.array([x[2] for x in samples]).reshape(len(samples), len(node_names))
         return FieldLog(
             time=np.array([x[1] for x in samples], dtype=np.int64),
             trial=np.array([x[0] for x in samples], dtype=np.int64),
-            nodes={n: u[:, i] for i, n in enumerate(names)},
+            nodes={n: u[:, i] for i, n in enumerate(node_names)},
             timeline={k: arr[:, i] for i, k in enumerate(TIMELINE_COLUMNS)},
             behaviours=tuple(self.spec.behaviours), states=tuple(self.spec.states),
             decimation=self._log.decimation)
