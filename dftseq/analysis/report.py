@@ -33,6 +33,7 @@ from dftseq.record.atomic import write_text_atomic
 
 REPORT, RESULTS, FIGURES = "report.md", "results.json", "figures"
 LEVEL_DIRS = ("neural", "bullet")  # the other levels' reports may live inside (docs/reproduction)
+STUDY_FILES = ("beyond.md", "beyond")  # and the studies beyond the paper (`dftseq study`)
 TIE_SENSITIVE = ("fig3_shaping_faster", "fig3_fast_decay_fails", "fig3_quick_shaping_faster",
                  "fig3_noshaping_fast_fails_half", "fig3_learning_rates", "pp_noshaping_not_found",
                  "pp_seventy_times")
@@ -51,7 +52,7 @@ def _report_dir(out: Path) -> Path:
     """``--out``: a new or empty directory, or one holding an earlier report (replaced)."""
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: not a directory")
-    known = (REPORT, RESULTS, FIGURES, *LEVEL_DIRS)
+    known = (REPORT, RESULTS, FIGURES, *LEVEL_DIRS, *STUDY_FILES)
     foreign = sorted(p.name for p in out.iterdir()
                      if p.name not in known) if out.is_dir() else []
     if foreign:
