@@ -48,8 +48,13 @@ def test_sigkill_of_the_sweep_driver_leaves_no_worker(tmp_path):
             "--grid", "learner.alpha=0.05,0.1,0.2,0.3", "--trials", "50", "--set",
             "run.transitions=2000000", "--set", "run.checkpoint_every=1000",
             "--workers", "2", "--sweeps-dir", str(tmp_path)]
+    from dftseq.run.driver import TEST_PAUSE_ENV
+
+    # every cell pauses at its second checkpoint (test-only hook), so the sweep cannot
+    # finish before the kill however fast the machine is
+    env = {**os.environ, TEST_PAUSE_ENV: "2"}
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+                            env=env, start_new_session=True)
     try:
         workers: dict[int, str] = {}
         deadline = time.monotonic() + 120

@@ -240,11 +240,17 @@ def test_reader_rejects_a_truncated_file(tmp_path, small_task):
 def test_background_heartbeat_during_a_long_advance(tmp_path):
     data = {"status": "running", "heartbeat_utc": "2000-01-01T00:00:00Z"}
     m = M.Manifest(tmp_path / "manifest.json", data)
-    with m.beating(every_s=0.05):
-        import time
+    import time
 
-        time.sleep(0.3)
-    beat = json.loads((tmp_path / "manifest.json").read_text())["heartbeat_utc"]
+    def beat_now() -> str | None:
+        path = tmp_path / "manifest.json"
+        return json.loads(path.read_text())["heartbeat_utc"] if path.exists() else None
+
+    with m.beating(every_s=0.05):
+        deadline = time.monotonic() + 30  # a hang guard only: no race with the machine
+        while beat_now() in (None, "2000-01-01T00:00:00Z") and time.monotonic() < deadline:
+            time.sleep(0.01)
+    beat = beat_now()
     assert beat != "2000-01-01T00:00:00Z" and M.effective_status(
         {**data, "heartbeat_utc": beat}) == "running"
 
