@@ -21,7 +21,7 @@ import numpy as np
 
 from dftseq.run.executors import default_workers, open_executor
 from dftseq.sweep import layout
-from dftseq.sweep.runner import SweepPlan
+from dftseq.sweep.runner import SweepPlan, cell_result
 from dftseq.sweep.work import CellJob, run_cell
 
 
@@ -84,7 +84,7 @@ def _drive(todo: list[tuple[SweepPlan, CellJob]], results: dict[Path, dict[int, 
                 futures[pool.executor.submit(run_cell, job)] = (plan, job)
             for fut in as_completed(futures):
                 plan, job = futures[fut]
-                results[plan.path][job.index] = _result(fut, job)
+                results[plan.path][job.index] = cell_result(fut, job)
                 layout.write_results(plan.path, list(results[plan.path].values()))
         except BaseException:  # Ctrl-C, SIGTERM: stop running cells, start no others
             pool.stop()
@@ -92,14 +92,6 @@ def _drive(todo: list[tuple[SweepPlan, CellJob]], results: dict[Path, dict[int, 
                 fut.cancel()
             raise
 
-
-def _result(fut: Future, job: CellJob) -> dict[str, Any]:
-    try:
-        return fut.result()
-    except Exception as exc:
-        return {"index": job.index, "label": job.label, "key": job.key,
-                "values": dict(job.values), "status": "failed", "run_dir": None,
-                "error": f"worker lost: {type(exc).__name__}: {exc}"}
 
 
 @dataclass(frozen=True)

@@ -224,7 +224,7 @@ def _drive(plan: SweepPlan, todo: list[CellJob], results: dict[int, dict[str, An
                 futures[pool.executor.submit(run_cell, job)] = job
             for fut in as_completed(futures):
                 job = futures[fut]
-                res = _result(fut, job)
+                res = cell_result(fut, job)
                 results[job.index] = res
                 layout.write_results(plan.path, list(results.values()))
                 if on_result is not None:
@@ -236,7 +236,7 @@ def _drive(plan: SweepPlan, todo: list[CellJob], results: dict[int, dict[str, An
             raise
 
 
-def _result(fut: Future, job: CellJob) -> dict[str, Any]:
+def cell_result(fut: Future, job: CellJob) -> dict[str, Any]:
     """The cell's result, or a failure record if its worker died."""
     try:
         return fut.result()
