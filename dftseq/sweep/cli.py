@@ -117,14 +117,18 @@ def _interrupt(signum: int, frame: object) -> None:
 
 
 def _run(plan, workers, scheduler, display):  # noqa: ANN001, ANN202 - thin glue
-    """Run the sweep; SIGTERM stops it like Ctrl-C (cells end ``interrupted``)."""
+    """Run the sweep; SIGINT and SIGTERM stop it (cells end ``interrupted``).
+
+    Both handlers are installed explicitly, as ``dftseq train`` does: a process started
+    with SIGINT ignored (e.g. from a shell script's background job) still stops on it."""
     from dftseq.sweep.runner import run_sweep
 
-    previous = signal.signal(signal.SIGTERM, _interrupt)
+    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         return run_sweep(plan, workers, scheduler, display.on_result, display.on_plan)
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         display.close()
 
 
