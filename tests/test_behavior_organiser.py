@@ -6,6 +6,7 @@ import pytest
 from dftseq.behavior import compiled as cx
 from dftseq.behavior.eb import BehaviourSystem, EBParams
 from dftseq.behavior.organiser import Competition, Organiser, compete
+from dftseq.dft.noise import seed_lanes
 from dftseq.learn.agent import Learner
 from dftseq.learn.params import LearnerParams
 from dftseq.learn.rng import seed_state
@@ -41,13 +42,11 @@ def _compiled_events(params: EBParams) -> list[tuple[bool, int, int]]:
     system = cx.compile_system(BehaviourSystem.build(NAMES, params))
     u, out = system.initial_state()
     timers = np.zeros(len(NAMES))
-    rng = seed_state(0, 0)
+    lanes = seed_lanes(0, 0)
     buf_t, buf_u, buf_n = np.zeros(0, np.int64), np.zeros((0, u.size)), np.zeros(1, np.int64)
     t, prev, events = 0, -1, []
     for b, cos_at, unmet in SCRIPT:
-        ev, start, t = cx.run_attempt(u, out, system.W, system.h, system.rate, system.beta,
-                                      system.theta, system.kind, system.noise_scale, system.idx,
-                                      system.signals, timers, rng, prev, b, cos_at, unmet,
+        ev, start, t = cx.run_attempt(system, u, out, timers, lanes, prev, b, cos_at, unmet,
                                       5000, t, 0, buf_t, buf_u, buf_n)
         events.append((ev == cx.EV_COS, start, t))
         prev = b

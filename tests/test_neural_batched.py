@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from dftseq import build
-from dftseq.behavior.batched import BatchedNeuralRunner, pair_needs
+from dftseq.behavior.batched import BatchedNeuralRunner
 from dftseq.behavior.neural_agent import NeuralRunner
-from dftseq.dft.fastnodes import csr
+from dftseq.dft.fastnodes import noise_slots, row_layout
 from dftseq.spec import load_task
 
 TOTAL = 150  # the node-log windows (40 first, 40 last transitions) both fall inside
@@ -89,10 +89,13 @@ def test_a_trial_is_the_same_in_any_block():
     np.testing.assert_array_equal(alone.counters[0], block.counters[2])
 
 
-def test_csr_keeps_the_dense_order_and_pairs_skip_only_noiseless_nodes():
-    W = np.array([[0.0, 2.0, -1.0], [0.0, 0.0, 0.0], [3.0, 0.0, 4.0]])
-    indptr, indices, data = csr(W)
-    assert indptr.tolist() == [0, 2, 2, 4]
-    assert indices.tolist() == [1, 2, 0, 2]
-    assert data.tolist() == [2.0, -1.0, 3.0, 4.0]
-    assert pair_needs(np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.2, 0.3])).tolist() == [1, 0, 2, 1]
+def test_row_layout_keeps_the_dense_order_and_slots_skip_noiseless_nodes():
+    W = np.array([[0.0, 2.0, -1.0], [0.0, 0.0, 0.0], [3.0, 0.0, 4.0], [0.0, 5.0, 0.0]])
+    perm, inv, cnt, data, col = row_layout(W)
+    assert perm.tolist() == [0, 2, 3, 1]  # most non-zeros first, ties by index
+    assert perm[inv].tolist() == [0, 1, 2, 3]
+    assert cnt.tolist() == [3, 2]
+    assert data[0, :3].tolist() == [2.0, 3.0, 5.0] and col[0, :3].tolist() == [1, 0, 1]
+    assert data[1, :2].tolist() == [-1.0, 4.0] and col[1, :2].tolist() == [2, 2]
+    slot, n = noise_slots(np.array([0.1, 0.0, 0.0, 0.2, 0.3]))
+    assert slot.tolist() == [0, 0, 0, 1, 2] and n == 3

@@ -9,13 +9,10 @@ and per trial the choice (:func:`dftseq.learn.rules.select` or
 the learner's update (:func:`dftseq.learn.rules.observe`), with no Python per transition or
 time step.
 
-Same seeds, same streams, same arithmetic in the same order, so the data are bit-identical
-to the reference's (tested): the coupling matrix is stored in compressed rows
-(:func:`dftseq.dft.fastnodes.csr`), whose sum visits the non-zero weights in the order the
-dense loop does; Box-Muller normals are drawn exactly as the reference draws them, but the
-cosine or sine of a pair is skipped when its node has no noise (its normal is multiplied
-by 0 there). Trials whose activity is logged run the same kernel one transition at a time
-while their node activity is logged, so their logs too are the reference's.
+Same seeds, same streams and the same node kernel (:func:`dftseq.behavior.compiled.attempt`,
+called here with preallocated scratch), so the data are bit-identical to the reference's
+(tested). Trials whose activity is logged run the same kernel one transition at a time while
+their node activity is logged, so their logs too are the reference's.
 """
 
 from __future__ import annotations
@@ -28,13 +25,10 @@ from numba import prange
 
 from dftseq.behavior import compiled as cx
 from dftseq.behavior import neural_agent as na
-from dftseq.behavior.eb import THRESHOLD
 from dftseq.behavior.organiser import compete
-from dftseq.dft.fastnodes import csr, node_outputs, node_update_csr
 from dftseq.learn import rules
 from dftseq.learn.metrics import Checkpoint, policy_metrics
 from dftseq.learn.params import LearnerParams
-from dftseq.learn.rng import uniform
 from dftseq.spec.neural_section import NeuralSection
 from dftseq.worlds.abstract import dynamics
 from dftseq.worlds.abstract.model import WorldModel
@@ -43,101 +37,10 @@ C = na  # counter column names (C_STATE, ...) live beside the reference
 LEARNER_KEYS = ("values", "traces", "active", "ivars", "fvars")
 
 
-def pair_needs(noise_scale: np.ndarray) -> np.ndarray:
-    """Per Box-Muller pair (i, i+1): bit 1 = the cosine is used (node i noisy), bit 2 = sine."""
-    n = noise_scale.shape[0]
-    need = np.zeros((n + 1) // 2, dtype=np.int64)
-    for i in range(0, n, 2):
-        need[i // 2] = int(noise_scale[i] > 0) | (2 * int(i + 1 < n and noise_scale[i + 1] > 0))
-    return need
-
-
-@numba.njit(cache=True, inline="always")
-def _normals(rng, xi, need):
-    """The reference's Box-Muller normals (same draws), skipping unused cos / sin."""
-    n = xi.shape[0]
-    for i in range(0, n, 2):
-        u1 = 1.0 - uniform(rng)
-        u2 = uniform(rng)
-        m = need[i // 2]
-        if m == 0:
-            continue
-        r = np.sqrt(-2.0 * np.log(u1))
-        if m & 1:
-            xi[i] = r * np.cos(2.0 * np.pi * u2)
-        if m & 2:
-            xi[i + 1] = r * np.sin(2.0 * np.pi * u2)
-
-
-@numba.njit(cache=True, inline="always")
-def _tick(u, out, sysa, beta, theta, kind, stim, noise_scale, xi, need, rng, noisy, idx,
-          timers, signals, t, log_every, log_t, log_u, log_n):
-    """The reference's ``compiled._tick`` with the coupling in compressed rows."""
-    indptr, indices, data, h, rate = sysa
-    timer_w, timeout, dt = signals[3], signals[4], signals[5]
-    for e in range(idx.shape[0]):
-        if out[idx[e, cx.I_INT]] >= 0.5:
-            timers[e] += dt
-        else:
-            timers[e] = 0.0
-        stim[idx[e, cx.I_COD]] = timer_w if timers[e] >= timeout else 0.0
-    if noisy:
-        _normals(rng, xi, need)
-    node_outputs(u, beta, theta, kind, out)
-    node_update_csr(u, out, indptr, indices, data, h, rate, stim, noise_scale, xi)
-    t += 1
-    if log_every > 0 and t % log_every == 0 and log_n[0] < log_t.shape[0]:
-        k = log_n[0]
-        log_t[k] = t
-        log_u[k, :] = u
-        log_n[0] = k + 1
-    return t
-
-
 @numba.njit(cache=True)
-def _attempt_nodes(u, out, sysa, beta, theta, kind, noise_scale, need, idx, signals, timers,
-                   rng, stim, xi, prev, b, cos_at, unmet, max_steps, t, log_every, log_t, log_u,
-                   log_n):
-    """The reference's ``compiled.run_attempt`` (release, go, CoS signal, until CoS / CoD)."""
-    n = u.shape[0]
-    for i in range(n):
-        stim[i] = 0.0
-    noisy = False
-    for i in range(n):
-        if noise_scale[i] > 0.0:
-            noisy = True
-    go, cos_w, pre_w = signals[0], signals[1], signals[2]
-    steps = 0
-    if prev >= 0:
-        while u[idx[prev, cx.I_COS]] > THRESHOLD or u[idx[prev, cx.I_COD]] > THRESHOLD:
-            t = _tick(u, out, sysa, beta, theta, kind, stim, noise_scale, xi, need, rng, noisy,
-                      idx, timers, signals, t, log_every, log_t, log_u, log_n)
-            steps += 1
-            if steps >= max_steps:
-                return cx.EV_STUCK, t, t
-    start = t
-    stim[idx[b, cx.I_TASK]] = go
-    if unmet:
-        stim[idx[b, cx.I_PRE]] = pre_w
-    k = 0
-    while k < max_steps:
-        if cos_at >= 0 and k >= cos_at:
-            stim[idx[b, cx.I_COS]] = cos_w
-        t = _tick(u, out, sysa, beta, theta, kind, stim, noise_scale, xi, need, rng, noisy,
-                  idx, timers, signals, t, log_every, log_t, log_u, log_n)
-        k += 1
-        if u[idx[b, cx.I_COS]] > THRESHOLD:
-            return cx.EV_COS, start, t
-        if u[idx[b, cx.I_COD]] > THRESHOLD:
-            return cx.EV_COD, start, t
-    return cx.EV_STUCK, start, t
-
-
-@numba.njit(cache=True)
-def _advance_trial(n_steps, p, world, fail_ends, competitive, cp, dt, max_steps, sysa, beta,
-                   theta, kind, noise_scale, need, idx, signals, lrng, values, traces, active,
-                   ivars, fvars, wrng, nrng, u, out, timers, c, creward, t, stim, xi, tl, j,
-                   log_every, log_t, log_u, log_n):
+def _advance_trial(n_steps, p, world, fail_ends, competitive, cp, dt, max_steps, sysa, kind,
+                   idx, signals, lrng, values, traces, active, ivars, fvars, wrng, nrng, lanes,
+                   u, out, timers, c, creward, t, buf, tl, j, log_every, log_t, log_u, log_n):
     """Trial row ``t``: ``n_steps`` transitions as ``NeuralRunner._transition``; timeline rows
     go to slot ``j`` of ``tl`` (none if ``j < 0``). Returns 0, or the 1-based transition at
     which an attempt reached neither CoS nor CoD."""
@@ -160,10 +63,10 @@ def _advance_trial(n_steps, p, world, fail_ends, competitive, cp, dt, max_steps,
             c[na.C_PROGRESS], b)
         cos_at = int(np.ceil(dur / dt)) if outcome == dynamics.SUCCESS else -1
         transition = c[na.C_TRANSITIONS] + 1
-        event, start, end = _attempt_nodes(
-            u, out, sysa, beta, theta, kind, noise_scale, need, idx, signals, timers, nrng,
-            stim, xi, c[na.C_PREV], b, cos_at, outcome == dynamics.PRECONDITION, max_steps,
-            c[na.C_TICKS], log_every, log_t, log_u, log_n)
+        event, start, end = cx.attempt(
+            u, out, sysa, kind, idx, signals, timers, lanes, buf, c[na.C_PREV], b, cos_at,
+            outcome == dynamics.PRECONDITION, max_steps, c[na.C_TICKS], log_every, log_t,
+            log_u, log_n)
         if event == cx.EV_STUCK:
             return transition
         if event == cx.EV_COD and outcome == dynamics.SUCCESS:
@@ -196,22 +99,25 @@ def _advance_trial(n_steps, p, world, fail_ends, competitive, cp, dt, max_steps,
 
 @numba.njit(parallel=True, cache=True)
 def advance_rows(rows, slots, n_steps, p, world, fail_ends, competitive, cp, dt, max_steps, sysa,
-                 beta, theta, kind, noise_scale, need, idx, signals, lrng, values, traces, active,
-                 ivars, fvars, wrng, nrng, u, out, timers, counters, creward, stim, xi, tl,
-                 log_every, log_t, log_u, log_n, stuck):
+                 kind, idx, signals, lrng, values, traces, active, ivars, fvars, wrng, nrng,
+                 lanes, u, out, timers, counters, creward, stim, z, acc, tl, log_every, log_t,
+                 log_u, log_n, stuck):
     """Advance trial rows ``rows`` by ``n_steps`` transitions each, in parallel.
 
     ``slots[i]`` is row ``rows[i]``'s timeline slot in ``tl`` (-1: none); node activity is
     logged (``log_every > 0``) only for a single row. ``stuck[row]`` gets the transition at
     which an attempt reached neither CoS nor CoD (0 if none).
     """
+    layout, h, rate, beta, theta, noise_scale, slot = sysa  # parfors take flat arguments
+    perm, inv, cnt, data, col = layout
     for i in prange(rows.shape[0]):
         t = rows[i]
+        system = ((perm, inv, cnt, data, col), h, rate, beta, theta, noise_scale, slot)
         stuck[t] = _advance_trial(
-            n_steps, p, world, fail_ends, competitive, cp, dt, max_steps, sysa, beta, theta,
-            kind, noise_scale, need, idx, signals, lrng[t], values[t], traces[t], active[t],
-            ivars[t], fvars[t], wrng[t], nrng[t], u[t], out[t], timers[t], counters[t],
-            creward, t, stim[t], xi[t], tl, slots[i], log_every, log_t, log_u, log_n)
+            n_steps, p, world, fail_ends, competitive, cp, dt, max_steps, system, kind, idx,
+            signals, lrng[t], values[t], traces[t], active[t], ivars[t], fvars[t], wrng[t],
+            nrng[t], lanes[t], u[t], out[t], timers[t], counters[t], creward, t,
+            (stim[t], z[t], acc[t]), tl, slots[i], log_every, log_t, log_u, log_n)
 
 
 class BatchedNeuralRunner:
@@ -234,12 +140,10 @@ class BatchedNeuralRunner:
         self.lrng = np.stack([lr._rng for lr in r.learners])
         self.K = r.learners[0].n_columns
         self._p = rules.params_vector(params)
-        sysm = r.system
-        indptr, indices, data = csr(sysm.W)
-        self._sysa = (indptr, indices, data, sysm.h, sysm.rate)
-        self._need = pair_needs(sysm.noise_scale)
+        self._sysa = r.system.arrays()
         n, N = self.n_trials, len(self.node_names)
-        self._stim, self._xi = np.zeros((n, N)), np.zeros((n, N))
+        self._stim, self._acc = np.zeros((n, N)), np.zeros((n, N))
+        self._z = np.zeros((n, r.system.n_normals))
         self._stuck = np.zeros(n, dtype=np.int64)
         self._logged = np.array([t for t in range(n) if int(self.trial_ids[t]) in r._log_trials],
                                 dtype=np.int64)
@@ -280,11 +184,11 @@ class BatchedNeuralRunner:
         advance_rows(
             rows, slots, n, self._p, r._world, bool(self.world.failure_ends_episode),
             sec.selection == "competitive", r._competition, float(sec.dt),
-            int(sec.max_attempt_steps), self._sysa, r.system.beta, r.system.theta,
-            r.system.kind, r.system.noise_scale, self._need, r.system.idx, r.system.signals,
-            self.lrng, m["values"], m["traces"], m["active"], m["ivars"], m["fvars"],
-            r.world_rng, r.noise_rng, r.u, r.out, r.timers, r.counters, r.creward, self._stim,
-            self._xi, tl, log_every, log_t, log_u, log_n, self._stuck)
+            int(sec.max_attempt_steps), self._sysa, r.system.kind, r.system.idx,
+            r.system.signals, self.lrng, m["values"], m["traces"], m["active"], m["ivars"],
+            m["fvars"], r.world_rng, r.noise_rng, r.noise_lanes, r.u, r.out, r.timers,
+            r.counters, r.creward, self._stim, self._z, self._acc, tl, log_every, log_t, log_u,
+            log_n, self._stuck)
         bad = rows[self._stuck[rows] > 0]
         if bad.size:
             t = int(bad[0])
@@ -379,13 +283,14 @@ def _refresh_caches() -> None:
     import sys
 
     from dftseq.behavior import organiser
-    from dftseq.dft import fastnodes, sigmoid
+    from dftseq.dft import fastmath, fastnodes, noise, sigmoid
     from dftseq.learn import _jitcache, params, rng
     from dftseq.worlds.abstract import model
 
     _jitcache.refresh_if_sources_changed(
-        [sys.modules[__name__]],
-        sources=[rng, rules, params, dynamics, model, cx, organiser, fastnodes, sigmoid])
+        [sys.modules[__name__], cx],
+        sources=[rng, rules, params, dynamics, model, cx, organiser, fastnodes, fastmath, noise,
+                 sigmoid])
 
 
 _refresh_caches()

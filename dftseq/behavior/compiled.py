@@ -1,13 +1,18 @@
 """The node-only behaviour system as flat arrays, run by compiled code until the next event.
 
 :func:`compile_system` extracts the node vector of a :class:`~dftseq.behavior.eb.BehaviourSystem`
-(W, h, dt/tau, sigmoid, noise) and the node indices of every EB. :func:`run_attempt` then runs
-one behaviour attempt entirely in numba: a release phase (every go signal off until the
-previous EB's CoS and CoD are below threshold again), then the go signal for EB ``b``, with the
-world's sensory CoS signal switched on ``cos_at`` steps after the start (never if < 0) or the
-precondition signal on at once, the CoD timers, and two-phase Euler steps
-(:func:`dftseq.dft.fastnodes.node_step`) until EB ``b``'s CoS or CoD node crosses threshold.
-It is step-for-step the same dynamics as :meth:`BehaviourSystem.step` (tested).
+(W in :func:`~dftseq.dft.fastnodes.row_layout`, h, dt/tau, sigmoid, noise) and the node indices
+of every EB. :func:`attempt` then runs one behaviour attempt entirely in numba: a release phase
+(every go signal off until the previous EB's CoS and CoD are below threshold again), then the
+go signal for EB ``b``, with the world's sensory CoS signal switched on ``cos_at`` steps after
+the start (never if < 0) or the precondition signal on at once, the CoD timers, and two-phase
+Euler steps (outputs, then updates: eq. (2)) until EB ``b``'s CoS or CoD node crosses
+threshold. It is step-for-step the dynamics of :meth:`BehaviourSystem.step`, with the
+SIMD-friendly arithmetic of :mod:`dftseq.dft.fastmath` (sigmoid) and :mod:`dftseq.dft.noise`
+(normals): without noise equal to it up to rounding (tested), with noise drawing its own
+stream. :func:`attempt` is the one kernel of both the per-trial reference
+(:class:`~dftseq.behavior.neural_agent.NeuralRunner`, through :func:`run_attempt`) and the
+batched runner, so the two give the same bits.
 """
 
 from __future__ import annotations
@@ -18,8 +23,8 @@ import numba
 import numpy as np
 
 from dftseq.behavior.eb import THRESHOLD, BehaviourSystem
-from dftseq.dft.fastnodes import node_outputs, node_step
-from dftseq.learn.rng import uniform
+from dftseq.dft.fastnodes import node_update_rows, noise_slots, outputs_of_kind, row_layout
+from dftseq.dft.noise import PER_ROUND, fill_normals, rounds_for
 
 EV_COS = 0
 EV_COD = 1
@@ -39,16 +44,31 @@ class CompiledSystem:
     rate: np.ndarray  # dt / tau
     beta: np.ndarray
     theta: np.ndarray
-    kind: np.ndarray
+    kind: int  # one sigmoid kind for every node (dftseq.dft.sigmoid codes)
     noise_scale: np.ndarray  # sqrt(dt) / tau * q
     idx: np.ndarray  # (B, 5) node indices: task, intention, cos, cod, precondition
     signals: np.ndarray  # go, cos signal, precondition signal, timer -> cod, timeout, dt
 
+    def __post_init__(self) -> None:
+        self.layout = row_layout(self.W)
+        self.slot, n_noisy = noise_slots(self.noise_scale)
+        self.n_normals = PER_ROUND * max(1, rounds_for(n_noisy))
+
+    def arrays(self) -> tuple:
+        """The kernel's system tuple (see :func:`attempt`)."""
+        return (self.layout, self.h, self.rate, self.beta, self.theta, self.noise_scale,
+                self.slot)
+
     def initial_state(self) -> tuple[np.ndarray, np.ndarray]:
         u = self.h.copy()
         out = np.zeros_like(u)
-        node_outputs(u, self.beta, self.theta, self.kind, out)
+        outputs_of_kind(u, self.beta, self.theta, self.kind, out)
         return u, out
+
+    def buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fresh scratch (stim, z, acc) for :func:`attempt`."""
+        n = self.h.shape[0]
+        return np.zeros(n), np.zeros(self.n_normals), np.zeros(n)
 
 
 def compile_system(system: BehaviourSystem) -> CompiledSystem:
@@ -60,6 +80,8 @@ def compile_system(system: BehaviourSystem) -> CompiledSystem:
         raise ValueError("the compiled path starts every attempt from zero stimuli; this "
                          "system has persistent node inputs (precondition memories?)")
     g = sim.nodes
+    if np.any(g.kind != g.kind[0]):
+        raise ValueError("the compiled path needs one sigmoid kind for all nodes")
     index = {n: i for i, n in enumerate(g.names)}
     idx = np.array([[index[e.task], index[e.intention], index[e.cos], index[e.cod],
                      index[e.precondition]] for e in system.ebs], dtype=np.int64)
@@ -70,28 +92,17 @@ def compile_system(system: BehaviourSystem) -> CompiledSystem:
                         float(p.timeout), sim.dt])
     return CompiledSystem(
         names=tuple(g.names), W=np.ascontiguousarray(g.W), h=g.h.copy(), rate=sim.dt / g.tau,
-        beta=g.beta.copy(), theta=g.theta.copy(), kind=g.kind.copy(),
+        beta=g.beta.copy(), theta=g.theta.copy(), kind=int(g.kind[0]),
         noise_scale=np.sqrt(sim.dt) / g.tau * g.noise, idx=idx, signals=signals,
     )
 
 
-@numba.njit(cache=True)
-def _normals(rng: np.ndarray, xi: np.ndarray) -> None:
-    """Standard normals by the Box-Muller transform on xoshiro256** uniforms."""
-    n = xi.shape[0]
-    for i in range(0, n, 2):
-        u1 = 1.0 - uniform(rng)  # (0, 1]
-        u2 = uniform(rng)
-        r = np.sqrt(-2.0 * np.log(u1))
-        xi[i] = r * np.cos(2.0 * np.pi * u2)
-        if i + 1 < n:
-            xi[i + 1] = r * np.sin(2.0 * np.pi * u2)
-
-
-@numba.njit(cache=True)
-def _tick(u, out, W, h, rate, beta, theta, kind, stim, noise_scale, xi, rng, noisy, idx,
-          timers, signals, t, log_every, log_t, log_u, log_n):
+@numba.njit(cache=True, inline="always")
+def _tick(u, out, sysa, kind, buf, lanes, noisy, idx, timers, signals, t, log_every, log_t,
+          log_u, log_n):
     """Timers from the current outputs, one node step, optional log sample; returns t + 1."""
+    layout, h, rate, beta, theta, noise_scale, slot = sysa
+    stim, z, acc = buf
     timer_w, timeout, dt = signals[3], signals[4], signals[5]
     for e in range(idx.shape[0]):
         if out[idx[e, I_INT]] >= 0.5:
@@ -100,8 +111,9 @@ def _tick(u, out, W, h, rate, beta, theta, kind, stim, noise_scale, xi, rng, noi
             timers[e] = 0.0
         stim[idx[e, I_COD]] = timer_w if timers[e] >= timeout else 0.0
     if noisy:
-        _normals(rng, xi)
-    node_step(u, out, W, h, rate, beta, theta, kind, stim, noise_scale, xi)
+        fill_normals(lanes, z)
+    outputs_of_kind(u, beta, theta, kind, out)
+    node_update_rows(u, out, layout, h, rate, stim, noise_scale, z, slot, acc)
     t += 1
     if log_every > 0 and t % log_every == 0 and log_n[0] < log_t.shape[0]:
         k = log_n[0]
@@ -112,27 +124,30 @@ def _tick(u, out, W, h, rate, beta, theta, kind, stim, noise_scale, xi, rng, noi
 
 
 @numba.njit(cache=True)
-def run_attempt(u, out, W, h, rate, beta, theta, kind, noise_scale, idx, signals, timers, rng,
-                prev, b, cos_at, unmet, max_steps, t, log_every, log_t, log_u, log_n):
-    """Release the previous EB, then run EB ``b`` until its CoS or CoD (see module docstring).
+def attempt(u, out, sysa, kind, idx, signals, timers, lanes, buf, prev, b, cos_at, unmet,
+            max_steps, t, log_every, log_t, log_u, log_n):
+    """Release the previous EB, then run EB ``b`` until its CoS or CoD (module docstring).
 
-    ``t`` is the trial's time-step counter before the call. Returns
-    ``(event, start, end)``: EV_COS / EV_COD / EV_STUCK, the time step the go signal went on
-    and the time step of the event.
+    ``sysa`` is :meth:`CompiledSystem.arrays`, ``lanes`` the trial's noise lanes
+    (:mod:`dftseq.dft.noise`), ``buf`` scratch from :meth:`CompiledSystem.buffers`; ``t`` is
+    the trial's time-step counter before the call. Returns ``(event, start, end)``:
+    EV_COS / EV_COD / EV_STUCK, the time step the go signal went on and the time step of the
+    event.
     """
+    stim = buf[0]
+    noise_scale = sysa[5]
     n = u.shape[0]
-    stim = np.zeros(n)
-    xi = np.zeros(n)
     noisy = False
     for i in range(n):
+        stim[i] = 0.0
         if noise_scale[i] > 0.0:
             noisy = True
     go, cos_w, pre_w = signals[0], signals[1], signals[2]
     steps = 0
     if prev >= 0:  # release: no go signal until the last EB's CoS and CoD are off again
         while u[idx[prev, I_COS]] > THRESHOLD or u[idx[prev, I_COD]] > THRESHOLD:
-            t = _tick(u, out, W, h, rate, beta, theta, kind, stim, noise_scale, xi, rng, noisy,
-                      idx, timers, signals, t, log_every, log_t, log_u, log_n)
+            t = _tick(u, out, sysa, kind, buf, lanes, noisy, idx, timers, signals, t,
+                      log_every, log_t, log_u, log_n)
             steps += 1
             if steps >= max_steps:
                 return EV_STUCK, t, t
@@ -144,11 +159,19 @@ def run_attempt(u, out, W, h, rate, beta, theta, kind, noise_scale, idx, signals
     while k < max_steps:
         if cos_at >= 0 and k >= cos_at:
             stim[idx[b, I_COS]] = cos_w
-        t = _tick(u, out, W, h, rate, beta, theta, kind, stim, noise_scale, xi, rng, noisy,
-                  idx, timers, signals, t, log_every, log_t, log_u, log_n)
+        t = _tick(u, out, sysa, kind, buf, lanes, noisy, idx, timers, signals, t, log_every,
+                  log_t, log_u, log_n)
         k += 1
         if u[idx[b, I_COS]] > THRESHOLD:
             return EV_COS, start, t
         if u[idx[b, I_COD]] > THRESHOLD:
             return EV_COD, start, t
     return EV_STUCK, start, t
+
+
+def run_attempt(system: CompiledSystem, u, out, timers, lanes, prev, b, cos_at, unmet,
+                max_steps, t, log_every, log_t, log_u, log_n) -> tuple[int, int, int]:
+    """:func:`attempt` of one trial with fresh scratch (the per-trial reference's call)."""
+    return attempt(u, out, system.arrays(), system.kind, system.idx, system.signals, timers,
+                   lanes, system.buffers(), prev, b, cos_at, unmet, max_steps, t, log_every,
+                   log_t, log_u, log_n)

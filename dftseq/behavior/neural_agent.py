@@ -11,8 +11,9 @@ observes. Should the neural CoD pre-empt a CoS the world had granted, the attemp
 failure (the neural outcome is what the learner sees).
 
 Random streams of global trial i (root seed r): learner ``SeedSequence(r, spawn_key=(i,))``
-(the same stream the transition engine uses for its choices), world ``(i, 1)``, node noise
-``(i, 2)``.
+(the same stream the transition engine uses for its choices), world ``(i, 1)``, the
+competitive selection's noise ``(i, 2)``, the EB nodes' noise ``(i, 3)`` (8 xoshiro lanes,
+:mod:`dftseq.dft.noise`).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from dftseq.behavior import compiled as cx
 from dftseq.behavior.eb import BehaviourSystem, EBParams
 from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
 from dftseq.behavior.organiser import Competition, compete
+from dftseq.dft.noise import seed_lanes
 from dftseq.learn import trials
 from dftseq.learn.agent import Learner
 from dftseq.learn.metrics import Checkpoint, TrialSummary
@@ -96,6 +98,7 @@ class NeuralRunner:
             root, spawn_key=(int(i), 1))) for i in self.trial_ids])
         self.noise_rng = np.stack([seed_from_sequence(np.random.SeedSequence(
             root, spawn_key=(int(i), 2))) for i in self.trial_ids])
+        self.noise_lanes = np.stack([seed_lanes(root, int(i)) for i in self.trial_ids])
         u0, out0 = self.system.initial_state()
         self.u = np.tile(u0, (n, 1))
         self.out = np.tile(out0, (n, 1))
@@ -143,12 +146,11 @@ class NeuralRunner:
         """Trial ``t``'s node dynamics for one attempt of ``b`` (compiled): release the last
         EB, go, the world's CoS signal after ``cos_at`` steps (never if < 0) or the unmet
         precondition, until b's CoS or CoD. Returns (event, start, end) time steps."""
-        c, sysm = self.counters[t], self.system
+        c = self.counters[t]
         log_every = self.section.log.decimation if self._logging_nodes(t, transition) else 0
         self._log_n[0] = 0
         event, start, end = cx.run_attempt(
-            self.u[t], self.out[t], sysm.W, sysm.h, sysm.rate, sysm.beta, sysm.theta, sysm.kind,
-            sysm.noise_scale, sysm.idx, sysm.signals, self.timers[t], self.noise_rng[t],
+            self.system, self.u[t], self.out[t], self.timers[t], self.noise_lanes[t],
             int(c[C_PREV]), b, cos_at, unmet, self.section.max_attempt_steps, int(c[C_TICKS]),
             log_every, self._log_t, self._log_u, self._log_n)
         if event == cx.EV_STUCK:
@@ -236,7 +238,8 @@ class NeuralRunner:
                             discovery_time_step=self.counters[:, C_DISC_T].copy())
 
     # ---- persistence -----------------------------------------------------------------
-    _ARRAYS = ("world_rng", "noise_rng", "u", "out", "timers", "counters", "creward")
+    _ARRAYS = ("world_rng", "noise_rng", "noise_lanes", "u", "out", "timers", "counters",
+               "creward")
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """Everything needed to resume exactly (copies)."""
