@@ -6,7 +6,7 @@ import pytest
 from dftseq import build
 from dftseq.behavior.batched import BatchedNeuralRunner
 from dftseq.behavior.neural_agent import NeuralRunner
-from dftseq.dft.fastnodes import noise_slots, row_layout
+from dftseq.dft.fastnodes import diagonal_layout, kernel_order
 from dftseq.spec import load_task
 
 TOTAL = 150  # the node-log windows (40 first, 40 last transitions) both fall inside
@@ -89,13 +89,21 @@ def test_a_trial_is_the_same_in_any_block():
     np.testing.assert_array_equal(alone.counters[0], block.counters[2])
 
 
-def test_row_layout_keeps_the_dense_order_and_slots_skip_noiseless_nodes():
-    W = np.array([[0.0, 2.0, -1.0], [0.0, 0.0, 0.0], [3.0, 0.0, 4.0], [0.0, 5.0, 0.0]])
-    perm, inv, cnt, data, col = row_layout(W)
-    assert perm.tolist() == [0, 2, 3, 1]  # most non-zeros first, ties by index
-    assert perm[inv].tolist() == [0, 1, 2, 3]
-    assert cnt.tolist() == [3, 2]
-    assert data[0, :3].tolist() == [2.0, 3.0, 5.0] and col[0, :3].tolist() == [1, 0, 1]
-    assert data[1, :2].tolist() == [-1.0, 4.0] and col[1, :2].tolist() == [2, 2]
-    slot, n = noise_slots(np.array([0.1, 0.0, 0.0, 0.2, 0.3]))
-    assert slot.tolist() == [0, 0, 0, 1, 2] and n == 3
+def test_kernel_order_and_diagonal_layout_keep_each_rows_dense_order():
+    names = ["f", "a.int", "b.int", "a.task", "b.task", "a.cos"]
+    noise = np.array([0.1, 0.1, 0.1, 0.0, 0.0, 0.1])
+    # noisy first, role-major (f, *.int, *.cos), then the noiseless tasks
+    assert kernel_order(names, noise).tolist() == [0, 1, 2, 5, 3, 4]
+    rng = np.random.default_rng(3)
+    W = np.where(rng.random((9, 9)) < 0.3, rng.normal(size=(9, 9)), 0.0)
+    seg, data = diagonal_layout(W, max_gap=2)
+    visited = {i: [] for i in range(9)}
+    for row, col, length, start in seg.astype(np.int64):
+        for k in range(length):
+            w = data[start + k]
+            assert w == W[row + k, col + k]  # 0.0 in the gaps of a segment
+            if w != 0.0:
+                visited[row + k].append(col + k)
+    for i in range(9):  # every non-zero once, columns ascending per row
+        assert visited[i] == np.flatnonzero(W[i]).tolist()
+    assert np.any(data == 0.0)  # some segment bridged a gap

@@ -108,11 +108,11 @@ def advance_rows(rows, slots, n_steps, p, world, fail_ends, competitive, cp, dt,
     logged (``log_every > 0``) only for a single row. ``stuck[row]`` gets the transition at
     which an attempt reached neither CoS nor CoD (0 if none).
     """
-    layout, h, rate, beta, theta, noise_scale, slot = sysa  # parfors take flat arguments
-    perm, inv, cnt, data, col = layout
+    layout, h, rate, beta, theta, noise_scale, n_noisy = sysa  # parfors take flat arguments
+    seg, data = layout
     for i in prange(rows.shape[0]):
         t = rows[i]
-        system = ((perm, inv, cnt, data, col), h, rate, beta, theta, noise_scale, slot)
+        system = ((seg, data), h, rate, beta, theta, noise_scale, n_noisy)
         stuck[t] = _advance_trial(
             n_steps, p, world, fail_ends, competitive, cp, dt, max_steps, system, kind, idx,
             signals, lrng[t], values[t], traces[t], active[t], ivars[t], fvars[t], wrng[t],

@@ -1,7 +1,7 @@
 """The node-only behaviour system as flat arrays, run by compiled code until the next event.
 
 :func:`compile_system` extracts the node vector of a :class:`~dftseq.behavior.eb.BehaviourSystem`
-(W in :func:`~dftseq.dft.fastnodes.row_layout`, h, dt/tau, sigmoid, noise) and the node indices
+(W in :func:`~dftseq.dft.fastnodes.diagonal_layout`, h, dt/tau, sigmoid, noise) and the node indices
 of every EB. :func:`attempt` then runs one behaviour attempt entirely in numba: a release phase
 (every go signal off until the previous EB's CoS and CoD are below threshold again), then the
 go signal for EB ``b``, with the world's sensory CoS signal switched on ``cos_at`` steps after
@@ -23,7 +23,7 @@ import numba
 import numpy as np
 
 from dftseq.behavior.eb import THRESHOLD, BehaviourSystem
-from dftseq.dft.fastnodes import node_update_rows, noise_slots, outputs_of_kind, row_layout
+from dftseq.dft.fastnodes import diagonal_layout, kernel_order, node_update_rows, outputs_of_kind
 from dftseq.dft.noise import PER_ROUND, fill_normals, rounds_for
 
 EV_COS = 0
@@ -36,7 +36,11 @@ I_TASK, I_INT, I_COS, I_COD, I_PRE = range(5)
 
 @dataclass
 class CompiledSystem:
-    """Arrays of one behaviour system (shared by every trial; the state lives elsewhere)."""
+    """Arrays of one behaviour system (shared by every trial; the state lives elsewhere).
+
+    Nodes are in :func:`~dftseq.dft.fastnodes.kernel_order` (``names`` says which is which;
+    the noisy nodes are the first ``n_noisy``).
+    """
 
     names: tuple[str, ...]
     W: np.ndarray
@@ -50,14 +54,16 @@ class CompiledSystem:
     signals: np.ndarray  # go, cos signal, precondition signal, timer -> cod, timeout, dt
 
     def __post_init__(self) -> None:
-        self.layout = row_layout(self.W)
-        self.slot, n_noisy = noise_slots(self.noise_scale)
-        self.n_normals = PER_ROUND * max(1, rounds_for(n_noisy))
+        self.layout = diagonal_layout(self.W)
+        self.n_noisy = int((self.noise_scale > 0.0).sum())
+        if np.any(self.noise_scale[self.n_noisy:] > 0.0):
+            raise ValueError("nodes must be in kernel order (noisy nodes first)")
+        self.n_normals = PER_ROUND * max(1, rounds_for(self.n_noisy))
 
     def arrays(self) -> tuple:
         """The kernel's system tuple (see :func:`attempt`)."""
         return (self.layout, self.h, self.rate, self.beta, self.theta, self.noise_scale,
-                self.slot)
+                self.n_noisy)
 
     def initial_state(self) -> tuple[np.ndarray, np.ndarray]:
         u = self.h.copy()
@@ -82,7 +88,10 @@ def compile_system(system: BehaviourSystem) -> CompiledSystem:
     g = sim.nodes
     if np.any(g.kind != g.kind[0]):
         raise ValueError("the compiled path needs one sigmoid kind for all nodes")
-    index = {n: i for i, n in enumerate(g.names)}
+    noise_scale = np.sqrt(sim.dt) / g.tau * g.noise
+    order = kernel_order(g.names, noise_scale)
+    names = [g.names[i] for i in order]
+    index = {n: i for i, n in enumerate(names)}
     idx = np.array([[index[e.task], index[e.intention], index[e.cos], index[e.cod],
                      index[e.precondition]] for e in system.ebs], dtype=np.int64)
     p = system.ebs[0].params
@@ -91,9 +100,9 @@ def compile_system(system: BehaviourSystem) -> CompiledSystem:
     signals = np.array([p.go, p.cos_signal, p.precondition_signal, p.timer_to_cod,
                         float(p.timeout), sim.dt])
     return CompiledSystem(
-        names=tuple(g.names), W=np.ascontiguousarray(g.W), h=g.h.copy(), rate=sim.dt / g.tau,
-        beta=g.beta.copy(), theta=g.theta.copy(), kind=int(g.kind[0]),
-        noise_scale=np.sqrt(sim.dt) / g.tau * g.noise, idx=idx, signals=signals,
+        names=tuple(names), W=np.ascontiguousarray(g.W[np.ix_(order, order)]), h=g.h[order],
+        rate=(sim.dt / g.tau)[order], beta=g.beta[order], theta=g.theta[order],
+        kind=int(g.kind[0]), noise_scale=noise_scale[order], idx=idx, signals=signals,
     )
 
 
@@ -101,7 +110,7 @@ def compile_system(system: BehaviourSystem) -> CompiledSystem:
 def _tick(u, out, sysa, kind, buf, lanes, noisy, idx, timers, signals, t, log_every, log_t,
           log_u, log_n):
     """Timers from the current outputs, one node step, optional log sample; returns t + 1."""
-    layout, h, rate, beta, theta, noise_scale, slot = sysa
+    layout, h, rate, beta, theta, noise_scale, n_noisy = sysa
     stim, z, acc = buf
     timer_w, timeout, dt = signals[3], signals[4], signals[5]
     for e in range(idx.shape[0]):
@@ -113,7 +122,7 @@ def _tick(u, out, sysa, kind, buf, lanes, noisy, idx, timers, signals, t, log_ev
     if noisy:
         fill_normals(lanes, z)
     outputs_of_kind(u, beta, theta, kind, out)
-    node_update_rows(u, out, layout, h, rate, stim, noise_scale, z, slot, acc)
+    node_update_rows(u, out, layout, h, rate, stim, noise_scale, z, n_noisy, acc)
     t += 1
     if log_every > 0 and t % log_every == 0 and log_n[0] < log_t.shape[0]:
         k = log_n[0]
@@ -123,7 +132,7 @@ def _tick(u, out, sysa, kind, buf, lanes, noisy, idx, timers, signals, t, log_ev
     return t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")  # no ZeroDivisionError branches: vectorisable
 def attempt(u, out, sysa, kind, idx, signals, timers, lanes, buf, prev, b, cos_at, unmet,
             max_steps, t, log_every, log_t, log_u, log_n):
     """Release the previous EB, then run EB ``b`` until its CoS or CoD (module docstring).
@@ -135,13 +144,9 @@ def attempt(u, out, sysa, kind, idx, signals, timers, lanes, buf, prev, b, cos_a
     event.
     """
     stim = buf[0]
-    noise_scale = sysa[5]
-    n = u.shape[0]
-    noisy = False
-    for i in range(n):
+    noisy = sysa[6] > 0
+    for i in range(u.shape[0]):
         stim[i] = 0.0
-        if noise_scale[i] > 0.0:
-            noisy = True
     go, cos_w, pre_w = signals[0], signals[1], signals[2]
     steps = 0
     if prev >= 0:  # release: no go signal until the last EB's CoS and CoD are off again

@@ -17,7 +17,8 @@ operations in the same order and give the same bits.
   r = u - q/4 are exact, theta = 2 pi r in [-pi/4, pi/4] goes through fdlibm's kernel
   polynomials, and the quadrant swaps and signs are applied with integer bit operations.
 
-Bit casts f64 <-> u64 are LLVM bitcasts (:func:`f2u`, :func:`u2f`).
+Bit casts f64 <-> u64 are LLVM bitcasts (:func:`f2u`, :func:`u2f`); :func:`sqrt` is LLVM's
+(correctly rounded, vectorisable) ``llvm.sqrt``.
 """
 
 from __future__ import annotations
@@ -49,6 +50,20 @@ def u2f(typingctx, x):
         return builder.bitcast(args[0], context.get_value_type(types.float64))
 
     return types.float64(types.uint64), codegen
+
+
+@intrinsic
+def sqrt(typingctx, x):
+    """Correctly rounded IEEE sqrt as the ``llvm.sqrt`` intrinsic (numba calls libm's
+    ``sqrt``, which LLVM does not vectorise)."""
+    if x != types.float64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        fn = builder.module.declare_intrinsic("llvm.sqrt", [args[0].type])
+        return builder.call(fn, [args[0]])
+
+    return types.float64(types.float64), codegen
 
 
 # rounding to an integer by the 1.5 * 2**52 shifter: (x + SHIFT) - SHIFT = round(x),
@@ -160,7 +175,7 @@ def sincos_2pi(u: float) -> tuple[float, float]:
     return co, si
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def exp_array(x: np.ndarray) -> np.ndarray:
     """:func:`exp` over an array (tests, benchmarks)."""
     out = np.empty_like(x)
@@ -169,7 +184,7 @@ def exp_array(x: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def logistic_array(x: np.ndarray) -> np.ndarray:
     """:func:`logistic` over an array (tests, benchmarks)."""
     out = np.empty_like(x)
@@ -178,7 +193,7 @@ def logistic_array(x: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def log_array(x: np.ndarray) -> np.ndarray:
     """:func:`log` over an array (tests, benchmarks)."""
     out = np.empty_like(x)
@@ -187,7 +202,7 @@ def log_array(x: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def sincos_2pi_array(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`sincos_2pi` over an array (tests, benchmarks)."""
     c, s = np.empty_like(u), np.empty_like(u)

@@ -2,7 +2,7 @@
 
 :func:`node_step` (dense W, libm sigmoid) is the plain compiled step, checked against the
 Python simulator. The neural agent uses the SIMD-friendly pair :func:`outputs_of_kind` and
-:func:`node_update_rows` (W in :func:`row_layout`, the branch-free logistic of
+:func:`node_update_rows` (W in :func:`diagonal_layout`, the branch-free logistic of
 :mod:`dftseq.dft.fastmath`, normals from :mod:`dftseq.dft.noise`), eq. (2) with the same
 operations in the same order per node, written so that LLVM vectorises the loops.
 """
@@ -54,38 +54,38 @@ def node_step(u: np.ndarray, out: np.ndarray, W: np.ndarray, h: np.ndarray, rate
 
 # ---- the SIMD-friendly step used by the neural agent (compiled.py, batched.py) ----------
 
-def row_layout(W: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-                                       np.ndarray]:
-    """``(perm, inv, cnt, data, col)``: the non-zeros of ``W`` sliced by position in the row.
+def kernel_order(names: list[str] | tuple[str, ...], noise_scale: np.ndarray) -> np.ndarray:
+    """The node order of the fast kernel: noisy nodes first, then role-major (the part of
+    the name after its last dot: all intentions, all CoS, ... in order of first appearance),
+    ties by index. Same-role couplings of different EBs then lie on one diagonal of W, so
+    :func:`diagonal_layout` finds few, dense segments; the noisy nodes are a prefix."""
+    roles: dict[str, int] = {}
+    role = [roles.setdefault(str(n).rsplit(".", 1)[-1], len(roles)) for n in names]
+    noiseless = ~(np.asarray(noise_scale) > 0.0)
+    return np.lexsort((np.arange(len(role)), np.asarray(role), noiseless))
 
-    Rows are taken in ``perm`` order (most non-zeros first, ties by index; ``inv`` is the
-    inverse permutation). ``data[k, r]``, ``col[k, r]`` is the k-th non-zero (columns
-    ascending) of row ``perm[r]``, for ``r < cnt[k]`` (the rows with more than k non-zeros
-    are the first ``cnt[k]`` ones); the rest is padding (0.0, column 0). Summing over k for
-    every row visits its weights in the dense loop's order (:func:`node_update`), and the
-    loop over r is contiguous, so it vectorises.
+
+def diagonal_layout(W: np.ndarray, max_gap: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """``(seg, data)``: the non-zeros of ``W`` as segments of its diagonals.
+
+    Row ``seg[s] = (row, col, length, start)`` (uint64: indices that need no negative-index
+    check, so LLVM vectorises) describes segment s: for ``k < length`` the weight
+    ``W[row + k, col + k]`` is ``data[start + k]`` (0.0 where W has none: entries of a
+    diagonal closer than ``max_gap`` share a segment, and adding 0.0 changes no sum).
+    Segments are sorted by offset ``col - row``, then rows, so summing them in order visits
+    every row's weights with columns ascending, the dense loop's order
+    (:func:`node_update`), and each segment is a contiguous loop.
     """
     W = np.ascontiguousarray(W, dtype=np.float64)
-    n = W.shape[0]
-    nnz = (W != 0.0).sum(axis=1)
-    perm = np.argsort(-nnz, kind="stable").astype(np.int64)
-    inv = np.empty(n, dtype=np.int64)
-    inv[perm] = np.arange(n, dtype=np.int64)
-    K = int(nnz.max()) if n else 0
-    data, col = np.zeros((K, n)), np.zeros((K, n), dtype=np.int64)
-    for r, i in enumerate(perm):
-        cols = np.flatnonzero(W[i])
-        data[: cols.size, r], col[: cols.size, r] = W[i, cols], cols
-    cnt = np.array([(nnz > k).sum() for k in range(K)], dtype=np.int64)
-    return perm, inv, cnt, data, col
-
-
-def noise_slots(noise_scale: np.ndarray) -> tuple[np.ndarray, int]:
-    """Per node, its normal's index in the noise buffer (noisy nodes in order; 0 for the
-    noiseless, whose normal is multiplied by 0), and the number of noisy nodes."""
-    noisy = noise_scale > 0.0
-    slot = np.where(noisy, np.cumsum(noisy) - 1, 0).astype(np.int64)
-    return slot, int(noisy.sum())
+    rows, cols = np.nonzero(W)
+    seg, data = [], []
+    for off in np.unique(cols - rows):
+        r = np.sort(rows[cols - rows == off])
+        for part in np.split(r, np.flatnonzero(np.diff(r) > max_gap) + 1):
+            lo, hi = int(part[0]), int(part[-1]) + 1
+            seg.append((lo, lo + int(off), hi - lo, len(data)))
+            data.extend(W[i, i + off] for i in range(lo, hi))
+    return np.array(seg, dtype=np.uint64).reshape(-1, 4), np.array(data, dtype=np.float64)
 
 
 @njit(cache=True, inline="always")
@@ -111,16 +111,20 @@ def outputs_of_kind(u: np.ndarray, beta: np.ndarray, theta: np.ndarray, kind: in
 @njit(cache=True, inline="always")
 def node_update_rows(u: np.ndarray, out: np.ndarray, layout: tuple, h: np.ndarray,
                      rate: np.ndarray, stim: np.ndarray, noise_scale: np.ndarray,
-                     z: np.ndarray, slot: np.ndarray, acc: np.ndarray) -> None:
-    """Phase 2 with W in :func:`row_layout`: u += dt/tau (-u + h + W out + stim)
-    + sqrt(dt)/tau q xi, xi_i = z[slot_i]; the same operations as :func:`node_update`
-    in the same order (``acc`` is scratch of the nodes' size)."""
-    perm, inv, cnt, data, col = layout
-    for r in range(u.shape[0]):
-        i = perm[r]
-        acc[r] = h[i] + stim[i] - u[i]
-    for k in range(cnt.shape[0]):
-        for r in range(cnt[k]):
-            acc[r] += data[k, r] * out[col[k, r]]
-    for i in range(u.shape[0]):
-        u[i] += rate[i] * acc[inv[i]] + noise_scale[i] * z[slot[i]]
+                     z: np.ndarray, n_noisy: int, acc: np.ndarray) -> None:
+    """Phase 2 with W in :func:`diagonal_layout`: u += dt/tau (-u + h + W out + stim)
+    + sqrt(dt)/tau q xi, with xi_i = z[i] for the noisy nodes ``i < n_noisy`` and no noise
+    term for the others (whose noise scale is 0): per node the operations of
+    :func:`node_update` in the same order. ``acc`` is scratch of the nodes' size."""
+    seg, data = layout
+    n = u.shape[0]
+    for i in range(n):
+        acc[i] = h[i] + stim[i] - u[i]
+    for s in range(seg.shape[0]):
+        row, col, length, start = seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3]
+        for k in range(length):
+            acc[row + k] += data[start + k] * out[col + k]
+    for i in range(n_noisy):
+        u[i] += rate[i] * acc[i] + noise_scale[i] * z[i]
+    for i in range(n_noisy, n):
+        u[i] += rate[i] * acc[i]
