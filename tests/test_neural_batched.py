@@ -6,7 +6,7 @@ import pytest
 from dftseq import build
 from dftseq.behavior.batched import BatchedNeuralRunner
 from dftseq.behavior.neural_agent import NeuralRunner
-from dftseq.dft.fastnodes import diagonal_layout, kernel_order
+from dftseq.dft.fastnodes import DIAGONAL, ROW, diagonal_layout, kernel_order
 from dftseq.spec import load_task
 
 TOTAL = 150  # the node-log windows (40 first, 40 last transitions) both fall inside
@@ -96,14 +96,25 @@ def test_kernel_order_and_diagonal_layout_keep_each_rows_dense_order():
     assert kernel_order(names, noise).tolist() == [0, 1, 2, 5, 3, 4]
     rng = np.random.default_rng(3)
     W = np.where(rng.random((9, 9)) < 0.3, rng.normal(size=(9, 9)), 0.0)
-    seg, data = diagonal_layout(W, max_gap=2)
-    visited = {i: [] for i in range(9)}
-    for row, col, length, start in seg.astype(np.int64):
+    _check_layout(W, *diagonal_layout(W, max_gap=2))
+    data = diagonal_layout(W, max_gap=2)[1]
+    assert np.any(data == 0.0)  # some segment bridged a gap
+    S = np.zeros((6, 6))
+    S[0, 2:6], S[3, 3] = [1.0, 2.0, 3.0, 4.0], 5.0  # node 0 sums nodes 2..5
+    seg, data = diagonal_layout(S)
+    _check_layout(S, seg, data)
+    assert seg[:, 4].tolist() == [DIAGONAL, ROW] and seg[1, :3].tolist() == [0, 2, 4]
+
+
+def _check_layout(W, seg, data):
+    n = W.shape[0]
+    visited = {i: [] for i in range(n)}
+    for row, col, length, start, kind in seg.astype(np.int64):
         for k in range(length):
             w = data[start + k]
-            assert w == W[row + k, col + k]  # 0.0 in the gaps of a segment
+            i, j = (row + k, col + k) if kind == DIAGONAL else (row, col + k)
+            assert w == W[i, j]  # 0.0 in the gaps of a segment
             if w != 0.0:
-                visited[row + k].append(col + k)
-    for i in range(9):  # every non-zero once, columns ascending per row
+                visited[i].append(j)
+    for i in range(n):  # every non-zero once, columns ascending per row
         assert visited[i] == np.flatnonzero(W[i]).tolist()
-    assert np.any(data == 0.0)  # some segment bridged a gap

@@ -10,7 +10,8 @@ operations in the same order and give the same bits.
   exp(r) = 1 + 2 r P(r^2) / (Q(r^2) - r P(r^2)), scaled by 2^n built in the exponent bits;
   arguments are clamped to [-708, 709] (finite, normal results). About 1 ulp.
 - :func:`logistic`: the logistic sigma(x) = 1 / (1 + exp(-x)) of eq. (1), x clamped to
-  [-700, 700], so 0 < sigma <= 1 and never subnormal.
+  [-700, 700] (0 < sigma <= 1, never subnormal), with the reduction and Pade form of
+  :func:`exp` merged into one division, since divisions bound the vectorised loop.
 - :func:`log`: fdlibm's reduction to m in [sqrt(2)/2, sqrt(2)) and its minimax polynomial
   in s = (m - 1) / (m + 1); positive normal arguments only (the Box-Muller uniforms).
 - :func:`sincos_2pi`: cos and sin of 2 pi u for u in [0, 1): the quadrant q = round(4u) and
@@ -122,9 +123,23 @@ def exp(x: float) -> float:
 
 @njit(cache=True, inline="always")
 def logistic(x: float) -> float:
-    """The logistic sigmoid 1 / (1 + exp(-x)) of eq. (1), x clamped to [-700, 700]."""
+    """The logistic sigmoid 1 / (1 + exp(-x)) of eq. (1), x clamped to [-700, 700], with a
+    single division: exp(-x) = m / d with m = 2^n (Q + P), d = Q - P (the Pade form of
+    :func:`exp`) and i = 1 / (d + m), sigma = d i for x <= 0 and 1 - m i for x > 0 (the
+    form that keeps sigma monotonic near 1: tested on dense grids)."""
     x = min(max(x, -LOGISTIC_MAX), LOGISTIC_MAX)
-    return 1.0 / (1.0 + exp(-x))
+    y = -x
+    t = y * LOG2E + SHIFT
+    n = t - SHIFT
+    r = y - n * _C1
+    r = r - n * _C2
+    rr = r * r
+    p = r * ((_P0 * rr + _P1) * rr + _P2)
+    q = ((_Q0 * rr + _Q1) * rr + _Q2) * rr + _Q3
+    d = q - p
+    m = u2f((f2u(t) + _BIAS) << _U52) * (q + p)
+    i = 1.0 / (d + m)
+    return 1.0 - m * i if x > 0.0 else d * i  # a select once compiled
 
 
 @njit(cache=True, inline="always")

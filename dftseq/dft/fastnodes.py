@@ -65,27 +65,38 @@ def kernel_order(names: list[str] | tuple[str, ...], noise_scale: np.ndarray) ->
     return np.lexsort((np.arange(len(role)), np.asarray(role), noiseless))
 
 
-def diagonal_layout(W: np.ndarray, max_gap: int = 4) -> tuple[np.ndarray, np.ndarray]:
-    """``(seg, data)``: the non-zeros of ``W`` as segments of its diagonals.
+DIAGONAL, ROW = 0, 1  # segment kinds
 
-    Row ``seg[s] = (row, col, length, start)`` (uint64: indices that need no negative-index
-    check, so LLVM vectorises) describes segment s: for ``k < length`` the weight
-    ``W[row + k, col + k]`` is ``data[start + k]`` (0.0 where W has none: entries of a
-    diagonal closer than ``max_gap`` share a segment, and adding 0.0 changes no sum).
+
+def diagonal_layout(W: np.ndarray, max_gap: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """``(seg, data)``: the non-zeros of ``W`` as segments of its diagonals (and rows).
+
+    Row ``seg[s] = (row, col, length, start, kind)`` (uint64: indices that need no
+    negative-index check, so LLVM vectorises) describes segment s. A DIAGONAL segment holds
+    ``W[row + k, col + k]`` at ``data[start + k]`` for ``k < length`` (0.0 where W has none:
+    entries of a diagonal closer than ``max_gap`` share a segment, and adding 0.0 changes no
+    sum); a ROW segment holds ``W[row, col + k]`` (single entries of consecutive diagonals in
+    one row, e.g. a node summing many others, merged: one loop instead of many).
     Segments are sorted by offset ``col - row``, then rows, so summing them in order visits
     every row's weights with columns ascending, the dense loop's order
     (:func:`node_update`), and each segment is a contiguous loop.
     """
     W = np.ascontiguousarray(W, dtype=np.float64)
     rows, cols = np.nonzero(W)
-    seg, data = [], []
+    seg: list[list[int]] = []
+    data: list[float] = []
     for off in np.unique(cols - rows):
         r = np.sort(rows[cols - rows == off])
         for part in np.split(r, np.flatnonzero(np.diff(r) > max_gap) + 1):
             lo, hi = int(part[0]), int(part[-1]) + 1
-            seg.append((lo, lo + int(off), hi - lo, len(data)))
+            last = seg[-1] if seg else None
+            if (hi - lo == 1 and last is not None and last[0] == lo
+                    and last[1] + last[2] == lo + off and (last[4] == ROW or last[2] == 1)):
+                last[2], last[4] = last[2] + 1, ROW  # the next column of the same row
+            else:
+                seg.append([lo, lo + int(off), hi - lo, len(data), DIAGONAL])
             data.extend(W[i, i + off] for i in range(lo, hi))
-    return np.array(seg, dtype=np.uint64).reshape(-1, 4), np.array(data, dtype=np.float64)
+    return np.array(seg, dtype=np.uint64).reshape(-1, 5), np.array(data, dtype=np.float64)
 
 
 @njit(cache=True, inline="always")
@@ -122,8 +133,14 @@ def node_update_rows(u: np.ndarray, out: np.ndarray, layout: tuple, h: np.ndarra
         acc[i] = h[i] + stim[i] - u[i]
     for s in range(seg.shape[0]):
         row, col, length, start = seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3]
-        for k in range(length):
-            acc[row + k] += data[start + k] * out[col + k]
+        if seg[s, 4] == DIAGONAL:
+            for k in range(length):
+                acc[row + k] += data[start + k] * out[col + k]
+        else:
+            a = acc[row]
+            for k in range(length):
+                a += data[start + k] * out[col + k]
+            acc[row] = a
     for i in range(n_noisy):
         u[i] += rate[i] * acc[i] + noise_scale[i] * z[i]
     for i in range(n_noisy, n):
