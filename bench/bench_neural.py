@@ -3,9 +3,12 @@
 Prints ONE JSON line. Targets (issue 10): >= 60,000 transitions/s for 100 trials on the
 2 cores; a 100-trial ``dftseq train`` driver under 1 GiB resident. Also: CPU ns per node
 update (CPU time of the kernel / (time steps x nodes)) beside the cost of what every node
-update must compute (one logistic sigmoid; one Box-Muller normal of the reference's noise),
-and the per-trial reference for comparison. Rates are given per wall second (the machine
-is shared: measured under load) and per CPU second of this process (all threads).
+update must compute: one logistic sigmoid and one Box-Muller normal, both as the kernel
+computes them (branch-free, vectorised: ``fast_sigmoid_ns``, ``fast_normal_ns``) and as
+libm-based scalar code (``sigmoid_eval_ns``, ``box_muller_normal_ns``: the arithmetic of
+the kernel before the SIMD rewrite), and the per-trial reference for comparison. Rates are
+given per wall second (the machine is shared: measured under load) and per CPU second of
+this process (all threads); NUMBA_NUM_THREADS=1 gives per-core figures.
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ import numpy as np
 from dftseq import build
 from dftseq.behavior.batched import BatchedNeuralRunner
 from dftseq.behavior.neural_agent import C_TICKS, NeuralRunner
+from dftseq.dft.fastmath import logistic
+from dftseq.dft.noise import PER_ROUND, normals, seed_lanes
 from dftseq.dft.sigmoid import sigmoid_scalar
 from dftseq.learn.rng import uniform
 from dftseq.spec import load_task
@@ -77,20 +82,37 @@ def _box_muller(rng: np.ndarray, pairs: int) -> float:
     return s
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _fast_sigmoids(u: np.ndarray, out: np.ndarray, reps: int) -> float:
+    s = 0.0
+    for k in range(reps):
+        for i in range(u.shape[0]):
+            out[i] = logistic(4.0 * (u[i] + k * 1e-9))
+        s += out[k % u.shape[0]]
+    return s
+
+
+def _cpu_ns(f, n: int) -> float:
+    c = time.process_time()
+    f()
+    return (time.process_time() - c) / n * 1e9
+
+
 def primitive_costs() -> dict[str, float]:
-    """CPU ns of one logistic sigmoid (libm exp) and one Box-Muller normal (half a pair)."""
+    """CPU ns of one logistic sigmoid and one normal: libm-based scalar code (exp; Box-Muller
+    with log, sqrt, cos, sin: half a pair) and the kernel's branch-free vectorised ones."""
     u = np.random.default_rng(0).normal(0.0, 4.0, 64)
     rng = np.array([1, 2, 3, 4], dtype=np.uint64)
+    out, lanes = np.zeros_like(u), seed_lanes(0, 0)
     _sigmoids(u, 2)
     _box_muller(rng, 2)
-    reps, pairs = 100_000, 2_000_000
-    c = time.process_time()
-    _sigmoids(u, reps)
-    sig = (time.process_time() - c) / (reps * u.size) * 1e9
-    c = time.process_time()
-    _box_muller(rng, pairs)
-    bm = (time.process_time() - c) / (2 * pairs) * 1e9
-    return {"sigmoid_ns": sig, "normal_ns": bm}
+    _fast_sigmoids(u, out, 2)
+    normals(lanes, 2)
+    reps, pairs, rounds = 100_000, 2_000_000, 250_000
+    return {"sigmoid_ns": _cpu_ns(lambda: _sigmoids(u, reps), reps * u.size),
+            "normal_ns": _cpu_ns(lambda: _box_muller(rng, pairs), 2 * pairs),
+            "fast_sigmoid_ns": _cpu_ns(lambda: _fast_sigmoids(u, out, reps), reps * u.size),
+            "fast_normal_ns": _cpu_ns(lambda: normals(lanes, rounds), PER_ROUND * rounds)}
 
 
 def driver_rss(trials: int, transitions: int) -> tuple[float, float]:
@@ -116,7 +138,9 @@ def main() -> None:
     ref = agent_rate(NeuralRunner, 1, a.reference_transitions)
     prim = primitive_costs()
     rss, rss_wall = driver_rss(a.trials, a.rss_transitions)
-    floor = fast["nodes"] * prim["sigmoid_ns"] + 29 * prim["normal_ns"]
+    noisy = 29  # noisy nodes of pick_place_neural
+    floor = fast["nodes"] * prim["fast_sigmoid_ns"] + noisy * prim["fast_normal_ns"]
+    old_floor = fast["nodes"] * prim["sigmoid_ns"] + noisy * prim["normal_ns"]
     out = {
         "benchmark": "neural",
         "task": "pick_place_neural",
@@ -131,8 +155,13 @@ def main() -> None:
         "cpu_ns_per_node_update": round(fast["cpu_ns_per_node_update"], 2),
         "sigmoid_eval_ns": round(prim["sigmoid_ns"], 2),
         "box_muller_normal_ns": round(prim["normal_ns"], 2),
-        "node_update_over_sigmoid": round(fast["cpu_ns_per_node_update"] / prim["sigmoid_ns"], 2),
+        "fast_sigmoid_ns": round(prim["fast_sigmoid_ns"], 2),
+        "fast_normal_ns": round(prim["fast_normal_ns"], 2),
+        "node_update_over_sigmoid": round(
+            fast["cpu_ns_per_node_update"] / prim["fast_sigmoid_ns"], 2),
         "transcendental_floor_ns_per_time_step": round(floor, 1),
+        "libm_transcendental_floor_ns_per_time_step": round(old_floor, 1),
+        "target_cpu_ns_per_time_step": 174,
         "reference_transitions_per_cpu_s": round(ref["transitions_per_cpu_s"], 1),
         "speedup_per_cpu_s": round(fast["transitions_per_cpu_s"] / ref["transitions_per_cpu_s"], 2),
         "driver_max_rss_mib": round(rss, 1),

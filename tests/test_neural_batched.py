@@ -118,3 +118,11 @@ def _check_layout(W, seg, data):
                 visited[i].append(j)
     for i in range(n):  # every non-zero once, columns ascending per row
         assert visited[i] == np.flatnonzero(W[i]).tolist()
+
+
+def test_a_state_from_before_the_simd_kernel_is_refused():
+    ref, fast = _pair("tasks/pick_place_neural.yaml")
+    d = fast.state_dict()
+    del d["noise_lanes"]
+    with pytest.raises(ValueError, match="noise_lanes"):
+        ref.load_state_dict(d)

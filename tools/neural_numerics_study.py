@@ -26,14 +26,15 @@ ROOT = Path(__file__).resolve().parents[1]
 TASK = ROOT / "tasks" / "pick_place_neural.yaml"
 
 
-def run_here(trials: int, transitions: int, seed: int) -> dict[str, list[float]]:
+def run_here(trials: int, transitions: int, seed: int,
+             overrides: list[str]) -> dict[str, list[float]]:
     """Per-trial statistics of the importable dftseq (batched runner, all trials one block)."""
     from dftseq import build
     from dftseq.behavior.batched import BatchedNeuralRunner
     from dftseq.behavior.neural_agent import C_TICKS
     from dftseq.spec import load_task
 
-    spec = load_task(TASK).spec
+    spec = load_task(TASK, overrides=overrides).spec
     world, params = build.world_model(spec), build.learner_params(spec)
     r = BatchedNeuralRunner(world, params, seed, np.arange(trials), spec.neural)
     r.advance(transitions)
@@ -43,11 +44,12 @@ def run_here(trials: int, transitions: int, seed: int) -> dict[str, list[float]]
             "time_steps_per_transition": (r.counters[:, C_TICKS] / transitions).tolist()}
 
 
-def run_old(src: str, trials: int, transitions: int, seed: int) -> dict[str, list[float]]:
+def run_old(src: str, trials: int, transitions: int, seed: int,
+            overrides: list[str]) -> dict[str, list[float]]:
     """:func:`run_here` in a subprocess importing dftseq from ``src``."""
     env = {**os.environ, "PYTHONPATH": str(Path(src).resolve()), "PYTHONWARNINGS": "ignore"}
     cmd = [sys.executable, __file__, "--worker", "--trials", str(trials), "--transitions",
-           str(transitions), "--seed", str(seed)]
+           str(transitions), "--seed", str(seed), *(f"--set={o}" for o in overrides)]
     out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True, cwd=src)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -79,17 +81,21 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=40)
     ap.add_argument("--transitions", type=int, default=4000)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--set", action="append", default=[], help="a task override, e.g. "
+                    "neural.selection=competitive (repeatable)")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.worker:
-        print(json.dumps(run_here(a.trials, a.transitions, a.seed)))
+        print(json.dumps(run_here(a.trials, a.transitions, a.seed, a.set)))
         return
     if not a.old_src:
         ap.error("--old-src is required")
-    old = run_old(a.old_src, a.trials, a.transitions, a.seed)
-    new = run_here(a.trials, a.transitions, a.seed)
-    print(json.dumps({"study": "neural_numerics", "task": TASK.name, "trials": a.trials,
-                      "transitions": a.transitions, "seed": a.seed,
+    old = run_old(a.old_src, a.trials, a.transitions, a.seed, a.set)
+    new = run_here(a.trials, a.transitions, a.seed, a.set)
+    same = int(np.sum(np.asarray(old["first_solve"]) == np.asarray(new["first_solve"])))
+    print(json.dumps({"study": "neural_numerics", "task": TASK.name, "overrides": a.set,
+                      "trials": a.trials, "transitions": a.transitions, "seed": a.seed,
+                      "trials_with_the_same_first_solve": same,
                       "stats": compare(old, new, a.transitions)}))
 
 

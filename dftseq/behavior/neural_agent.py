@@ -251,6 +251,10 @@ class NeuralRunner:
 
     def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
         trials.check_owner(d, self.trial_ids, self.root_seed)
+        if "noise_lanes" not in d:
+            raise ValueError("this neural state has no 'noise_lanes': it was saved before the "
+                             "SIMD node kernel (another node noise and node order), so it "
+                             "cannot be resumed exactly; start a new run")
         for k in self._ARRAYS:
             cur, src = getattr(self, k), np.asarray(d[k])
             if src.shape != cur.shape:
