@@ -31,7 +31,7 @@ from dftseq import build
 from dftseq.behavior.batched import BatchedNeuralRunner
 from dftseq.behavior.neural_agent import C_TICKS, NeuralRunner
 from dftseq.dft.fastmath import logistic
-from dftseq.dft.noise import PER_ROUND, normals, seed_lanes
+from dftseq.dft.noise import PER_ROUND, fill_normals, seed_lanes
 from dftseq.dft.sigmoid import sigmoid_scalar
 from dftseq.learn.rng import uniform
 from dftseq.spec import load_task
@@ -92,6 +92,15 @@ def _fast_sigmoids(u: np.ndarray, out: np.ndarray, reps: int) -> float:
     return s
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _fast_normals(lanes: np.ndarray, z: np.ndarray, reps: int) -> float:
+    s = 0.0
+    for k in range(reps):
+        fill_normals(lanes, z)  # one time step's buffer: 2 rounds, as the kernel draws
+        s += z[k % z.shape[0]]
+    return s
+
+
 def _cpu_ns(f, n: int) -> float:
     c = time.process_time()
     f()
@@ -103,16 +112,16 @@ def primitive_costs() -> dict[str, float]:
     with log, sqrt, cos, sin: half a pair) and the kernel's branch-free vectorised ones."""
     u = np.random.default_rng(0).normal(0.0, 4.0, 64)
     rng = np.array([1, 2, 3, 4], dtype=np.uint64)
-    out, lanes = np.zeros_like(u), seed_lanes(0, 0)
+    out, lanes, z = np.zeros_like(u), seed_lanes(0, 0), np.zeros(2 * PER_ROUND)
     _sigmoids(u, 2)
     _box_muller(rng, 2)
     _fast_sigmoids(u, out, 2)
-    normals(lanes, 2)
-    reps, pairs, rounds = 100_000, 2_000_000, 250_000
+    _fast_normals(lanes, z, 2)
+    reps, pairs, steps = 100_000, 2_000_000, 200_000
     return {"sigmoid_ns": _cpu_ns(lambda: _sigmoids(u, reps), reps * u.size),
             "normal_ns": _cpu_ns(lambda: _box_muller(rng, pairs), 2 * pairs),
             "fast_sigmoid_ns": _cpu_ns(lambda: _fast_sigmoids(u, out, reps), reps * u.size),
-            "fast_normal_ns": _cpu_ns(lambda: normals(lanes, rounds), PER_ROUND * rounds)}
+            "fast_normal_ns": _cpu_ns(lambda: _fast_normals(lanes, z, steps), z.size * steps)}
 
 
 def driver_rss(trials: int, transitions: int) -> tuple[float, float]:
