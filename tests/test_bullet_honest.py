@@ -120,6 +120,19 @@ def test_pulling_the_block_from_the_fingers_mid_transport_fires_the_cod_within_1
     assert state["moved"] is not None and not a.success and not a.precondition
     assert state["cod"] is not None
     assert (state["cod"] - state["moved"]) * world.tick_dt <= 1.0
+    assert a.cause == "grip lost"  # the loss node, not the timer, ended it
+
+
+def test_failures_name_their_cause_timer_empty_grasp_or_precondition(world):
+    world.sim.set_base_pose(world.scene.target, (40.0, 40.0, 0.02))  # nowhere to be seen
+    a = world.attempt(SEQ.index("visual_search"))
+    assert not a.success and a.cause == "timer" and a.ticks >= world.timeout
+    world.reset()
+    a = world.attempt(SEQ.index("close_gripper"))  # nothing between the fingers
+    assert not a.success and a.cause == "empty grasp" and a.ticks < world.timeout
+    world.reset()
+    a = world.attempt(SEQ.index("approach_target"))  # the target was never seen
+    assert a.precondition and a.cause == "precondition"
 
 
 def test_the_block_is_lifted_3_cm_above_its_pedestal_before_transport(world):

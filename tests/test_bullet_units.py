@@ -108,13 +108,24 @@ def test_calibrated_task_is_a_valid_abstract_task(tmp_path):
     tallies[("failure", "visual_search")] = Tally(4, 3, 0, [50, 60, 70])
     tallies[("visual_search", "approach_target")] = Tally(4, 4, 0, [80, 90, 70, 75])
     path = tmp_path / "cal.yaml"
-    path.write_text(abstract_task_yaml(spec, tallies, 4))
+    path.write_text(abstract_task_yaml(spec, tallies, 4, seed=3, schema="../s.json"))
+    assert path.read_text().splitlines()[0] == "# yaml-language-server: $schema=../s.json"
     got = load_task(path).spec
     assert got.world == "abstract"
     assert got.failure.from_["failure"]["visual_search"] == pytest.approx(0.25)
     assert got.failure.from_["visual_search"]["approach_target"] == 0.0
     assert "failure" not in got.preconditions["approach_target"]
     assert tuple(got.durations["approach_target"]) == (70, 90)
+
+
+def test_calibrated_task_points_to_the_shipped_schema_from_where_it_is_written(tmp_path):
+    from dftseq import data
+    from dftseq.worlds.bullet.calibration import schema_reference
+
+    assert schema_reference(data.tasks_dir() / "x.yaml") == "./dftseq-task.schema.json"
+    ref = schema_reference(tmp_path / "deep" / "x.yaml")
+    assert (tmp_path / "deep" / ref).resolve() == (data.tasks_dir() /
+                                                   "dftseq-task.schema.json").resolve()
 
 
 def test_demo_gif_path_accepts_a_directory_or_a_gif_file(tmp_path):

@@ -110,12 +110,14 @@ def test_rates_are_wilson_intervals() -> None:
 def test_summary_counts_failures_recoveries_and_restarts() -> None:
     eps = [Episode(0, deposited=True, ticks=300),
            Episode(1, deposited=True, failures=2, restarts=2, ticks=900,
+                   causes=["", "grip lost", "timer", ""],
                    perturbed=[pt.Perturbed("push", 40, 0.1, 0.0)]),
            Episode(2, deposited=False, failures=4, restarts=3, ticks=1500,
                    perturbed=[pt.Perturbed("drop", 90, 0.3, 0.1)])]
     s = summarise(eps, tick_dt=0.1)
     assert s["deposit"]["count"] == 2 and s["deposit_without_restart"]["count"] == 1
     assert s["failures"]["occurred"] == 6 and s["failures"]["episodes_with_failure"] == 2
+    assert s["failures"]["by_cause"] == {"grip lost": 1, "timer": 1}
     assert s["failures"]["recovered"]["count"] == 1 and s["failures"]["recovered"]["of"] == 2
     assert s["restarts"] == {"total": 5, "mean": pytest.approx(5 / 3), "max": 3}
     assert s["episode_time_s"]["mean"] == pytest.approx(90.0)
@@ -163,10 +165,15 @@ def test_evaluate_a_physics_run_end_to_end(physics_run: Path) -> None:
     assert s["policy"] == "greedy" and s["episodes"] == 2 and s["perturb"] == "none"
     with h5py.File(path / "events.h5") as f:
         dep = f["episodes/deposited"][:]
-        att = {k: f[f"attempts/{k}"][:] for k in ("episode", "behaviour", "outcome", "state")}
+        att = {k: f[f"attempts/{k}"][:]
+               for k in ("episode", "behaviour", "outcome", "state", "cause")}
         names = [str(n) for n in f.attrs["behaviours"]]
+        causes = [str(c) for c in f.attrs["causes"]]
     assert s["deposit"]["count"] == int(dep.sum())
     assert s["failures"]["occurred"] == int(np.sum(att["outcome"] != 0))
+    assert np.array_equal(att["cause"] == 0, att["outcome"] == 0)  # a cause iff it failed
+    assert sum(s["failures"]["by_cause"].values()) == s["failures"]["occurred"]
+    assert set(s["failures"]["by_cause"]) <= set(causes)
     for e in range(2):  # the greedy policy of the correct values: the sequence, in order
         mine = att["behaviour"][att["episode"] == e]
         if dep[e] and not np.any(att["outcome"][att["episode"] == e]):

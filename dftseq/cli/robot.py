@@ -152,6 +152,8 @@ def evaluation_table(s: dict) -> Table:
     f = s["failures"]
     table.add_row("failures occurred (episodes)",
                   f"{f['occurred']} ({f['episodes_with_failure']} episodes)")
+    causes = ", ".join(f"{k} {v}" for k, v in f.get("by_cause", {}).items())
+    table.add_row("failures by cause", causes or "-")
     table.add_row("episodes recovered after a failure", _rate(f["recovered"]))
     r = s["restarts"]
     table.add_row("restarts (total, max per episode)", f"{r['total']}, {r['max']}")

@@ -206,6 +206,13 @@ class Architecture:
         return Event(state == "cos", pre and state == "cod")
 
     # ----- reading ------------------------------------------------------------------------
+    def loss_active(self) -> bool:
+        """The active EB's loss node is above threshold (sensory failure evidence drives its
+        CoD)."""
+        if self.active is None:
+            return False
+        return self.sim.activation(f"{self.behaviours[self.active]}.loss") > 0.0
+
     def column_profile(self) -> np.ndarray:
         """The percept's output maximised over hue: where the target is in the image."""
         return self.sim.fields[PERCEPT].output.max(axis=0)

@@ -64,10 +64,11 @@ class Command:
     fingers: float = 0.0  # opening rate, m/s
     cos: float = 0.0  # CoS evidence
     failure: float = 0.0  # sensory failure evidence
+    cause: str = ""  # which evidence ``failure`` is (the strongest one; "" if none)
 
     def scaled(self, g: float) -> Command:
         return Command(tuple(g * v for v in self.base), g * self.arm, g * self.fingers,
-                       self.cos, self.failure)
+                       self.cos, self.failure, self.cause)
 
     def magnitude(self) -> float:
         return float(np.abs(self.base).sum() + np.abs(self.arm).sum() + abs(self.fingers))
@@ -94,6 +95,12 @@ def gripping(w: Senses) -> float:
 def collision(w: Senses) -> float:
     """Graded evidence of a collision of base or arm with anything (bumper force)."""
     return float(np.tanh(w.bumper / COLLISION_FORCE))
+
+
+def strongest(**evidence: float) -> tuple[float, str]:
+    """The strongest failure evidence and its name (names use ``_`` for spaces)."""
+    name = max(evidence, key=lambda k: evidence[k])
+    return evidence[name], name.replace("_", " ")
 
 
 def target_lost(w: Senses) -> float:
@@ -178,10 +185,11 @@ class Approach:
             arm[1:] = plane_rates(w, self.r0 - r, self.z0 + m.lift - z)
             lifted = float(np.clip((z - self.z0 - m.lift_clearance) / 0.01, 0.0, 1.0))
         goal, radius = self.goal(w)
-        failure = self.failure(w)
+        failure, cause = self.failure(w)
         if goal is None:  # not localised (the container): turn to find it
             omega = lifted * self.direction * CARRY_SEARCH_OMEGA
-            return Command(base=self.relax(w, (0.0, 0.0, omega)), arm=arm, failure=failure)
+            return Command(base=self.relax(w, (0.0, 0.0, omega)), arm=arm, failure=failure,
+                           cause=cause)
         vx, vy, omega = dyn.approach_command(w.pose, self.point, goal, m.v_max, m.heading_gain,
                                              m.speed_distance)
         ranges, angles, origins = w.ir_scan()
@@ -192,18 +200,19 @@ class Approach:
         err = float(np.linalg.norm(dyn.body_point_world(w.pose, self.point) - goal))
         cos = lifted * below(err, m.approach_tolerance, 0.2 * m.approach_tolerance)
         return Command(base=self.relax(w, (lifted * vx, lifted * vy, omega)), arm=arm, cos=cos,
-                       failure=failure)
+                       failure=failure, cause=cause)
 
     def relax(self, w: Senses, desired: tuple[float, float, float]) -> tuple[float, ...]:
         """Speed dynamics: tau dv/dt = -(v - v_desired), so the base never jerks the arm."""
         self.velocity += (np.asarray(desired) - self.velocity) * (w.tick_dt / SPEED_TAU)
         return tuple(float(v) for v in self.velocity)
 
-    def failure(self, w: Senses) -> float:
-        # approach deposit: the block slipped out of the fingers; approach target: the target
-        # left the perceptual field
-        lost = 1.0 - gripping(w) if self.deposit else target_lost(w)
-        return max(lost, collision(w))
+    def failure(self, w: Senses) -> tuple[float, str]:
+        """Approach deposit: the block slipped out of the fingers; approach target: the
+        target left the perceptual field; both: a collision."""
+        if self.deposit:
+            return strongest(grip_lost=1.0 - gripping(w), collision=collision(w))
+        return strongest(target_lost=target_lost(w), collision=collision(w))
 
 
 class TargetArm:
@@ -215,9 +224,9 @@ class TargetArm:
 
     def tick(self, w: Senses) -> Command:
         if w.target_estimate is None:
-            return Command(failure=collision(w))
+            return Command(failure=collision(w), cause="collision")
         cmd = self.act(w, w.target_estimate)
-        cmd.failure = collision(w)
+        cmd.failure, cmd.cause = collision(w), "collision"
         return cmd
 
     def act(self, w: Senses, target: np.ndarray) -> Command:
@@ -265,7 +274,8 @@ class Gripper:
         if self.close:
             grip = gripping(w)
             empty = below(float(w.finger_q.max()), 0.002, 0.0005) * (1.0 - grip)
-            return Command(fingers=-FINGER_COMMAND_RATE, cos=grip, failure=max(empty, collision(w)))
+            failure, cause = strongest(empty_grasp=empty, collision=collision(w))
+            return Command(fingers=-FINGER_COMMAND_RATE, cos=grip, failure=failure, cause=cause)
         gap = FINGER_OPEN - float(w.finger_q.min())
         return Command(fingers=FINGER_COMMAND_RATE, cos=below(gap, 0.0008, 0.0002))
 

@@ -10,12 +10,15 @@ transition-level experiments run on probabilities measured in physics.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from dftseq.errors import UserError
+from dftseq.spec.bundled import SCHEMA_MODELINE
 from dftseq.spec.model import TaskSpec
+from dftseq.spec.schema import SCHEMA_FILE
 from dftseq.worlds.bullet.runner import trial_seeds
 from dftseq.worlds.bullet.world import BulletWorld
 
@@ -70,12 +73,18 @@ def measure(spec: TaskSpec, attempts: int, seed: int = 0,
 
 
 def abstract_task_yaml(spec: TaskSpec, tallies: dict[tuple[str, str], Tally],
-                       attempts: int) -> str:
-    """The failure model as an abstract-world task (YAML text)."""
+                       attempts: int, seed: int = 0,
+                       schema: str = "./dftseq-task.schema.json") -> str:
+    """The failure model as an abstract-world task (YAML text; its first line points editors
+    to the JSON Schema at ``schema``, relative to the file)."""
     lines = [
+        f"{SCHEMA_MODELINE}{schema}",
         f"# {spec.name}_calibrated: failure model measured in the pybullet youBot world",
-        f"# ({attempts} staged attempts per (state, behaviour) pair; see dftseq calibrate).",
+        f"# (dftseq calibrate: {attempts} staged attempts per (state, behaviour) pair, seed "
+        f"{seed}).",
         "# Failure probabilities and success durations (behaviour ticks) come from physics.",
+        "# Its values warm-start the physics learner:",
+        f"#   dftseq train {spec.name}.yaml --init-from runs/<run of this task>",
         f"name: {spec.name}_calibrated",
         "description: Abstract pick-and-place with failure rates measured in pybullet.",
         "world: abstract", "agent: transition", "", "behaviours:",
@@ -152,5 +161,15 @@ def calibrate(task_path: str | Path, attempts: int, out_path: str | Path,
     tallies = measure(spec, attempts, seed, progress)
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(abstract_task_yaml(spec, tallies, attempts), encoding="utf-8")
+    out.write_text(abstract_task_yaml(spec, tallies, attempts, seed, schema_reference(out)),
+                   encoding="utf-8")
     return out
+
+
+def schema_reference(out: Path) -> str:
+    """The shipped JSON Schema's path relative to the directory of ``out``."""
+    from dftseq import data
+
+    schema = (data.tasks_dir() / SCHEMA_FILE).resolve()
+    rel = os.path.relpath(schema, out.parent.resolve())
+    return rel if rel.startswith("..") else f"./{rel}"

@@ -93,6 +93,7 @@ class Episode:
     ticks: int = 0
     wall_s: float = 0.0
     attempts: list[tuple[int, ...]] = field(default_factory=list)
+    causes: list[str] = field(default_factory=list)  # per attempt (Attempt.cause)
     perturbed: list[pt.Perturbed] = field(default_factory=list)
 
 
@@ -175,6 +176,7 @@ def run_episode(spec: TaskSpec, policy: Policy, index: int, seeds: np.random.See
             s2, progress, _, terminal = logic.outcome(b, a, progress)
             ep.attempts.append((index, k + 1, ep.restarts, state, b, s2, outcome_of(a), start,
                                 world.ticks))
+            ep.causes.append(a.cause)
             ep.transitions = k + 1
             if terminal:
                 ep.deposited = True
@@ -219,6 +221,7 @@ def summarise(episodes: Sequence[Episode], tick_dt: float) -> dict[str, Any]:
                            "mean_deposited": float(np.mean([e.ticks * tick_dt for e in dep]))
                            if dep else None},
         "failures": {"occurred": int(sum(e.failures for e in episodes)),
+                     "by_cause": failure_causes(episodes),
                      "episodes_with_failure": len(failed),
                      "recovered": rate(sum(e.deposited for e in failed), len(failed))},
         "restarts": {"total": int(sum(e.restarts for e in episodes)),
@@ -230,6 +233,12 @@ def summarise(episodes: Sequence[Episode], tick_dt: float) -> dict[str, Any]:
     }
 
 
+def failure_causes(episodes: Sequence[Episode]) -> dict[str, int]:
+    """How many failed attempts each cause ended (timer, precondition or sensory evidence)."""
+    causes = [c for e in episodes for c in e.causes if c]
+    return {c: causes.count(c) for c in sorted(set(causes))}
+
+
 # ----- writing ----------------------------------------------------------------------------
 def write_events(path: Path, episodes: Sequence[Episode], spec: TaskSpec,
                  tick_dt: float) -> None:
@@ -237,6 +246,7 @@ def write_events(path: Path, episodes: Sequence[Episode], spec: TaskSpec,
     import h5py
 
     from dftseq.behavior.fieldlog import OUTCOMES
+    from dftseq.worlds.bullet.world import CAUSES
 
     att = np.array([a for e in episodes for a in e.attempts], dtype=np.int64)
     att = att.reshape(-1, len(ATTEMPT_COLUMNS))
@@ -246,6 +256,7 @@ def write_events(path: Path, episodes: Sequence[Episode], spec: TaskSpec,
         f.attrs["behaviours"] = list(spec.behaviours)
         f.attrs["states"] = [*spec.behaviours, "failure"]
         f.attrs["outcomes"] = list(OUTCOMES)
+        f.attrs["causes"] = list(CAUSES)
         f.attrs["perturbation_kinds"] = list(pt.KINDS)
         f.attrs["tick_s"] = tick_dt
         g = f.create_group("episodes")
@@ -257,6 +268,8 @@ def write_events(path: Path, episodes: Sequence[Episode], spec: TaskSpec,
         g = f.create_group("attempts")
         for i, col in enumerate(ATTEMPT_COLUMNS):
             g[col] = att[:, i]
+        g["cause"] = np.array([CAUSES.index(c) for e in episodes for c in e.causes],
+                              dtype=np.int64)
         g = f.create_group("perturbations")
         arr = np.array(per, dtype=np.float64).reshape(-1, 5)
         for i, col in enumerate(("episode", "kind", "tick")):

@@ -360,7 +360,7 @@ def gui(run_dir: str | Path, seed: int = 0) -> bool:
     check_display()
     spec, values = load_demo(run_dir)
     _, ws, ns = trial_seeds(seed, 0)
-    world = gui_world(spec, ws, ns)
+    world = BulletWorld(spec, ws, ns, gui=True)
     pace = RealTime(world.tick_dt)
     world.observers.append(pace)
     try:
@@ -383,20 +383,3 @@ class RealTime:
             time.sleep(lag)
         else:
             self.next = time.perf_counter()
-
-
-def gui_world(spec, ws, ns) -> BulletWorld:
-    """A BulletWorld whose physics client is pybullet's GUI instead of DIRECT: the world's
-    ``Sim`` is built while the DIRECT mode constant names GUI (the world has no GUI option)."""
-    from dftseq.worlds.bullet import sim as sim_module
-
-    pb = sim_module.pb
-    direct = pb.DIRECT
-    pb.DIRECT = pb.GUI
-    try:
-        world = BulletWorld(spec, ws, ns)
-    finally:
-        pb.DIRECT = direct
-    world.sim.client.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0)
-    world.sim.client.configureDebugVisualizer(pb.COV_ENABLE_SHADOWS, 0)
-    return world

@@ -22,11 +22,15 @@ Colour = tuple[float, float, float, float]
 
 
 class Sim:
-    """A DIRECT BulletClient at ``hz`` with gravity, ``solver_iterations`` and named bodies."""
+    """A BulletClient at ``hz`` with gravity, ``solver_iterations`` and named bodies: DIRECT
+    (headless), or pybullet's GUI window with ``gui`` (its side panels and shadows off)."""
 
-    def __init__(self, hz: int = 240, solver_iterations: int = 50) -> None:
+    def __init__(self, hz: int = 240, solver_iterations: int = 50, gui: bool = False) -> None:
         with quiet_stdout():
-            self.client = BulletClient(connection_mode=pb.DIRECT)
+            self.client = BulletClient(connection_mode=pb.GUI if gui else pb.DIRECT)
+        if gui:
+            self.client.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0)
+            self.client.configureDebugVisualizer(pb.COV_ENABLE_SHADOWS, 0)
         self.hz = int(hz)
         self.dt = 1.0 / self.hz
         self.solver_iterations = int(solver_iterations)

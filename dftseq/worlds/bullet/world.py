@@ -48,6 +48,23 @@ class Attempt:
     precondition: bool  # failed at once on an unmet precondition
     ticks: int  # behaviour ticks (= world time steps) it took
     deposited: bool = False  # open gripper left the target inside the container
+    # what ended a failure: "precondition", "timer" or the sensory evidence whose loss node
+    # drove the CoD ("grip lost", "target lost", "empty grasp", "collision"); "" on success
+    cause: str = ""
+
+
+CAUSES = ("", "precondition", "timer", "grip lost", "target lost", "empty grasp", "collision",
+          "sensory")  # Attempt.cause values; the index is the code in evaluate's events.h5
+
+
+def failure_cause(success: bool, precondition: bool, sensory: str) -> str:
+    """The :attr:`Attempt.cause` of an attempt's end (``sensory``: "" unless a loss node
+    was above threshold when the CoD became stable)."""
+    if success:
+        return ""
+    if precondition:
+        return "precondition"
+    return sensory or "timer"
 
 
 TickObserver = Callable[["BulletWorld"], None]
@@ -57,7 +74,8 @@ class BulletWorld:
     """Physics, scene, robot, sensors and the EB architecture of one trial."""
 
     def __init__(self, spec: TaskSpec, world_seed: np.random.SeedSequence,
-                 noise_seed: np.random.SeedSequence) -> None:
+                 noise_seed: np.random.SeedSequence, gui: bool = False) -> None:
+        """``gui``: show the physics in pybullet's window (needs a display)."""
         unknown = [b for b in spec.behaviours if b not in KNOWN]
         if unknown:
             raise UserError(f"world bullet has no behaviour {unknown[0]!r}",
@@ -70,7 +88,7 @@ class BulletWorld:
         self.noise_rng = np.random.default_rng(np.random.SeedSequence(
             world_seed.entropy, spawn_key=(*world_seed.spawn_key, 7)))
         self.sensor_noise = sensors.SensorNoise()
-        self.sim = Sim(cfg.physics_hz, cfg.solver_iterations)
+        self.sim = Sim(cfg.physics_hz, cfg.solver_iterations, gui=gui)
         self.scene = Scene(self.sim, cfg)
         self.bot = YouBot(self.sim, cfg.robot_urdf, cfg.motion.finger_force,
                           cfg.motion.finger_speed)
@@ -125,12 +143,14 @@ class BulletWorld:
             cmd = ctrl.tick(self)
             self.actuate(cmd)
             event = self.arch.step(cmd.cos, cmd.failure)
+            sensory = (cmd.cause or "sensory") if self.arch.loss_active() else ""
             self._physics()
             n += 1
             if event is not None:
                 break
         n += self._relax()
-        result = Attempt(behaviour, event.success, event.precondition, n)
+        result = Attempt(behaviour, event.success, event.precondition, n,
+                         cause=failure_cause(event.success, event.precondition, sensory))
         if event.success and name == "open_gripper":
             for _ in range(self.cfg.settle_ticks):
                 self.idle_tick()
