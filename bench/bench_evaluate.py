@@ -26,7 +26,8 @@ def figures(summary: dict) -> dict:
     return {"deposit_rate": d["rate"], "deposit_ci95": d["ci95"],
             "deposit_without_restart_rate": d0["rate"],
             "episode_time_s_mean": round(summary["episode_time_s"]["mean"], 2),
-            "failures": f["occurred"], "episodes_with_failure": f["episodes_with_failure"],
+            "failures": f["occurred"], "failures_by_cause": f["by_cause"],
+            "episodes_with_failure": f["episodes_with_failure"],
             "recovered": f["recovered"]["count"], "restarts_max": summary["restarts"]["max"],
             "perturbations_applied": summary["perturbations_applied"],
             "wall_s": round(summary["wall_s"], 1), "cpu_s": round(summary["cpu_s"], 1)}
