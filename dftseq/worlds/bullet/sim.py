@@ -173,13 +173,5 @@ class Sim:
                width: int, height: int, fov: float, near: float = 0.02,
                far: float = 6.0) -> tuple[np.ndarray, np.ndarray]:
         """RGB (h, w, 3) uint8 and linear depth (h, w) in metres (TinyRenderer, no shadow)."""
-        c = self.client
-        view = c.computeViewMatrix(list(eye), list(target), list(up))
-        proj = c.computeProjectionMatrixFOV(fov, width / height, near, far)
-        _, _, rgba, depth, _ = c.getCameraImage(width, height, view, proj, shadow=0,
-                                               renderer=pb.ER_TINY_RENDERER,
-                                               flags=pb.ER_NO_SEGMENTATION_MASK)
-        rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
-        zbuf = np.asarray(depth, dtype=np.float64).reshape(height, width)
-        lin = far * near / (far - (far - near) * zbuf)
-        return rgb, lin
+        frame = self.rgbd(eye, target, up, width, height, fov, near, far)
+        return frame.rgb, frame.metric_depth()
