@@ -74,7 +74,7 @@ def measure(spec: TaskSpec, attempts: int, seed: int = 0,
 
 def abstract_task_yaml(spec: TaskSpec, tallies: dict[tuple[str, str], Tally],
                        attempts: int, seed: int = 0,
-                       schema: str = "./dftseq-task.schema.json") -> str:
+                       schema: str = "./dftseq-task.schema.json", task: str = "") -> str:
     """The failure model as an abstract-world task (YAML text; its first line points editors
     to the JSON Schema at ``schema``, relative to the file)."""
     lines = [
@@ -84,7 +84,7 @@ def abstract_task_yaml(spec: TaskSpec, tallies: dict[tuple[str, str], Tally],
         f"{seed}).",
         "# Failure probabilities and success durations (behaviour ticks) come from physics.",
         "# Its values warm-start the physics learner:",
-        f"#   dftseq train {spec.name}.yaml --init-from runs/<run of this task>",
+        f"#   dftseq train {task or spec.name} --init-from runs/<run of this task>",
         f"name: {spec.name}_calibrated",
         "description: Abstract pick-and-place with failure rates measured in pybullet.",
         "world: abstract", "agent: transition", "", "behaviours:",
@@ -161,8 +161,9 @@ def calibrate(task_path: str | Path, attempts: int, out_path: str | Path,
     tallies = measure(spec, attempts, seed, progress)
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(abstract_task_yaml(spec, tallies, attempts, seed, schema_reference(out)),
-                   encoding="utf-8")
+    text = abstract_task_yaml(spec, tallies, attempts, seed, schema_reference(out),
+                              str(task_path))
+    out.write_text(text, encoding="utf-8")
     return out
 
 
