@@ -46,7 +46,12 @@ def test_bullet_quick_report(tmp_path):
     s = json.loads((path / "results.json").read_text())
     assert s["trials"] == 2 and s["transitions"] == 6
     assert 0.0 <= s["learned"]["wilson95"][0] <= s["learned"]["fraction"]
-    assert "first deposit" in (path / "report.md").read_text()
+    report = (path / "report.md").read_text()
+    assert "first deposit" in report and "figures/curves.png" in report
+    assert (path / "figures" / "curves.png").stat().st_size > 0
+    assert [r["trial"] for r in s["per_trial"]] == [0, 1]
+    run = json.loads((Path(s["run"]) / "manifest.json").read_text())
+    assert s["git"] == (run["git"] or {}).get("commit", s["git"])  # the run's commit
 
 
 @pytest.mark.parametrize("args", [["--level", "quantum"], ["--level", "transition", "--trials",

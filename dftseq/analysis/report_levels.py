@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 from scipy import stats as sst
 
 from dftseq.analysis import report_experiments as RE
@@ -312,16 +313,28 @@ def reproduce_bullet(out: Path | None, quick: bool, runs_dir: Path, seed: int,
                         handle_signals=False)
     if outcome.status != "completed":
         raise RuntimeError(f"the physics run ended {outcome.status}: {outcome.error}")
-    summary = bullet_summary(outcome.path)
     meta = _meta("bullet", quick, seed, time.perf_counter() - t0)
-    summary["run"] = str(outcome.path)
-    write_text_atomic(path / "report.md", render_bullet(summary, meta, sets))
-    write_text_atomic(path / "results.json", json.dumps(_clean({
-        "schema": "dftseq.reproduce-levels/1", **meta, **summary}), indent=2,
-        allow_nan=False) + "\n")
+    write_bullet_report(outcome.path, path, meta, sets)
     if log is not None:
         log(f"physics: {n} trials in {meta['wall_s']:.0f} s: {path / 'report.md'}")
     return path
+
+
+def write_bullet_report(run_dir: Path, path: Path, meta: dict[str, Any],
+                        sets: list[str]) -> None:
+    """report.md, results.json and figures/curves.png of a physics run in ``path``; the
+    commit is the run's (its manifest), not the one at the time of writing."""
+    run_git = json.loads((run_dir / "manifest.json").read_text()).get("git") or {}
+    meta = {**meta, "git": run_git.get("commit", meta["git"]),
+            "dirty": run_git.get("dirty", meta["dirty"])}
+    summary = bullet_summary(run_dir)
+    summary["run"] = str(run_dir)
+    fig = _bullet_figure(run_dir, path / "figures")
+    write_text_atomic(path / "report.md", render_bullet(summary, meta, sets,
+                                                        fig.relative_to(path)))
+    write_text_atomic(path / "results.json", json.dumps(_clean({
+        "schema": "dftseq.reproduce-levels/1", **meta, **summary}), indent=2,
+        allow_nan=False) + "\n")
 
 
 def bullet_summary(run_dir: Path) -> dict[str, Any]:
@@ -334,7 +347,11 @@ def bullet_summary(run_dir: Path) -> dict[str, Any]:
         pc = f["curves/policy_correctness"][()]
         x = f["checkpoints/transition"][()]
         disc = f["trials/discovery_transition"][()]
+        episodes = f["curves/episodes"][()][:, -1]
+        ticks = f["curves/time_steps"][()][:, -1]
     first = first_correct_transition(pc, x)
+    bullet = yaml.safe_load((run_dir / "spec.resolved.yaml").read_text())["bullet"]
+    tick_s = bullet["substeps"] / bullet["physics_hz"]
     learned = int(np.sum(pc[:, -1] >= 1.0))
     n = pc.shape[0]
     return {
@@ -346,10 +363,42 @@ def bullet_summary(run_dir: Path) -> dict[str, Any]:
         "learned": {"count": learned, "fraction": learned / n,
                     "wilson95": wilson_interval(learned, n)},
         "final_policy_correctness": [float(v) for v in pc[:, -1]],
+        "per_trial": [{"trial": t, "first_deposit": int(disc[t]), "first_solve": int(first[t]),
+                       "final_policy_correctness": float(pc[t, -1]),
+                       "deposits": int(episodes[t]), "simulated_s": float(ticks[t] * tick_s)}
+                      for t in range(n)],
     }
 
 
-def render_bullet(s: dict[str, Any], meta: dict[str, Any], sets: list[str]) -> str:
+def _bullet_figure(run_dir: Path, fig_dir: Path) -> Path:
+    """Policy correctness over transitions, one line per trial (seed)."""
+    import h5py
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with h5py.File(run_dir / "data.h5", "r") as f:
+        pc = f["curves/policy_correctness"][()]
+        x = f["checkpoints/transition"][()]
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(6.0, 3.2))
+    for t in range(pc.shape[0]):
+        ax.plot(x, pc[t], lw=1.4, label=f"trial {t}")
+    ax.set_xlabel("behaviour transitions")
+    ax.set_ylabel("policy correctness")
+    ax.set_ylim(0, 1.03)
+    ax.set_title("youBot in physics: greedy-policy correctness per trial", fontsize=10)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    path = fig_dir / "curves.png"
+    fig.savefig(path, dpi=150, metadata={"Software": None})
+    plt.close(fig)
+    return path
+
+
+def render_bullet(s: dict[str, Any], meta: dict[str, Any], sets: list[str],
+                  figure: Path | None = None) -> str:
     def mi(d: dict[str, Any]) -> str:
         m = d["median_iqr"]
         reached = f"{d['reached']}/{s['trials']} trials"
@@ -371,7 +420,24 @@ def render_bullet(s: dict[str, Any], meta: dict[str, Any], sets: list[str]) -> s
         f"| learned at the end (fully correct policy) | {s['learned']['count']}/{s['trials']}"
         f" = {100 * s['learned']['fraction']:.0f} % (Wilson 95 %: {100 * lo:.0f}–"
         f"{100 * hi:.0f} %) |",
-        f"| run length | {s['transitions']:,} transitions per trial |", ""])
+        f"| run length | {s['transitions']:,} transitions per trial |", "",
+        "Each trial is one seed (its streams spawned from the root seed: "
+        "`SeedSequence(root, spawn_key=(trial, ...))`), learning from scratch (values 0).", "",
+        *_per_trial_lines(s),
+        *([f"![policy correctness per trial]({figure})", ""] if figure else [])])
+
+
+def _per_trial_lines(s: dict[str, Any]) -> list[str]:
+    def tr(v: int) -> str:
+        return f"{v:,}" if v >= 0 else f"not by {s['transitions']:,}"
+
+    lines = ["| trial | first deposit | first correct greedy policy | final correctness | "
+             "deposits | simulated time |", "|---|---|---|---|---|---|"]
+    for r in s.get("per_trial", []):
+        lines.append(f"| {r['trial']} | {tr(r['first_deposit'])} | {tr(r['first_solve'])} | "
+                     f"{r['final_policy_correctness']:.3f} | {r['deposits']} | "
+                     f"{r['simulated_s'] / 60:.0f} min |")
+    return [*lines, ""]
 
 
 # ----------------------------------------------------------------------------- shared
