@@ -51,6 +51,7 @@ def _assert_same(ref, fast):
     ("tasks/pick_place_neural.yaml", ["neural.selection=competitive", "neural.log.decimation=3"]),
     ("tasks/four_behaviors.yaml", ["learner.kind=sarsa", "neural.log.trials=[1,2]"]),
     ("tasks/pick_place_high_failure.yaml", ["failure.ends_episode=true", "neural.noise=0.3"]),
+    ("tasks/pick_place_neural.yaml", ["neural.sigmoid=abs", "neural.beta=100"]),  # no exp
 ])
 def test_batched_equals_reference(task, overrides):
     ref, fast = _pair(task, overrides)

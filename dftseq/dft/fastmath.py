@@ -8,7 +8,7 @@ operations in the same order and give the same bits.
 
 - :func:`exp`: Cody-Waite reduction x = n ln2 + r, |r| <= ln2/2, and the Cephes Pade form
   exp(r) = 1 + 2 r P(r^2) / (Q(r^2) - r P(r^2)), scaled by 2^n built in the exponent bits;
-  arguments are clamped to [-708, 709] (finite, normal results). About 1 ulp.
+  arguments are clamped to [-708, 709] (finite, normal results). Within 2 ulp of libm (tested).
 - :func:`logistic`: the logistic sigma(x) = 1 / (1 + exp(-x)) of eq. (1), x clamped to
   [-700, 700] (0 < sigma <= 1, never subnormal), with the reduction and Pade form of
   :func:`exp` merged into one division, since divisions bound the vectorised loop.
