@@ -156,6 +156,7 @@ def reproduce_neural(out: Path | None, quick: bool, runs_dir: Path, seed: int,
     conds = neural_conditions(quick, trials)
     path = _out_dir(out, runs_dir, "neural", quick)
     t0 = time.perf_counter()
+    start = _meta("neural", quick, seed, 0.0)  # the code that runs: its commit at the start
     neural, engine = {}, {}
     for i, c in enumerate(conds, 1):
         neural[c.name] = run_neural(c, seed)
@@ -166,15 +167,17 @@ def reproduce_neural(out: Path | None, quick: bool, runs_dir: Path, seed: int,
                 f"{engine[c.name].wall_s:.2f} s")
         # rewritten after every condition: an interrupted long run leaves what it ran
         _write_neural(path, neural, engine, quick, seed, time.perf_counter() - t0,
-                      len(conds))
+                      len(conds), start)
     return path
 
 
 def _write_neural(path: Path, neural: dict[str, RE.Outcome], engine: dict[str, RE.Outcome],
-                  quick: bool, seed: int, wall: float, planned: int) -> None:
+                  quick: bool, seed: int, wall: float, planned: int,
+                  start: dict[str, Any]) -> None:
     rows = compare_levels(neural, engine)
     fig = _curves_figure(neural, engine, path / "figures")
-    meta = {**_meta("neural", quick, seed, wall), "conditions_done": len(neural),
+    meta = {**_meta("neural", quick, seed, wall), "git": start["git"],
+            "dirty": start["dirty"], "conditions_done": len(neural),
             "conditions_planned": planned}
     write_text_atomic(path / "report.md", render_neural(rows, neural, meta, fig, path))
     write_text_atomic(path / "results.json", json.dumps(_clean({
