@@ -25,6 +25,7 @@ from numba import prange
 
 from dftseq.behavior import compiled as cx
 from dftseq.behavior import neural_agent as na
+from dftseq.behavior.lockstep import advance_lockstep
 from dftseq.behavior.organiser import compete
 from dftseq.learn import rules
 from dftseq.learn.metrics import Checkpoint, policy_metrics
@@ -168,9 +169,32 @@ class BatchedNeuralRunner:
             return
         done = self.transitions_done
         if self._plain.size:
-            self._run(self._plain, n)
+            self._run_lockstep(self._plain, n)
         for t in self._logged:
             self._run_logged(int(t), done, n)
+
+    def _run_lockstep(self, rows: np.ndarray, n: int) -> None:
+        """Rows without logs: :func:`dftseq.behavior.lockstep.advance_lockstep`."""
+        r, sec, m = self.ref, self.section, self.learner
+        (seg, data), h, rate, beta, theta, noise_scale, n_noisy = self._sysa
+        self._stuck[rows] = 0
+        shares = min(numba.get_num_threads(), rows.size)
+        advance_lockstep(
+            shares, rows, n, self._p, r._world, bool(self.world.failure_ends_episode),
+            sec.selection == "competitive", r._competition, float(sec.dt),
+            int(sec.max_attempt_steps), seg, data, h, rate, beta, theta, noise_scale, n_noisy,
+            r.system.kind, r.system.idx, r.system.signals, self.lrng, m["values"], m["traces"],
+            m["active"], m["ivars"], m["fvars"], r.world_rng, r.noise_rng, r.noise_lanes, r.u,
+            r.out, r.timers, r.counters, r.creward, r.system.n_normals, self._stuck)
+        self._raise_if_stuck(rows)
+
+    def _raise_if_stuck(self, rows: np.ndarray) -> None:
+        bad = rows[self._stuck[rows] > 0]
+        if bad.size:
+            t = int(bad[0])
+            raise RuntimeError(f"trial {self.trial_ids[t]}: an attempt reached neither CoS nor "
+                               f"CoD in {self.section.max_attempt_steps} steps (transition "
+                               f"{self._stuck[t]})")
 
     def _run(self, rows: np.ndarray, n: int, timeline: bool = False,
              log_every: int = 0, log: tuple | None = None) -> np.ndarray:
@@ -189,12 +213,7 @@ class BatchedNeuralRunner:
             m["fvars"], r.world_rng, r.noise_rng, r.noise_lanes, r.u, r.out, r.timers,
             r.counters, r.creward, self._stim, self._z, self._acc, tl, log_every, log_t, log_u,
             log_n, self._stuck)
-        bad = rows[self._stuck[rows] > 0]
-        if bad.size:
-            t = int(bad[0])
-            raise RuntimeError(f"trial {self.trial_ids[t]}: an attempt reached neither CoS nor "
-                               f"CoD in {sec.max_attempt_steps} steps (transition "
-                               f"{self._stuck[t]})")
+        self._raise_if_stuck(rows)
         return tl
 
     def _run_logged(self, t: int, done: int, n: int) -> None:
@@ -282,13 +301,13 @@ def _refresh_caches() -> None:
     """Flush the compiled caches if an inlined or called source changed (``_jitcache``)."""
     import sys
 
-    from dftseq.behavior import organiser
-    from dftseq.dft import fastmath, fastnodes, noise, sigmoid
+    from dftseq.behavior import lockstep, organiser
+    from dftseq.dft import blocknodes, fastmath, fastnodes, noise, sigmoid
     from dftseq.learn import _jitcache, params, rng
     from dftseq.worlds.abstract import model
 
     _jitcache.refresh_if_sources_changed(
-        [sys.modules[__name__], cx],
+        [sys.modules[__name__], cx, lockstep, blocknodes],
         sources=[rng, rules, params, dynamics, model, cx, organiser, fastnodes, fastmath, noise,
                  sigmoid])
 
