@@ -106,3 +106,22 @@ def test_fast_node_step_is_the_dense_step_in_kernel_order():
     node_update(u1, out, W, h, rate, stim, noise, xi)
     node_update_rows(u2, out[order], layout, h, rate, stim[order], noise[order], z, k, acc)
     assert u2.tolist() == u1[order].tolist()
+
+
+def test_fast_coupling_sums_visit_each_rows_columns_in_ascending_order():
+    """The rows' sums themselves (not only u after rounding), bit for bit, as the dense loop
+    adds them: h + stim - u, then W[i, j] out[j] for j ascending."""
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        n = int(rng.integers(8, 40))
+        W = np.where(rng.random((n, n)) < 0.3, rng.normal(0.0, 3.0, (n, n)), 0.0)
+        h, stim, u = rng.normal(size=n), rng.normal(size=n), rng.normal(size=n)
+        out, acc = rng.random(n), np.zeros(n)
+        node_update_rows(u.copy(), out, diagonal_layout(W), h, np.full(n, 0.1), stim,
+                         np.zeros(n), np.zeros(PER_ROUND * 4), 0, acc)
+        for i in range(n):
+            expect = h[i] + stim[i] - u[i]
+            for j in range(n):
+                if W[i, j] != 0.0:
+                    expect += W[i, j] * out[j]
+            assert acc[i] == expect, (n, i)

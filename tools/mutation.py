@@ -69,6 +69,8 @@ SESSION, RUNDIR = "tests/test_record_session.py", "tests/test_record_rundir.py"
 REC_ENGINE, RESUME_LOGS = "tests/test_record_engine.py", "tests/test_resume_logs.py"
 FLUSH, LIVENESS = "tests/test_run_flush.py", "tests/test_liveness.py"
 GAPS = "tests/test_mutation_gaps.py"  # tests written because a mutant survived
+FASTMATH, NOISE = "tests/test_dft_fastmath.py", "tests/test_dft_noise.py"
+NEURAL = "tests/test_neural_agent.py"
 
 L, D, W, R = "dftseq/learn/", "dftseq/dft/", "dftseq/worlds/abstract/", "dftseq/record/"
 
@@ -210,6 +212,29 @@ MUTANTS: tuple[Mutant, ...] = (
       "acc += w * out[j]\n        u[i] += rate[i] * acc + noise_scale[i] * xi[i]",
       "acc += w * out[j]\n        u[i] += rate[i] * acc", NODES, GAPS,
       why="compiled (dense) nodes without noise"),
+    # ---- the SIMD node kernel of the neural agent (fastmath, noise, fastnodes rows)
+    M("fastmath-exp-c2", D + "fastmath.py",
+      "    r = x - n * _C1\n    r = r - n * _C2", "    r = x - n * _C1", FASTMATH,
+      why="exp loses the low part of ln 2 (errors of ~1e-6 relative)"),
+    M("fastmath-logistic-select", D + "fastmath.py",
+      "return 1.0 - m * i if x > 0.0 else d * i", "return d * i", FASTMATH,
+      why="the logistic's branch for x > 0 is the one for x <= 0"),
+    M("fastmath-log-lo", D + "fastmath.py", "(s * (hfsq + R) + k * _LN2_LO)",
+      "(s * (hfsq + R))", FASTMATH, NOISE, why="log drops the low part of k ln 2"),
+    M("noise-sine-half", D + "noise.py", "z[m + j] = r * sn", "z[m + j] = r * c", NOISE,
+      why="the second normal of a pair is the first again"),
+    M("noise-unit-bits", D + "noise.py", "return u2f((x >> _U12) | _ONE_BITS) - 1.0",
+      "return u2f((x >> _U11) | _ONE_BITS) - 1.0", NOISE,
+      why="uniforms from 53 shifted bits corrupt the exponent field"),
+    M("fastnodes-rows-stimulus", D + "fastnodes.py", "acc[i] = h[i] + stim[i] - u[i]",
+      "acc[i] = h[i] - u[i]", NOISE, NEURAL, why="the kernel's nodes ignore their stimulus"),
+    M("fastnodes-rows-diagonal", D + "fastnodes.py",
+      "acc[row + k] += data[start + k] * out[col + k]",
+      "acc[row + k] += data[start + k] * out[col]", NOISE,
+      why="a diagonal segment reads one column for all its rows"),
+    M("fastnodes-layout-order", D + "fastnodes.py", "for off in np.unique(cols - rows):",
+      "for off in np.unique(cols - rows)[::-1]:", NOISE,
+      why="segments summed in another order: the rows' sums change in the last bits"),
     M("projection-contract", D + "projection.py",
       'return x.sum(axis=ax) if self.mode == "sum" else x.max(axis=ax)',
       'return x.max(axis=ax) if self.mode == "sum" else x.sum(axis=ax)', FIELDS, NODES,
