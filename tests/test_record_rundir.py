@@ -81,3 +81,27 @@ def test_atomic_json_failure_keeps_the_old_file(tmp_path):
         write_json_atomic(path, {"a": float("nan")})
     assert json.loads(path.read_text()) == {"a": 1}
     assert os.listdir(tmp_path) == ["m.json"]
+
+
+def test_stale_staging_left_by_a_crash_is_removed_by_the_next_run(tmp_path):
+    import os
+    import time
+
+    from dftseq.record.lock import RunLock
+    from dftseq.record.rundir import STALE_STAGING_S, remove_stale_staging, stage_run_dir
+
+    old = time.time() - STALE_STAGING_S - 60
+    crashed = tmp_path / ".20260101-000000_x_tlearn_aaaaaa.staging"
+    crashed.mkdir()
+    (crashed / "manifest.json").write_text("{}")
+    os.utime(crashed, (old, old))
+    fresh = tmp_path / ".20260101-000001_x_tlearn_bbbbbb.staging"  # being prepared now
+    fresh.mkdir()
+    held = tmp_path / ".20260101-000002_x_tlearn_cccccc.staging"  # old but its run is alive
+    held.mkdir()
+    with RunLock(held):
+        os.utime(held, (old, old))
+        staging, _ = stage_run_dir(tmp_path, "y", "tlearn")
+        assert not crashed.exists() and fresh.is_dir() and held.is_dir() and staging.is_dir()
+    assert remove_stale_staging(tmp_path, max_age_s=0.0) != []  # now unlocked: removed
+    assert not held.exists()

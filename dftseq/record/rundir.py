@@ -6,7 +6,10 @@ draws a new random suffix and tries again. Names sort by start time across machi
 
 A run directory is prepared under a hidden staging name (``.<name>.staging``, which
 ``dftseq ls`` skips) and renamed into place once it holds its manifest and data file, so
-a kill or a full disk never leaves a run directory without a manifest.
+a kill or a full disk never leaves a run directory without a manifest. A process killed
+before that rename leaves its staging directory behind; the next run staged in the same
+place removes such leftovers (:func:`remove_stale_staging`: unlocked and older than
+:data:`STALE_STAGING_S`, so a run being prepared right now is never touched).
 """
 
 from __future__ import annotations
@@ -15,13 +18,16 @@ import os
 import re
 import secrets
 import shutil
+import time
 from datetime import datetime, timezone
 from pathlib import Path
 
 from dftseq.errors import UserError
+from dftseq.record.lock import is_locked
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.=+-]+")
 _MAX_ATTEMPTS = 64
+STALE_STAGING_S = 600.0  # a staging directory this old and unlocked is a crash's leftover
 
 
 def safe_component(text: str) -> str:
@@ -44,6 +50,7 @@ def create_run_dir(runs_dir: Path, name: str, learner: str, now: datetime | None
 def stage_run_dir(runs_dir: Path, name: str, learner: str,
                   now: datetime | None = None) -> tuple[Path, Path]:
     """Create a hidden staging directory; return it and the run directory it will become."""
+    remove_stale_staging(Path(runs_dir))
     staging = _claim(Path(runs_dir), name, learner, now, ".{}.staging")
     final = staging.parent / staging.name[1:-len(".staging")]
     return staging, final
@@ -55,6 +62,23 @@ def publish_run_dir(staging: Path, final: Path) -> Path:
         raise FileExistsError(f"{final} exists")
     os.rename(staging, final)
     return final
+
+
+def remove_stale_staging(runs_dir: Path, max_age_s: float = STALE_STAGING_S) -> list[Path]:
+    """Remove the staging directories under ``runs_dir`` that no live process holds (their
+    ``run.lock`` is free) and that were last modified more than ``max_age_s`` ago."""
+    if not runs_dir.is_dir():
+        return []
+    now, removed = time.time(), []
+    for path in runs_dir.glob(".*.staging"):
+        try:
+            old = now - path.stat().st_mtime > max_age_s
+        except OSError:
+            continue
+        if path.is_dir() and old and not is_locked(path):
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
 
 
 def discard_staging(staging: Path) -> None:
