@@ -2,17 +2,19 @@
 
 :class:`BatchedNeuralRunner` runs exactly the dynamics of the per-trial reference
 :class:`~dftseq.behavior.neural_agent.NeuralRunner` (which stays as the readable oracle the
-tests compare against), but a whole ``advance(n)`` is one numba call: ``prange`` over trials,
-and per trial the choice (:func:`dftseq.learn.rules.select` or
-:func:`~dftseq.behavior.organiser.compete`), the world's attempt
-(:func:`dftseq.worlds.abstract.dynamics.attempt`), the node dynamics until the CoS or CoD and
-the learner's update (:func:`dftseq.learn.rules.observe`), with no Python per transition or
-time step.
+tests compare against), but a whole ``advance(n)`` is one numba call: per trial the choice
+(:func:`dftseq.learn.rules.select` or :func:`~dftseq.behavior.organiser.compete`), the
+world's attempt (:func:`dftseq.worlds.abstract.dynamics.attempt`), the node dynamics until
+the CoS or CoD and the learner's update (:func:`dftseq.learn.rules.observe`), with no Python
+per transition or time step.
 
-Same seeds, same streams and the same node kernel (:func:`dftseq.behavior.compiled.attempt`,
-called here with preallocated scratch), so the data are bit-identical to the reference's
-(tested). Trials whose activity is logged run the same kernel one transition at a time while
-their node activity is logged, so their logs too are the reference's.
+Trials without logs run in :func:`dftseq.behavior.lockstep.advance_lockstep` (one share of
+trials per thread, stepping together). Trials whose activity is logged run
+:func:`advance_rows` (``prange`` over trials, per trial the reference's node kernel
+:func:`dftseq.behavior.compiled.attempt` with preallocated scratch), one transition at a
+time while their node activity is logged, so their logs too are the reference's. Same
+seeds, same streams, per trial the same operations: the data are bit-identical to the
+reference's (tested).
 """
 
 from __future__ import annotations
