@@ -53,7 +53,9 @@ def _assert_same(ref, fast):
     ("tasks/pick_place_high_failure.yaml", ["failure.ends_episode=true", "neural.noise=0.3"]),
     ("tasks/pick_place_neural.yaml", ["neural.sigmoid=abs", "neural.beta=100"]),  # no exp
 ])
-def test_batched_equals_reference(task, overrides):
+@pytest.mark.parametrize("lockstep_min", [1, 10**9], ids=["lock-step", "per-trial"])
+def test_batched_equals_reference(task, overrides, lockstep_min, monkeypatch):
+    monkeypatch.setattr(BatchedNeuralRunner, "lockstep_min_trials", lockstep_min)
     ref, fast = _pair(task, overrides)
     for n in CHUNKS:
         ref.advance(n)

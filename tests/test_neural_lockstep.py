@@ -13,6 +13,12 @@ NO_LOG = "neural.log.trials=[]"  # every trial on the lock-step path
 HIGH_FAILURE = ("tasks/pick_place_high_failure.yaml", ["neural.noise=0.3", NO_LOG])
 
 
+@pytest.fixture(autouse=True)
+def _always_lock_step(monkeypatch):
+    """These tests are about the lock-step kernel, whatever the block size."""
+    monkeypatch.setattr(BatchedNeuralRunner, "lockstep_min_trials", 1)
+
+
 def _runners(task, overrides, trials, make=(NeuralRunner, BatchedNeuralRunner)):
     spec = load_task(task, overrides=["agent=neural", *overrides]).spec
     world, params = build.world_model(spec), build.learner_params(spec)
@@ -81,3 +87,22 @@ def test_competitive_selection_runs_in_lock_step():
     fast.advance(30)
     for t in range(4):
         _assert_rows_equal(ref, t, fast, t)
+
+
+def test_small_shares_take_the_per_trial_kernel_and_large_ones_the_lock_step(monkeypatch):
+    from dftseq.behavior import batched
+
+    monkeypatch.setattr(BatchedNeuralRunner, "lockstep_min_trials", 8)
+    calls = []
+    real = batched.advance_lockstep
+    monkeypatch.setattr(batched, "advance_lockstep",
+                        lambda shares, rows, *a: calls.append(rows.size) or real(shares,
+                                                                                 rows, *a))
+    threads = numba.get_num_threads()
+    (small,) = _runners(*HIGH_FAILURE, trials=range(8 * threads - 1),
+                        make=(BatchedNeuralRunner,))
+    small.advance(3)
+    assert calls == []
+    (large,) = _runners(*HIGH_FAILURE, trials=range(8 * threads), make=(BatchedNeuralRunner,))
+    large.advance(3)
+    assert calls == [8 * threads]

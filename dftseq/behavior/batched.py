@@ -153,6 +153,11 @@ class BatchedNeuralRunner:
         self._plain = np.setdiff1d(np.arange(n, dtype=np.int64), self._logged)
         self._no_log = (np.zeros(0, dtype=np.int64), np.zeros((0, N)), np.zeros(1, np.int64))
 
+    # Trials per thread below which the per-trial kernel is faster than the lock-step one
+    # (measured on one core, pick_place_neural: 2 / 4 / 8 / 16 trials in lock-step 7.5k /
+    # 19k / 24k / 31k transitions per CPU second, per trial 23-24k); both give the same bits.
+    lockstep_min_trials = 8
+
     # the reference's state arrays are this runner's state (shared, not copied)
     @property
     def counters(self) -> np.ndarray:
@@ -176,11 +181,15 @@ class BatchedNeuralRunner:
             self._run_logged(int(t), done, n)
 
     def _run_lockstep(self, rows: np.ndarray, n: int) -> None:
-        """Rows without logs: :func:`dftseq.behavior.lockstep.advance_lockstep`."""
+        """Rows without logs: :func:`dftseq.behavior.lockstep.advance_lockstep`, or the
+        per-trial kernel when the threads' shares are too small to fill a vector."""
         r, sec, m = self.ref, self.section, self.learner
         (seg, data), h, rate, beta, theta, noise_scale, n_noisy = self._sysa
-        self._stuck[rows] = 0
         shares = min(numba.get_num_threads(), rows.size)
+        if rows.size < self.lockstep_min_trials * shares:
+            self._run(rows, n)
+            return
+        self._stuck[rows] = 0
         advance_lockstep(
             shares, rows, n, self._p, r._world, bool(self.world.failure_ends_episode),
             sec.selection == "competitive", r._competition, float(sec.dt),
