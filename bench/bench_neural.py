@@ -9,6 +9,15 @@ libm-based scalar code (``sigmoid_eval_ns``, ``box_muller_normal_ns``: the arith
 the kernel before the SIMD rewrite), and the per-trial reference for comparison. Rates are
 given per wall second (the machine is shared: measured under load) and per CPU second of
 this process (all threads); NUMBA_NUM_THREADS=1 gives per-core figures.
+
+Two readings of the 60,000/s target are printed. ``batched_transitions_per_s`` is the
+in-process runner (numba threads) over ``--transitions`` transitions from the start of
+learning, where most attempts end by the 200-step timer (the slowest phase: ~192 time
+steps per transition). ``run_transitions_per_s`` is a whole ``dftseq train`` of 100 trials
+x 20,000 transitions (trials on all cores, HDF5 checkpoints included), the issue's "100 x
+20,000 transitions take <= 35 s"; later transitions are faster (learned sequences end in
+their CoS after 20-120 steps). ``meets_targets`` needs the run's rate, the 35 s, and the
+driver's memory.
 """
 
 from __future__ import annotations
@@ -141,12 +150,13 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=100)
     ap.add_argument("--transitions", type=int, default=1000)
     ap.add_argument("--reference-transitions", type=int, default=300)
-    ap.add_argument("--rss-transitions", type=int, default=2000)
+    ap.add_argument("--run-transitions", type=int, default=20000)
     a = ap.parse_args()
     fast = agent_rate(BatchedNeuralRunner, a.trials, a.transitions)
     ref = agent_rate(NeuralRunner, 1, a.reference_transitions)
     prim = primitive_costs()
-    rss, rss_wall = driver_rss(a.trials, a.rss_transitions)
+    rss, run_wall = driver_rss(a.trials, a.run_transitions)
+    run_rate = a.trials * a.run_transitions / run_wall
     noisy = 29  # noisy nodes of pick_place_neural
     floor = fast["nodes"] * prim["fast_sigmoid_ns"] + noisy * prim["fast_normal_ns"]
     old_floor = fast["nodes"] * prim["sigmoid_ns"] + noisy * prim["normal_ns"]
@@ -173,10 +183,13 @@ def main() -> None:
         "target_cpu_ns_per_time_step": 174,
         "reference_transitions_per_cpu_s": round(ref["transitions_per_cpu_s"], 1),
         "speedup_per_cpu_s": round(fast["transitions_per_cpu_s"] / ref["transitions_per_cpu_s"], 2),
+        "run": f"dftseq train, {a.trials} trials x {a.run_transitions} transitions",
+        "run_wall_s": round(run_wall, 1),
+        "run_wall_target_s": 35.0,
+        "run_transitions_per_s": round(run_rate, 1),
         "driver_max_rss_mib": round(rss, 1),
-        "driver_rss_run": f"{a.trials} trials x {a.rss_transitions} transitions, {rss_wall:.1f} s",
         "driver_rss_target_mib": 1024,
-        "meets_targets": bool(fast["transitions_per_s"] >= 60000 and rss < 1024),
+        "meets_targets": bool(run_rate >= 60000 and run_wall <= 35.0 and rss < 1024),
         "python": platform.python_version(),
         "numpy": np.__version__,
     }
