@@ -28,7 +28,7 @@ from numba import prange
 from dftseq.behavior import compiled as cx
 from dftseq.behavior import neural_agent as na
 from dftseq.behavior.lockstep import advance_lockstep
-from dftseq.behavior.organiser import compete
+from dftseq.behavior.transition import choose_and_attempt, conclude
 from dftseq.learn import rules
 from dftseq.learn.metrics import Checkpoint, policy_metrics
 from dftseq.learn.params import LearnerParams
@@ -47,47 +47,22 @@ def _advance_trial(n_steps, p, world, fail_ends, competitive, cp, dt, max_steps,
     """Trial row ``t``: ``n_steps`` transitions as ``NeuralRunner._transition``; timeline rows
     go to slot ``j`` of ``tl`` (none if ``j < 0``). Returns 0, or the 1-based transition at
     which an attempt reached neither CoS nor CoD."""
-    fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward = world
-    B = fail_prob.shape[1]
-    F = B
+    B = world[0].shape[1]
     K = values.shape[0] // (B + 1)
     row = np.zeros(B)
     for _ in range(n_steps):
-        s = c[na.C_STATE]
-        if competitive:
-            for k in range(B):
-                row[k] = values[s * K + k]
-            b, steps = compete(row, cp, fvars[rules.FV_EPS], dt, nrng)
-            c[na.C_TICKS] += steps
-        else:
-            b = rules.select(p, values, fvars, K, B, s, lrng)
-        s2, prog, r, dur, outcome, terminal = dynamics.attempt(
-            fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, wrng, s,
-            c[na.C_PROGRESS], b)
+        s, b, s2, prog, r, dur, outcome, terminal = choose_and_attempt(
+            p, world, competitive, cp, dt, values, fvars, lrng, wrng, nrng, c, row)
         cos_at = int(np.ceil(dur / dt)) if outcome == dynamics.SUCCESS else -1
-        transition = c[na.C_TRANSITIONS] + 1
         event, start, end = cx.attempt(
             u, out, sysa, kind, idx, signals, timers, lanes, buf, c[na.C_PREV], b, cos_at,
             outcome == dynamics.PRECONDITION, max_steps, c[na.C_TICKS], log_every, log_t,
             log_u, log_n)
         if event == cx.EV_STUCK:
-            return transition
-        if event == cx.EV_COD and outcome == dynamics.SUCCESS:
-            s2, prog, r, terminal, outcome = F, 0, 0.0, False, dynamics.TIMER
-        truncated = fail_ends and s2 == F
-        rules.observe(p, values, traces, active, ivars, fvars, K, B, s, b, s2, r, terminal,
-                      truncated)
-        c[na.C_TRANSITIONS] = transition
-        c[na.C_TICKS] = end
-        creward[t] += r
-        if terminal:
-            c[na.C_EPISODES] += 1
-            if c[na.C_DISC_TR] < 0:
-                c[na.C_DISC_TR] = transition
-                c[na.C_DISC_T] = int(np.rint(end * dt))
-        c[na.C_STATE] = F if terminal else s2
-        c[na.C_PROGRESS] = prog
-        c[na.C_PREV] = b
+            return c[na.C_TRANSITIONS] + 1
+        transition, outcome = conclude(
+            p, fail_ends, dt, B, K, values, traces, active, ivars, fvars, c, creward, t, s, b,
+            s2, prog, r, terminal, outcome, event, end)
         if j >= 0:  # timeline row; slot j's count is kept in tl[j, 0, 0]
             k = tl[j, 0, 0] + 1
             tl[j, k, 0] = transition
@@ -312,13 +287,13 @@ def _refresh_caches() -> None:
     """Flush the compiled caches if an inlined or called source changed (``_jitcache``)."""
     import sys
 
-    from dftseq.behavior import lockstep, organiser
+    from dftseq.behavior import lockstep, organiser, transition
     from dftseq.dft import blocknodes, fastmath, fastnodes, noise, sigmoid
     from dftseq.learn import _jitcache, params, rng
     from dftseq.worlds.abstract import model
 
     _jitcache.refresh_if_sources_changed(
-        [sys.modules[__name__], cx, lockstep, blocknodes],
+        [sys.modules[__name__], cx, lockstep, blocknodes, transition],
         sources=[rng, rules, params, dynamics, model, cx, organiser, fastnodes, fastmath, noise,
                  sigmoid])
 

@@ -30,9 +30,8 @@ from numba import prange
 from dftseq.behavior import compiled as cx
 from dftseq.behavior import neural_agent as na
 from dftseq.behavior.eb import THRESHOLD
-from dftseq.behavior.organiser import compete
+from dftseq.behavior.transition import choose_and_attempt, conclude
 from dftseq.dft.blocknodes import block_normals, block_outputs, block_update
-from dftseq.learn import rules
 from dftseq.worlds.abstract import dynamics
 
 # a trial's transition in progress (columns of the share's int table ``st``, row = trial)
@@ -113,20 +112,8 @@ def _begin(tr, st):
     """Start a trial's next transition (``_advance_trial`` up to the node dynamics): choose
     b, the world's attempt; the attempt's pending values go to ``st``; returns r."""
     p, world, competitive, cp, dt, values, fvars, lrng, wrng, nrng, c, row = tr
-    fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward = world
-    B = fail_prob.shape[1]
-    K = values.shape[0] // (B + 1)
-    s = c[na.C_STATE]
-    if competitive:
-        for k in range(B):
-            row[k] = values[s * K + k]
-        b, steps = compete(row, cp, fvars[rules.FV_EPS], dt, nrng)
-        c[na.C_TICKS] += steps
-    else:
-        b = rules.select(p, values, fvars, K, B, s, lrng)
-    s2, prog, r, dur, outcome, terminal = dynamics.attempt(
-        fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, wrng, s,
-        c[na.C_PROGRESS], b)
+    s, b, s2, prog, r, dur, outcome, terminal = choose_and_attempt(
+        p, world, competitive, cp, dt, values, fvars, lrng, wrng, nrng, c, row)
     st[P_S], st[P_B], st[P_S2], st[P_PROG], st[P_OUTCOME] = s, b, s2, prog, outcome
     st[P_TERMINAL] = 1 if terminal else 0
     st[P_COS_AT] = int(np.ceil(dur / dt)) if outcome == dynamics.SUCCESS else -1
@@ -139,29 +126,10 @@ def _begin(tr, st):
 def _finish(p, world, fail_ends, values, traces, active, ivars, fvars, c, creward, t, st, r,
             event, dt):
     """Trial ``t``'s transition after its event (``_advance_trial`` after the attempt)."""
-    fail_prob = world[0]
-    B = F = fail_prob.shape[1]
-    K = values.shape[0] // (B + 1)
-    s, b, s2, prog = st[P_S], st[P_B], st[P_S2], st[P_PROG]
-    terminal = st[P_TERMINAL] != 0
-    if event == cx.EV_COD and st[P_OUTCOME] == dynamics.SUCCESS:
-        s2, prog, r, terminal = F, 0, 0.0, False
-    truncated = fail_ends and s2 == F
-    rules.observe(p, values, traces, active, ivars, fvars, K, B, s, b, s2, r, terminal,
-                  truncated)
-    transition = c[na.C_TRANSITIONS] + 1
-    end = st[P_T]
-    c[na.C_TRANSITIONS] = transition
-    c[na.C_TICKS] = end
-    creward[t] += r
-    if terminal:
-        c[na.C_EPISODES] += 1
-        if c[na.C_DISC_TR] < 0:
-            c[na.C_DISC_TR] = transition
-            c[na.C_DISC_T] = int(np.rint(end * dt))
-    c[na.C_STATE] = F if terminal else s2
-    c[na.C_PROGRESS] = prog
-    c[na.C_PREV] = b
+    B = world[0].shape[1]
+    conclude(p, fail_ends, dt, B, values.shape[0] // (B + 1), values, traces, active, ivars,
+             fvars, c, creward, t, st[P_S], st[P_B], st[P_S2], st[P_PROG], r,
+             st[P_TERMINAL] != 0, st[P_OUTCOME], event, st[P_T])
 
 
 @numba.njit(cache=True, inline="always")
