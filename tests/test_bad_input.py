@@ -352,3 +352,11 @@ def test_corpus_has_at_least_60_cases():
     n = (len(SPEC_FILES) + 3 + len(test_bad_set_override.pytestmark[0].args[1])
          + len(CLI_CASES) + len(RUN_DAMAGE) + 1 + len(SWEEP_DAMAGE))
     assert n >= 60, n
+
+
+def test_an_event_log_for_the_neural_agent_is_refused(tmp_path):
+    """It would be an empty events/transitions: one error line that says where to look."""
+    err = assert_bad_input(["train", TASKS / "pick_place_neural.yaml", "--runs-dir",
+                            tmp_path / "runs", "--set", "log.events=true"], tmp_path)
+    assert "log.events" in err and "neural agent" in err, err
+    assert not (tmp_path / "runs").exists()

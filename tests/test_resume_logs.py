@@ -20,7 +20,8 @@ from conftest import TASKS
 from dftseq.run import resume, train
 from dftseq.spec import load_task
 
-RUN = ["log.events=true", "run.trials=2", "run.transitions=600", "run.checkpoint_every=200"]
+RUN = ["run.trials=2", "run.transitions=600", "run.checkpoint_every=200"]
+EVENTS = {"transition": ["log.events=true"], "neural": []}  # the neural agent: fields/ only
 # the transition engine writes the event log; the neural agent the field log (fields/)
 AGENTS = {"transition": ("events/transitions",), "neural": ("fields/timeline/behaviour",
                                                              "fields/nodes/")}
@@ -78,7 +79,7 @@ def test_crash_with_extra_log_rows_then_resume_equals_the_uninterrupted_run(tmp_
     from dftseq.build import make_runner
     from dftseq.run import driver
 
-    loaded = load_task(TASKS / "pick_place.yaml", [f"agent={agent}", *RUN])
+    loaded = load_task(TASKS / "pick_place.yaml", [f"agent={agent}", *RUN, *EVENTS[agent]])
     whole = contents(train(loaded, tmp_path / "a", handle_signals=False).path)
     logs = [k for k in whole if k.startswith(AGENTS[agent]) and len(whole[k])]
     assert len(logs) >= len(AGENTS[agent])

@@ -123,7 +123,9 @@ class Failure(StrictModel):
 class Log(StrictModel):
     """What the run records besides the curves."""
 
-    events: StrictBool = Field(False, description="Write the transition event log to data.h5.")
+    events: StrictBool = Field(False, description=(
+        "Write the transition event log to data.h5 (transition engine and youBot; the neural "
+        "agent logs its trials' transitions in fields/timeline instead)."))
     values: StrictBool = Field(True, description="Write value tables at every checkpoint.")
 
 

@@ -27,6 +27,7 @@ def problems(spec: TaskSpec) -> Iterator[Problem]:
     yield from _precondition_names(spec)
     yield from _duration_names(spec)
     yield from _precondition_contradictions(spec)
+    yield from _event_log(spec)
 
 
 def _behaviour_names(spec: TaskSpec) -> Iterator[Problem]:
@@ -131,3 +132,12 @@ def _precondition_contradictions(spec: TaskSpec) -> Iterator[Problem]:
                     f"not meet, so it always fails from there",
                     "drop this pair or add the state to the precondition",
                 )
+
+
+def _event_log(spec: TaskSpec) -> Iterator[Problem]:
+    """``log.events`` is written by the transition engine and the youBot, not the neural
+    agent (which logs its trials' transitions in the field log instead)."""
+    if spec.log.events and spec.agent == "neural" and spec.world == "abstract":
+        yield (("log", "events"), "the neural agent writes no transition event log",
+               "its logged trials' transitions are in fields/timeline (neural.log.trials, "
+               "neural.log.timeline); use agent: transition for events/transitions")
