@@ -71,6 +71,7 @@ FLUSH, LIVENESS = "tests/test_run_flush.py", "tests/test_liveness.py"
 GAPS = "tests/test_mutation_gaps.py"  # tests written because a mutant survived
 FASTMATH, NOISE = "tests/test_dft_fastmath.py", "tests/test_dft_noise.py"
 NEURAL = "tests/test_neural_agent.py"
+LOCKSTEP, BATCHED = "tests/test_neural_lockstep.py", "tests/test_neural_batched.py"
 
 L, D, W, R = "dftseq/learn/", "dftseq/dft/", "dftseq/worlds/abstract/", "dftseq/record/"
 
@@ -235,6 +236,25 @@ MUTANTS: tuple[Mutant, ...] = (
     M("fastnodes-layout-order", D + "fastnodes.py", "for off in np.unique(cols - rows):",
       "for off in np.unique(cols - rows)[::-1]:", NOISE,
       why="segments summed in another order: the rows' sums change in the last bits"),
+    # ---- the lock-step kernel (trials stepping together) and its block node math
+    M("blocknodes-stimulus", D + "blocknodes.py", "acc[j] = hi + st[j] - u[j]",
+      "acc[j] = hi - u[j]", LOCKSTEP, BATCHED, why="block nodes ignore their stimulus"),
+    M("blocknodes-row-segments", D + "blocknodes.py", "r = row + k if diagonal else row",
+      "r = row + k", LOCKSTEP, BATCHED, why="a ROW segment summed as a diagonal one"),
+    M("blocknodes-sine-half", D + "blocknodes.py", "zb[j] = rad * sn", "zb[j] = rad * c",
+      LOCKSTEP, BATCHED, why="the block's second normal of a pair is the first again"),
+    M("lockstep-quiet-due", "dftseq/behavior/lockstep.py",
+      "quiet[j] = (hit == (col[W_GO, j] == 0)) & (steps < col[W_DUE, j])",
+      "quiet[j] = hit == (col[W_GO, j] == 0)", LOCKSTEP, BATCHED,
+      why="a column waiting for its CoS signal counts as quiet: the signal comes late"),
+    M("lockstep-retire", "dftseq/behavior/lockstep.py",
+      "_column(blk, j, u[t], out[t], timers[t], lanes[t], False)  # retire trial t",
+      "pass  # retire trial t", LOCKSTEP, BATCHED,
+      why="a finished trial's node state is never written back"),
+    M("lockstep-compaction", "dftseq/behavior/lockstep.py",
+      "            if j < m:\n                _move(blk, col, m, j)",
+      "            if j < m - 1:\n                _move(blk, col, m, j)", LOCKSTEP, BATCHED,
+      why="the last live column is dropped when the one before it retires"),
     M("projection-contract", D + "projection.py",
       'return x.sum(axis=ax) if self.mode == "sum" else x.max(axis=ax)',
       'return x.max(axis=ax) if self.mode == "sum" else x.sum(axis=ax)', FIELDS, NODES,
