@@ -10,7 +10,7 @@ per transition or time step.
 
 Trials without logs run in :func:`dftseq.behavior.lockstep.advance_lockstep` (one share of
 trials per thread, stepping together). Trials whose activity is logged run
-:func:`advance_rows` (``prange`` over trials, per trial the reference's node kernel
+:func:`advance_rows` (a loop over trials, per trial the reference's node kernel
 :func:`dftseq.behavior.compiled.attempt` with preallocated scratch), one transition at a
 time while their node activity is logged, so their logs too are the reference's. Same
 seeds, same streams, per trial the same operations: the data are bit-identical to the
@@ -23,7 +23,6 @@ from collections.abc import Sequence
 
 import numba
 import numpy as np
-from numba import prange
 
 from dftseq.behavior import compiled as cx
 from dftseq.behavior import neural_agent as na
@@ -76,12 +75,15 @@ def _advance_trial(n_steps, p, world, fail_ends, competitive, cp, dt, max_steps,
     return 0
 
 
-@numba.njit(parallel=True, cache=True)
+# Not ``parallel``: its rows are the logged trial and the few trials below
+# ``lockstep_min_trials``, and every run advances its trials in one-thread worker processes
+# (run.parallel); a parfor here cost 13 s of the first run's compile and gained nothing.
+@numba.njit(cache=True)
 def advance_rows(rows, slots, n_steps, p, world, fail_ends, competitive, cp, dt, max_steps, sysa,
                  kind, idx, signals, lrng, values, traces, active, ivars, fvars, wrng, nrng,
                  lanes, u, out, timers, counters, creward, stim, z, acc, tl, log_every, log_t,
                  log_u, log_n, stuck):
-    """Advance trial rows ``rows`` by ``n_steps`` transitions each, in parallel.
+    """Advance trial rows ``rows`` by ``n_steps`` transitions each.
 
     ``slots[i]`` is row ``rows[i]``'s timeline slot in ``tl`` (-1: none); node activity is
     logged (``log_every > 0``) only for a single row. ``stuck[row]`` gets the transition at
@@ -89,7 +91,7 @@ def advance_rows(rows, slots, n_steps, p, world, fail_ends, competitive, cp, dt,
     """
     layout, h, rate, beta, theta, noise_scale, n_noisy = sysa  # parfors take flat arguments
     seg, data = layout
-    for i in prange(rows.shape[0]):
+    for i in range(rows.shape[0]):
         t = rows[i]
         system = ((seg, data), h, rate, beta, theta, noise_scale, n_noisy)
         stuck[t] = _advance_trial(

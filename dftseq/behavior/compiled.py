@@ -127,9 +127,24 @@ def _tick(u, out, sysa, kind, buf, lanes, noisy, idx, timers, signals, t, log_ev
     if log_every > 0 and t % log_every == 0 and log_n[0] < log_t.shape[0]:
         k = log_n[0]
         log_t[k] = t
-        log_u[k, :] = u
+        for i in range(u.shape[0]):  # a loop, not log_u[k, :] = u: no shape-check branch
+            log_u[k, i] = u[i]
         log_n[0] = k + 1
     return t
+
+
+@numba.njit(cache=True, inline="always")
+def _held(u, idx, e):
+    """Whether EB ``e``'s CoS or CoD node is still above threshold."""
+    return u[idx[e, I_COS]] > THRESHOLD or u[idx[e, I_COD]] > THRESHOLD
+
+
+@numba.njit(cache=True, inline="always")
+def _go(stim, idx, b, go, unmet, pre_w):
+    """EB ``b``'s go signal on (and its precondition input when unmet)."""
+    stim[idx[b, I_TASK]] = go
+    if unmet:
+        stim[idx[b, I_PRE]] = pre_w
 
 
 @numba.njit(cache=True, error_model="numpy")  # no ZeroDivisionError branches: vectorisable
@@ -148,30 +163,37 @@ def attempt(u, out, sysa, kind, idx, signals, timers, lanes, buf, prev, b, cos_a
     for i in range(u.shape[0]):
         stim[i] = 0.0
     go, cos_w, pre_w = signals[0], signals[1], signals[2]
+    # one loop with one _tick call site (it is inlined: one site compiles in half the time):
+    # first the release (no go signal until the last EB's CoS and CoD are off again), then
+    # EB b from its go signal until its CoS or CoD
+    releasing = prev >= 0 and _held(u, idx, prev)
+    start = t
+    if not releasing:
+        _go(stim, idx, b, go, unmet, pre_w)
     steps = 0
-    if prev >= 0:  # release: no go signal until the last EB's CoS and CoD are off again
-        while u[idx[prev, I_COS]] > THRESHOLD or u[idx[prev, I_COD]] > THRESHOLD:
-            t = _tick(u, out, sysa, kind, buf, lanes, noisy, idx, timers, signals, t,
-                      log_every, log_t, log_u, log_n)
+    k = 0
+    while True:
+        if not releasing:
+            if k >= max_steps:
+                return EV_STUCK, start, t
+            if cos_at >= 0 and k >= cos_at:
+                stim[idx[b, I_COS]] = cos_w
+        t = _tick(u, out, sysa, kind, buf, lanes, noisy, idx, timers, signals, t, log_every,
+                  log_t, log_u, log_n)
+        if releasing:
             steps += 1
             if steps >= max_steps:
                 return EV_STUCK, t, t
-    start = t
-    stim[idx[b, I_TASK]] = go
-    if unmet:
-        stim[idx[b, I_PRE]] = pre_w
-    k = 0
-    while k < max_steps:
-        if cos_at >= 0 and k >= cos_at:
-            stim[idx[b, I_COS]] = cos_w
-        t = _tick(u, out, sysa, kind, buf, lanes, noisy, idx, timers, signals, t, log_every,
-                  log_t, log_u, log_n)
-        k += 1
-        if u[idx[b, I_COS]] > THRESHOLD:
-            return EV_COS, start, t
-        if u[idx[b, I_COD]] > THRESHOLD:
-            return EV_COD, start, t
-    return EV_STUCK, start, t
+            if not _held(u, idx, prev):
+                releasing = False
+                start = t
+                _go(stim, idx, b, go, unmet, pre_w)
+        else:
+            k += 1
+            if u[idx[b, I_COS]] > THRESHOLD:
+                return EV_COS, start, t
+            if u[idx[b, I_COD]] > THRESHOLD:
+                return EV_COD, start, t
 
 
 def run_attempt(system: CompiledSystem, u, out, timers, lanes, prev, b, cos_at, unmet,

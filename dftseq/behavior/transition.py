@@ -14,6 +14,10 @@ time steps, so this costs nothing measurable).
 
 ``world`` is ``dynamics.world_arrays(world)`` followed by the decision states, their
 correct behaviours and the shaping potential (``rules.potential_of``).
+
+The two are compiled functions of their own, not inlined into the kernels: both kernels
+then share one compiled copy (a first run compiles it once, not once per call site), and a
+call costs nanoseconds beside a transition's thousands of node updates.
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from dftseq.learn import rules, tracking
 from dftseq.worlds.abstract import dynamics
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def choose_and_attempt(p, world, competitive, cp, dt, values, fvars, lrng, wrng, nrng, c, row):
     """The behaviour chosen in the trial's state and the world's attempt of it:
     ``(s, b, s2, progress, reward, duration, outcome, terminal)`` (``row``: scratch of B)."""
@@ -50,7 +54,7 @@ def choose_and_attempt(p, world, competitive, cp, dt, values, fvars, lrng, wrng,
     return s, b, s2, prog, r, dur, outcome, terminal
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def conclude(p, fail_ends, dt, B, K, values, traces, active, ivars, fvars, c, creward, t, s,
              b, s2, prog, r, terminal, outcome, event, end, dec, corr, phi):
     """End trial ``t``'s transition after its node event at time step ``end``; returns

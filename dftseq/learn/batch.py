@@ -29,6 +29,7 @@ the caller drains it.
 from __future__ import annotations
 
 import numba
+import numpy as np
 from numba import prange
 
 from dftseq.learn import rules, tracking
@@ -145,8 +146,9 @@ def advance_batch(
     ``p``: ``rules.params_vector``; world arrays: ``dynamics.world_arrays`` plus
     ``fail_ends`` (bool); ``dec``/``corr``: decision states and their correct behaviours.
     """
-    for t in prange(rng.shape[0]):
-        _advance_trial(
+    for i in prange(rng.shape[0]):
+        t = np.int64(i)  # prange's index is uint64 inside the parallel region: one
+        _advance_trial(  # specialisation of _advance_trial, not two (half the compile)
             p, fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, fail_ends, dec, corr,
             dix, trk[t], trkf[t], phi, rng[t], values[t], traces[t], active[t], ivars[t],
             fvars[t], wvars[t], creward, t, n_steps, every, first, rec_corr, rec_margin,
