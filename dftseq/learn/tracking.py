@@ -13,8 +13,11 @@ re-evaluates a row after an update only when its greedy choice *can* have change
   in ``fvars[FV_DRIFT]``; a margin moves by at most twice that, so a row whose |margin|
   exceeds twice the drift since its evaluation (plus a rounding slack) keeps its sign.
 
-So a converged row costs one comparison per transition and rows far from the learner's
-path nothing; a row is scanned (O(B)) only when its sign is in doubt.
+A row is scanned (O(B)) only when its sign is in doubt. And most transitions need no
+look at the rows at all: :func:`refresh` returns the drift up to which every row in the
+window keeps its sign (the smallest of their bounds), so the engine calls it again only
+once the drift has passed that, or a row re-enters the window (:func:`note_credit` says
+so); a transition otherwise costs one comparison.
 
 ``learned`` is the transition count (1-based, as discovery) after whose update the policy
 became fully correct and has stayed so since; ``-1`` while it is not fully correct. At the
@@ -95,40 +98,68 @@ def fully_correct(values: np.ndarray, K: int, n_choices: int, dec: np.ndarray,
 
 @numba.njit(cache=True, inline="always")
 def note_credit(ivars: np.ndarray, s: int, dix: np.ndarray, trk: np.ndarray,
-                transition: int) -> None:
+                transition: int) -> bool:
     """Before the update of ``transition`` from state ``s``: the rows it credits (the
-    pending transition's and ``s``, which a terminal or T-max update credits)."""
+    pending transition's and ``s``, which a terminal or T-max update credits). Returns
+    whether one of them comes back into the window (it was outside: no bound covers it)."""
     D = (trk.shape[0] - N_HEAD) // 2
+    oldest = transition - trk[TK_WINDOW]
+    entered = False
     if ivars[rules.IV_HAS_PEND] == 1:
         d = dix[ivars[rules.IV_PEND_S]]
         if d >= 0:
+            entered = trk[N_HEAD + D + d] < oldest
             trk[N_HEAD + D + d] = transition
     d = dix[s]
     if d >= 0:
+        entered = entered or trk[N_HEAD + D + d] < oldest
         trk[N_HEAD + D + d] = transition
+    return entered
+
+
+@numba.njit(cache=True, inline="always")
+def _bound(trkf: np.ndarray, D: int, d: int) -> float:
+    """The drift below which row ``d`` keeps its sign: the skip test of :func:`refresh`,
+    2·(drift − drift_d) + SLACK + 1e-15·drift < |margin_d|, solved for the drift (rounded
+    down by a relative 1e-12, far inside SLACK)."""
+    return (abs(trkf[d]) + 2.0 * trkf[D + d] - SLACK) / (2.0 + 1e-15) * (1.0 - 1e-12)
+
+
+@numba.njit(cache=True, inline="always")
+def bound(trk: np.ndarray, trkf: np.ndarray, transition: int) -> float:
+    """The drift up to which no row in the window can change its sign (after
+    ``transition``): the value :func:`refresh` returns, for a start from stored trackers."""
+    D = (trk.shape[0] - N_HEAD) // 2
+    oldest = transition - trk[TK_WINDOW]
+    low = np.inf
+    for d in range(D):
+        if trk[N_HEAD + D + d] >= oldest:
+            low = min(low, _bound(trkf, D, d))
+    return low
 
 
 @numba.njit(cache=True, inline="always")
 def refresh(values: np.ndarray, fvars: np.ndarray, K: int, n_choices: int, dec: np.ndarray,
             corr: np.ndarray, trk: np.ndarray, trkf: np.ndarray, transition: int,
-            time: int) -> None:
+            time: int) -> float:
     """After the update of ``transition``: re-evaluate the rows in doubt, then the learned
-    time."""
+    time; returns the drift up to which every row in the window keeps its sign."""
     D = dec.shape[0]
     drift = fvars[rules.FV_DRIFT]
     oldest = transition - trk[TK_WINDOW]
+    low = np.inf
     for d in range(D):
         if trk[N_HEAD + D + d] < oldest:
             continue
-        if 2.0 * (drift - trkf[D + d]) + SLACK + 1e-15 * drift < abs(trkf[d]):
-            continue
-        m = margin(values, dec[d] * K, n_choices, corr[d])
-        trkf[d] = m
-        trkf[D + d] = drift
-        ok = 1 if m > 0.0 else 0
-        if ok != trk[N_HEAD + d]:
-            trk[N_HEAD + d] = ok
-            trk[TK_NCORRECT] += 1 if ok == 1 else -1
+        if 2.0 * (drift - trkf[D + d]) + SLACK + 1e-15 * drift >= abs(trkf[d]):
+            m = margin(values, dec[d] * K, n_choices, corr[d])
+            trkf[d] = m
+            trkf[D + d] = drift
+            ok = 1 if m > 0.0 else 0
+            if ok != trk[N_HEAD + d]:
+                trk[N_HEAD + d] = ok
+                trk[TK_NCORRECT] += 1 if ok == 1 else -1
+        low = min(low, _bound(trkf, D, d))
     if trk[TK_NCORRECT] == D:
         if trk[TK_LEARNED_TR] < 0:
             trk[TK_LEARNED_TR] = transition
@@ -136,6 +167,7 @@ def refresh(values: np.ndarray, fvars: np.ndarray, K: int, n_choices: int, dec: 
     else:
         trk[TK_LEARNED_TR] = -1
         trk[TK_LEARNED_T] = -1
+    return low
 
 
 def new_trackers(values: np.ndarray, fvars: np.ndarray, K: int, n_choices: int,
