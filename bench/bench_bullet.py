@@ -20,9 +20,9 @@ import time
 
 import numpy as np
 
+from dftseq.bullet.runner import trial_seeds
+from dftseq.bullet.world import KNOWN, BulletWorld
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.bullet.runner import trial_seeds
-from dftseq.worlds.bullet.world import KNOWN, BulletWorld
 
 SEQ = list(KNOWN)
 

@@ -15,7 +15,7 @@ import argparse
 import json
 import time
 
-from dftseq.worlds.bullet.evaluate import evaluate
+from dftseq.bullet.evaluate import evaluate
 
 TARGETS = {"none": 0.90, "all": 0.70}
 

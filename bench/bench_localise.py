@@ -17,10 +17,10 @@ import json
 
 import numpy as np
 
+from dftseq.bullet import sensors
+from dftseq.bullet.runner import trial_seeds
+from dftseq.bullet.world import KNOWN, BulletWorld
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.bullet import sensors
-from dftseq.worlds.bullet.runner import trial_seeds
-from dftseq.worlds.bullet.world import KNOWN, BulletWorld
 
 SEQ = list(KNOWN)
 TARGET_M = 0.015

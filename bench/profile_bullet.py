@@ -16,9 +16,9 @@ import os
 import pstats
 import time
 
+from dftseq.bullet.runner import trial_seeds
+from dftseq.bullet.world import KNOWN, BulletWorld
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.bullet.runner import trial_seeds
-from dftseq.worlds.bullet.world import KNOWN, BulletWorld
 
 SEQ = list(KNOWN)
 PARTS = {  # part -> (module path suffix, function name)

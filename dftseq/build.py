@@ -67,7 +67,7 @@ def make_runner(spec: TaskSpec, trial_ids: np.ndarray) -> Any:
     """The Runner for a spec: transition-level batch, neural agent, or bullet world."""
     trial_ids = np.asarray(trial_ids, dtype=np.int64)
     if spec.world == "bullet":
-        from dftseq.worlds.bullet import make_bullet_runner, require_pybullet
+        from dftseq.bullet import make_bullet_runner, require_pybullet
 
         require_pybullet()
         return make_bullet_runner(spec, trial_ids)

@@ -11,12 +11,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
+from dftseq.bullet import behaviours as bh
+from dftseq.bullet import dynamics as dyn
+from dftseq.bullet import perception as pc
+from dftseq.bullet.architecture import heading_angles
+from dftseq.bullet.robot import ARM_VELOCITY, FINGER_OPEN
 from dftseq.spec.bullet_section import BulletSection
-from dftseq.worlds.bullet import behaviours as bh
-from dftseq.worlds.bullet import dynamics as dyn
-from dftseq.worlds.bullet import perception as pc
-from dftseq.worlds.bullet.architecture import heading_angles
-from dftseq.worlds.bullet.robot import ARM_VELOCITY, FINGER_OPEN
 
 CFG = BulletSection()
 M = CFG.motion
@@ -379,7 +379,7 @@ class FakeArch:
 
 
 def _world(gate: float):
-    from dftseq.worlds.bullet.world import BulletWorld
+    from dftseq.bullet.world import BulletWorld
 
     w = object.__new__(BulletWorld)  # no physics: only actuate's collaborators
     w.arch, w.bot, w.tick_dt = FakeArch(gate), FakeBot(), 0.1

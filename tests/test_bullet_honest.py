@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dftseq.bullet import staging
+from dftseq.bullet.runner import trial_seeds
+from dftseq.bullet.scene import Scene
+from dftseq.bullet.sim import Sim
+from dftseq.bullet.world import KNOWN, BulletWorld
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.bullet import staging
-from dftseq.worlds.bullet.runner import trial_seeds
-from dftseq.worlds.bullet.scene import Scene
-from dftseq.worlds.bullet.sim import Sim
-from dftseq.worlds.bullet.world import KNOWN, BulletWorld
 
 SEQ = list(KNOWN)
 
@@ -193,4 +193,4 @@ def test_the_layout_is_redrawn_from_the_trial_seed_at_every_reset():
 
 
 def test_pybullet_stays_behind_the_sim_wrapper():
-    assert Sim.__module__ == "dftseq.worlds.bullet.sim"
+    assert Sim.__module__ == "dftseq.bullet.sim"

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dftseq.bullet.runner import BulletRunner, EpisodeLogic
+from dftseq.bullet.world import KNOWN, Attempt
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.bullet.runner import BulletRunner, EpisodeLogic
-from dftseq.worlds.bullet.world import KNOWN, Attempt
 
 SEQ = list(KNOWN)
 F = len(SEQ)
@@ -144,7 +144,7 @@ def test_same_seed_same_transitions():
 
 
 def test_calibration_measures_staged_attempts():
-    from dftseq.worlds.bullet.calibration import measure
+    from dftseq.bullet.calibration import measure
 
     s = TaskSpec(name="c", world="bullet", behaviours=["visual_search", "open_gripper"],
                  sequence=["visual_search", "open_gripper"])

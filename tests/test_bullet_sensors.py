@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from dftseq.bullet import staging
+from dftseq.bullet.runner import trial_seeds
+from dftseq.bullet.sensors import SensorNoise
+from dftseq.bullet.world import KNOWN, BulletWorld
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.bullet import staging
-from dftseq.worlds.bullet.runner import trial_seeds
-from dftseq.worlds.bullet.sensors import SensorNoise
-from dftseq.worlds.bullet.world import KNOWN, BulletWorld
 
 SEQ = list(KNOWN)
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dftseq.bullet.runner import trial_seeds
+from dftseq.bullet.world import KNOWN, BulletWorld
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.bullet.runner import trial_seeds
-from dftseq.worlds.bullet.world import KNOWN, BulletWorld
 
 SEQ = list(KNOWN)
 ROOT_TASK = "tasks/pick_place_bullet.yaml"
@@ -46,9 +46,9 @@ def test_demo_replays_the_learned_policy(tmp_path):
     import h5py
 
     from dftseq import run as orchestration
+    from dftseq.bullet import demo
+    from dftseq.bullet.runner import BulletRunner
     from dftseq.spec import load_task
-    from dftseq.worlds.bullet import demo
-    from dftseq.worlds.bullet.runner import BulletRunner
 
     loaded = load_task(ROOT_TASK, ["run.transitions=1", "run.checkpoint_every=1",
                                    "exploration.epsilon0=0.0"])

@@ -12,14 +12,14 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from dftseq.bullet import perturb as pt
+from dftseq.bullet import sensors
+from dftseq.bullet import world as bw
+from dftseq.bullet.evaluate import Greedy, Scripted, run_episode
+from dftseq.bullet.world import Attempt
 from dftseq.errors import UserError
 from dftseq.spec import load_task
 from dftseq.worlds.abstract.dynamics import PRECONDITION, SUCCESS, TIMER
-from dftseq.worlds.bullet import perturb as pt
-from dftseq.worlds.bullet import sensors
-from dftseq.worlds.bullet import world as bw
-from dftseq.worlds.bullet.evaluate import Greedy, Scripted, run_episode
-from dftseq.worlds.bullet.world import Attempt
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEC = load_task(ROOT / "tasks/pick_place_bullet.yaml").spec

@@ -1,5 +1,5 @@
 """Pure parts of the bullet world: the bullet: section, dynamics, colour perception,
-calibration output, and the rule that pybullet is imported only in worlds/bullet."""
+calibration output, and the rule that pybullet is imported only in dftseq/bullet."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from dftseq.bullet import dynamics as dyn
+from dftseq.bullet import perception as pc
 from dftseq.spec.bullet_section import BulletSection
-from dftseq.worlds.bullet import dynamics as dyn
-from dftseq.worlds.bullet import perception as pc
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -21,9 +21,9 @@ def test_pybullet_is_imported_only_in_the_bullet_world():
     pattern = re.compile(r"^\s*(import pybullet|from pybullet)", re.MULTILINE)
     offenders = [p for p in (ROOT / "dftseq").rglob("*.py")
                  if pattern.search(p.read_text(encoding="utf-8"))
-                 and "worlds/bullet" not in p.as_posix()]
+                 and "dftseq/bullet/" not in p.as_posix()]
     assert offenders == []
-    assert pattern.search((ROOT / "dftseq/worlds/bullet/sim.py").read_text())
+    assert pattern.search((ROOT / "dftseq/bullet/sim.py").read_text())
 
 
 def test_bullet_section_defaults_and_validation():
@@ -96,10 +96,10 @@ def test_column_bearing_is_zero_at_the_centre_and_positive_left():
 
 
 def test_calibrated_task_is_a_valid_abstract_task(tmp_path):
+    from dftseq.bullet.calibration import Tally, abstract_task_yaml
+    from dftseq.bullet.world import KNOWN
     from dftseq.spec import load_task
     from dftseq.spec.model import TaskSpec
-    from dftseq.worlds.bullet.calibration import Tally, abstract_task_yaml
-    from dftseq.worlds.bullet.world import KNOWN
 
     seq = list(KNOWN)
     spec = TaskSpec(name="pp", world="bullet", behaviours=seq, sequence=seq)
@@ -120,7 +120,7 @@ def test_calibrated_task_is_a_valid_abstract_task(tmp_path):
 
 def test_calibrated_task_points_to_the_shipped_schema_from_where_it_is_written(tmp_path):
     from dftseq import data
-    from dftseq.worlds.bullet.calibration import schema_reference
+    from dftseq.bullet.calibration import schema_reference
 
     assert schema_reference(data.tasks_dir() / "x.yaml") == "./dftseq-task.schema.json"
     ref = schema_reference(tmp_path / "deep" / "x.yaml")
@@ -129,8 +129,8 @@ def test_calibrated_task_points_to_the_shipped_schema_from_where_it_is_written(t
 
 
 def test_demo_gif_path_accepts_a_directory_or_a_gif_file(tmp_path):
+    from dftseq.bullet.replay import gif_path
     from dftseq.errors import UserError
-    from dftseq.worlds.bullet.replay import gif_path
 
     run = tmp_path / "run"
     assert gif_path(run, None) == run / "demo.gif"

@@ -9,9 +9,9 @@ import pytest
 from PIL import Image
 from typer.testing import CliRunner
 
+from dftseq.bullet import panels
+from dftseq.bullet.replay import MAX_GIF_FRAMES
 from dftseq.cli.main import app
-from dftseq.worlds.bullet import panels
-from dftseq.worlds.bullet.replay import MAX_GIF_FRAMES
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ("visual_search", "approach_target", "reach")
@@ -72,7 +72,7 @@ def test_chart_highlights_the_active_eb_and_draws_its_outputs() -> None:
 
 
 def test_gif_and_mp4_of_frames(tmp_path: Path) -> None:
-    from dftseq.worlds.bullet.replay import write_gif, write_mp4
+    from dftseq.bullet.replay import write_gif, write_mp4
 
     prof = np.zeros(80)
     frames = []
@@ -90,7 +90,7 @@ def test_gif_and_mp4_of_frames(tmp_path: Path) -> None:
 
 
 def test_a_long_gif_is_thinned_but_keeps_real_time(tmp_path: Path) -> None:
-    from dftseq.worlds.bullet.replay import write_gif
+    from dftseq.bullet.replay import write_gif
 
     one = panels.compose(frame(np.zeros(80)), *traces(), NAMES)
     frames = [np.roll(one, k, axis=1) for k in range(MAX_GIF_FRAMES + 1)]
@@ -103,7 +103,7 @@ def test_without_an_encoder_no_mp4_is_written(tmp_path: Path, monkeypatch) -> No
     import builtins
     import shutil
 
-    from dftseq.worlds.bullet.replay import write_mp4
+    from dftseq.bullet.replay import write_mp4
 
     real = builtins.__import__
 

@@ -11,9 +11,8 @@ import pytest
 from scipy.stats import binomtest
 from typer.testing import CliRunner
 
-from dftseq.cli.main import app
-from dftseq.worlds.bullet import perturb as pt
-from dftseq.worlds.bullet.evaluate import (
+from dftseq.bullet import perturb as pt
+from dftseq.bullet.evaluate import (
     Episode,
     Scripted,
     episode_seeds,
@@ -23,6 +22,7 @@ from dftseq.worlds.bullet.evaluate import (
     summarise,
     write_results,
 )
+from dftseq.cli.main import app
 
 ROOT = Path(__file__).resolve().parents[1]
 BULLET_TASK = ROOT / "tasks/pick_place_bullet.yaml"
@@ -179,8 +179,8 @@ def test_evaluate_a_physics_run_end_to_end(physics_run: Path) -> None:
         if dep[e] and not np.any(att["outcome"][att["episode"] == e]):
             assert [names[b] for b in mine] == names
     # episode 0 again on its own: the same attempts (one seed stream per episode)
+    from dftseq.bullet.evaluate import load_subject
     from dftseq.spec import load_task
-    from dftseq.worlds.bullet.evaluate import load_subject
 
     subject = load_subject(physics_run, scripted=False)
     again = run_episode(load_task(physics_run / "spec.resolved.yaml").spec, subject.policy, 0,
@@ -191,8 +191,8 @@ def test_evaluate_a_physics_run_end_to_end(physics_run: Path) -> None:
 
 @pytest.mark.slow
 def test_push_moves_block_and_pedestal_during_approach() -> None:
+    from dftseq.bullet.world import BulletWorld
     from dftseq.spec import load_task
-    from dftseq.worlds.bullet.world import BulletWorld
 
     spec = load_task(BULLET_TASK).spec
     ws, ns = np.random.SeedSequence(11).spawn(2)
@@ -218,8 +218,8 @@ def test_push_moves_block_and_pedestal_during_approach() -> None:
 
 @pytest.mark.slow
 def test_drop_pulls_the_carried_block_out_during_transport() -> None:
+    from dftseq.bullet.world import BulletWorld
     from dftseq.spec import load_task
-    from dftseq.worlds.bullet.world import BulletWorld
 
     spec = load_task(BULLET_TASK).spec
     ws, ns = np.random.SeedSequence(12).spawn(2)

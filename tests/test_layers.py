@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "dftseq"
 
 #: lowest first: (layer, module prefixes)
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    # data: the bundled files, stdlib only; worlds: the namespace of the two worlds
+    # data: the bundled files, stdlib only; worlds: the namespace of the abstract world
     ("base", ("dftseq.errors", "dftseq.data", "dftseq.worlds")),
     ("stats", ("dftseq.analysis.stats",)),  # statistics: numpy/scipy only, shared by sweeps
     ("spec", ("dftseq.spec",)),
@@ -25,14 +25,14 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("dft", ("dftseq.dft",)),
     ("behavior", ("dftseq.behavior",)),
     ("record", ("dftseq.record",)),  # storage only; the physics world reads runs back
-    ("worlds.bullet", ("dftseq.worlds.bullet",)),
+    ("bullet", ("dftseq.bullet",)),  # the physics world: robot, scene, task, EB controllers
     ("build", ("dftseq.build",)),
     ("adapters", ("dftseq.worlds.abstract.gym_env",)),  # Gymnasium: builds from a spec
     ("run", ("dftseq.run",)),
     ("sweep", ("dftseq.sweep",)),
     ("analysis", ("dftseq.analysis",)),
     ("study", ("dftseq.study",)),  # studies beyond the paper: batches of sweeps + analysis
-    ("demo", ("dftseq.worlds.bullet.replay",)),  # GIFs + timeline of a run: uses analysis
+    ("demo", ("dftseq.bullet.replay",)),  # GIFs + timeline of a run: uses analysis
     ("cli", ("dftseq.cli", "dftseq.sweep.cli")),
     # the package root's facade (open_run, train, compare), -m
     ("api", ("dftseq", "dftseq.__main__", "dftseq.api")),

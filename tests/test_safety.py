@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
+from dftseq.bullet import evaluate as ev
 from dftseq.errors import UserError
 from dftseq.record import atomic, lock, rundir
 from dftseq.run import executors, hygiene
-from dftseq.worlds.bullet import evaluate as ev
 
 linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl is Linux only")
 PR_GET_PDEATHSIG = 2

@@ -1,7 +1,7 @@
 """``dftseq demo``, ``dftseq evaluate`` and ``dftseq calibrate``: the youBot world's commands
 (thin wrappers).
 
-pybullet is imported only when one of these runs (inside ``dftseq.worlds.bullet``).
+pybullet is imported only when one of these runs (inside ``dftseq.bullet``).
 """
 
 from __future__ import annotations
@@ -54,12 +54,12 @@ def demo(
                 raise UserError("--gui: no display to open pybullet's window on (DISPLAY is "
                                 "not set)", hint="run `dftseq demo RUN_DIR` without --gui to "
                                 "write the GIF")
-            from dftseq.worlds.bullet.replay import gui as run_gui
+            from dftseq.bullet.replay import gui as run_gui
 
             deposited = run_gui(run_dir, seed=seed)
             print_note("target deposited" if deposited else "no deposit")
             return
-        from dftseq.worlds.bullet import demo as run_demo
+        from dftseq.bullet import demo as run_demo
 
         gif = run_demo(run_dir, out=out, seed=seed, video=video, perturb=perturb)
         mp4 = gif.with_suffix(".mp4")
@@ -88,7 +88,7 @@ def evaluate(
     """Measure a policy's robustness in physics: deposit rate, episode time, failures and
     recoveries, with Wilson 95 % intervals; writes summary.json and events.h5."""
     with guard():
-        from dftseq.worlds.bullet.evaluate import evaluate as run_evaluation
+        from dftseq.bullet.evaluate import evaluate as run_evaluation
 
         with EpisodeProgress(episodes) as bar:
             path, summary = run_evaluation(run_dir, episodes, perturb, seed, scripted,
@@ -180,7 +180,7 @@ def calibrate(
         out = out or task.with_name(f"{task.stem}_calibrated.yaml")
         if out.exists() and not force:
             raise UserError(f"{out} exists", hint="pass --out elsewhere, or --force to replace it")
-        from dftseq.worlds.bullet import calibrate as run_calibration
+        from dftseq.bullet import calibrate as run_calibration
 
         path = run_calibration(task, attempts, out, seed=seed)
         print_note(f"wrote {path}")

@@ -47,7 +47,7 @@ def _default_factory(spec: Any, trial_ids: np.ndarray) -> Any:
 def _check_installed(spec: Any) -> None:
     """A youBot task without pybullet (the ``bullet`` extra): one error line, no run dir."""
     if spec.world == "bullet":
-        from dftseq.worlds.bullet import require_pybullet
+        from dftseq.bullet import require_pybullet
 
         require_pybullet()
 

@@ -1,4 +1,4 @@
-"""Worlds the agent acts in.
+"""The abstract world the agent acts in.
 
-``abstract``: the transition simulator; ``bullet``: the pybullet youBot (imported on demand).
+``abstract``: the transition simulator. The pybullet youBot is its own layer, :mod:`dftseq.bullet`.
 """

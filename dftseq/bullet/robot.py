@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from dftseq.bullet.sim import Sim, pb
 from dftseq.data import robot_urdf
-from dftseq.worlds.bullet.sim import Sim, pb
 
 ROBOT_URDF = robot_urdf()  # robots/youbot.urdf, read as package data
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")

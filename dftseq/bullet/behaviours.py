@@ -16,10 +16,10 @@ from typing import Protocol
 
 import numpy as np
 
+from dftseq.bullet import dynamics as dyn
+from dftseq.bullet.architecture import heading_angles
+from dftseq.bullet.robot import ARM_VELOCITY, FINGER_OPEN
 from dftseq.spec.bullet_section import BulletSection
-from dftseq.worlds.bullet import dynamics as dyn
-from dftseq.worlds.bullet.architecture import heading_angles
-from dftseq.worlds.bullet.robot import ARM_VELOCITY, FINGER_OPEN
 
 PLATFORM_X = 0.156  # joint-1 axis ahead of the base centre
 PEDESTAL_RADIUS = 0.085  # half-diagonal of a pedestal: the target goal's extent for the IR fade

@@ -11,9 +11,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from dftseq.worlds.bullet import require_pybullet
-from dftseq.worlds.bullet.localise import RGBD, gl_matrix
-from dftseq.worlds.bullet.quiet import quiet_stdout
+from dftseq.bullet import require_pybullet
+from dftseq.bullet.localise import RGBD, gl_matrix
+from dftseq.bullet.quiet import quiet_stdout
 
 require_pybullet()
 with quiet_stdout():

@@ -15,12 +15,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from dftseq.bullet.runner import trial_seeds
+from dftseq.bullet.world import BulletWorld
 from dftseq.errors import UserError
 from dftseq.spec.bundled import SCHEMA_MODELINE
 from dftseq.spec.model import TaskSpec
 from dftseq.spec.schema import SCHEMA_FILE
-from dftseq.worlds.bullet.runner import trial_seeds
-from dftseq.worlds.bullet.world import BulletWorld
 
 MAX_STAGING_TRIES = 3
 Progress = Callable[[str, str, "Tally"], None]  # (state, behaviour, its tally) after each pair

@@ -38,9 +38,9 @@ from dftseq.behavior.eb import (
     add_precondition,
     build_eb,
 )
+from dftseq.bullet.perception import hue_ridge
 from dftseq.dft import Contract, Gauss, Kernel, Simulator, gauss_pattern
 from dftseq.spec.bullet_section import Perception
-from dftseq.worlds.bullet.perception import hue_ridge
 
 SEARCH = "visual_search"
 PERCEPT = "percept"

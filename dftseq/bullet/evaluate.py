@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from dftseq.bullet import perturb as pt
 from dftseq.errors import UserError
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.bullet import perturb as pt
 
 MAX_RESTARTS = 3
 MAX_TRANSITIONS = 60
@@ -131,7 +131,7 @@ def load_subject(path: str | Path, scripted: bool) -> Subject:
     if scripted:
         policy: Policy = Scripted([spec.behaviours.index(b) for b in spec.sequence])
     else:
-        from dftseq.worlds.bullet.runner import load_values
+        from dftseq.bullet.runner import load_values
 
         values = load_values(path)
         policy = Greedy(values[0] if values.ndim == 3 else values, len(spec.behaviours))
@@ -160,8 +160,8 @@ def run_episode(spec: TaskSpec, policy: Policy, index: int, seeds: np.random.See
                 max_transitions: int = MAX_TRANSITIONS,
                 observers: Sequence[Callable] = ()) -> Episode:
     """One episode in a new world (``observers`` are attached for its whole length)."""
-    from dftseq.worlds.bullet.runner import EpisodeLogic, outcome_of
-    from dftseq.worlds.bullet.world import BulletWorld
+    from dftseq.bullet.runner import EpisodeLogic, outcome_of
+    from dftseq.bullet.world import BulletWorld
 
     ws, ns, ps = seeds.spawn(3)
     t0 = time.perf_counter()
@@ -250,7 +250,7 @@ def write_events(path: Path, episodes: Sequence[Episode], spec: TaskSpec,
     import h5py
 
     from dftseq.behavior.fieldlog import OUTCOMES
-    from dftseq.worlds.bullet.world import CAUSES
+    from dftseq.bullet.world import CAUSES
 
     att = np.array([a for e in episodes for a in e.attempts], dtype=np.int64)
     att = att.reshape(-1, len(ATTEMPT_COLUMNS))

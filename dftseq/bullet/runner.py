@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
+from dftseq.bullet.world import Attempt, BulletWorld, TickObserver
 from dftseq.errors import UserError
 from dftseq.learn import trials
 from dftseq.learn.agent import Learner
@@ -31,7 +32,6 @@ from dftseq.learn.params import params_of
 from dftseq.spec.arrays import names, step_rewards
 from dftseq.spec.model import TaskSpec
 from dftseq.worlds.abstract.dynamics import PRECONDITION, SUCCESS, TIMER, next_progress
-from dftseq.worlds.bullet.world import Attempt, BulletWorld, TickObserver
 
 (C_STATE, C_PROGRESS, C_TRANSITIONS, C_TICKS, C_EPISODES, C_DISC_TR, C_DISC_T, C_LEARN_TR,
  C_LEARN_T) = range(9)  # C_LEARN_*: exact transition / tick from which the policy is correct

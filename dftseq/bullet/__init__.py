@@ -1,7 +1,7 @@
 """The pybullet KUKA youBot world: find, pick and place by neural-dynamic EBs, learned in physics.
 
 The only package that imports pybullet. Public entry points (imported lazily, so importing
-``dftseq.worlds.bullet`` is cheap): :func:`make_bullet_runner` (the Runner for ``world: bullet``),
+``dftseq.bullet`` is cheap): :func:`make_bullet_runner` (the Runner for ``world: bullet``),
 :func:`demo` (replay a learned policy into a GIF, timeline and field log) and :func:`calibrate`
 (measure the behaviours' success rates in physics and write an abstract task). The functions
 live in ``replay.py`` and ``calibration.py`` so that their names never clash with a submodule.
@@ -15,11 +15,11 @@ from typing import Any
 INSTALL_HINT = "install the physics extra: pip install 'dftseq[bullet]'"
 
 _EXPORTS = {
-    "make_bullet_runner": "dftseq.worlds.bullet.runner",
-    "BulletRunner": "dftseq.worlds.bullet.runner",
-    "BulletWorld": "dftseq.worlds.bullet.world",
-    "demo": "dftseq.worlds.bullet.replay",
-    "calibrate": "dftseq.worlds.bullet.calibration",
+    "make_bullet_runner": "dftseq.bullet.runner",
+    "BulletRunner": "dftseq.bullet.runner",
+    "BulletWorld": "dftseq.bullet.world",
+    "demo": "dftseq.bullet.replay",
+    "calibrate": "dftseq.bullet.calibration",
 }
 
 __all__ = [*sorted(_EXPORTS), "INSTALL_HINT", "require_pybullet"]

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dftseq.bullet.sim import Sim
 from dftseq.spec.bullet_section import BulletSection
-from dftseq.worlds.bullet.sim import Sim
 
 RGB = {
     "yellow": (0.95, 0.85, 0.05), "red": (0.85, 0.08, 0.08), "blue": (0.10, 0.20, 0.90),

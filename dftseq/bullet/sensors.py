@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dftseq.bullet.localise import RGBD
+from dftseq.bullet.robot import YouBot
+from dftseq.bullet.sim import Sim
 from dftseq.spec.bullet_section import Camera
-from dftseq.worlds.bullet.localise import RGBD
-from dftseq.worlds.bullet.robot import YouBot
-from dftseq.worlds.bullet.sim import Sim
 
 # body-frame directions and origins of the IR rays ir_0..ir_7 (robots/youbot.urdf)
 IR_ANGLES = np.array([0.0, 0.7854, 1.5708, 2.3562, 3.1416, -2.3562, -1.5708, -0.7854])

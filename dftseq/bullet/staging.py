@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dftseq.worlds.bullet.world import BulletWorld
+from dftseq.bullet.world import BulletWorld
 
 
 def remember_target(world: BulletWorld) -> None:

@@ -14,13 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dftseq.errors import UserError
-from dftseq.spec.model import TaskSpec
-from dftseq.worlds.bullet import sensors
-from dftseq.worlds.bullet.architecture import MAX_RELAX_TICKS, Architecture
-from dftseq.worlds.bullet.behaviours import NEEDS_TARGET, Command, controllers
-from dftseq.worlds.bullet.localise import locate
-from dftseq.worlds.bullet.perception import (
+from dftseq.bullet import sensors
+from dftseq.bullet.architecture import MAX_RELAX_TICKS, Architecture
+from dftseq.bullet.behaviours import NEEDS_TARGET, Command, controllers
+from dftseq.bullet.localise import locate
+from dftseq.bullet.perception import (
     colour_input,
     colour_mask,
     column_bearing,
@@ -28,9 +26,11 @@ from dftseq.worlds.bullet.perception import (
     hue_band,
     hue_histogram,
 )
-from dftseq.worlds.bullet.robot import FINGER_OPEN, YouBot
-from dftseq.worlds.bullet.scene import Scene, hue_of
-from dftseq.worlds.bullet.sim import Sim
+from dftseq.bullet.robot import FINGER_OPEN, YouBot
+from dftseq.bullet.scene import Scene, hue_of
+from dftseq.bullet.sim import Sim
+from dftseq.errors import UserError
+from dftseq.spec.model import TaskSpec
 
 KNOWN = tuple(controllers())  # the behaviours this world has controllers for, in sequence order
 SETTLE_STEPS = 24  # physics steps after a reset before the first tick

@@ -55,7 +55,7 @@ def kinds_of(perturb: str) -> tuple[str, ...]:
 
 def noise_available() -> bool:
     """Whether this youBot world has sensor noise (``sensors.SensorNoise``)."""
-    from dftseq.worlds.bullet import sensors
+    from dftseq.bullet import sensors
 
     return hasattr(sensors, "SensorNoise")
 
@@ -167,7 +167,7 @@ def shift(sim, name: str, d: np.ndarray) -> None:
 
 def set_noise(world, on: bool) -> None:
     """Switch the camera, depth and IR noise of ``world`` on (``NOISE``) or off."""
-    from dftseq.worlds.bullet import sensors
+    from dftseq.bullet import sensors
 
     world.sensor_noise = sensors.SensorNoise(**NOISE) if on else sensors.SensorNoise()
 

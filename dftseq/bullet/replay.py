@@ -25,11 +25,11 @@ import h5py
 import numpy as np
 
 from dftseq.behavior.fieldlog import OUTCOMES, TIMELINE_COLUMNS, FieldLog
+from dftseq.bullet import panels
+from dftseq.bullet import perturb as pt
+from dftseq.bullet.runner import EpisodeLogic, load_values, outcome_of, trial_seeds
+from dftseq.bullet.world import BulletWorld
 from dftseq.errors import UserError
-from dftseq.worlds.bullet import panels
-from dftseq.worlds.bullet import perturb as pt
-from dftseq.worlds.bullet.runner import EpisodeLogic, load_values, outcome_of, trial_seeds
-from dftseq.worlds.bullet.world import BulletWorld
 
 FRAME_EVERY = 4  # ticks between GIF frames (30 Hz ticks -> 7.5 frames per simulated second)
 FIELD_EVERY = 2  # ticks between logged perceptual-field frames
