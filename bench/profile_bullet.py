@@ -23,11 +23,11 @@ from dftseq.spec.model import TaskSpec
 SEQ = list(KNOWN)
 PARTS = {  # part -> (module path suffix, function name)
     "physics": ("bullet/sim.py", "step"),
-    "camera_frame": ("bullet/sensors.py", "camera_image"),
+    "camera_frame": ("bullet/robot.py", "camera_image"),
     "hue_histogram": ("bullet/perception.py", "hue_histogram"),
     "localisation": ("bullet/world.py", "_localise"),
     "dft_step": ("bullet/architecture.py", "step"),
-    "ir_scan": ("bullet/sensors.py", "ir_scan"),
+    "ir_scan": ("bullet/robot.py", "ir_scan"),
 }
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dftseq.bullet.runner import BulletRunner, EpisodeLogic
+from dftseq.bullet.runner import BulletRunner
+from dftseq.bullet.task import Task as EpisodeLogic
 from dftseq.bullet.world import KNOWN, Attempt
 from dftseq.spec.model import TaskSpec
 

@@ -28,6 +28,8 @@ from typing import Any
 import numpy as np
 
 from dftseq.bullet import perturb as pt
+from dftseq.bullet.attempt import CAUSES, outcome_of
+from dftseq.bullet.task import Task
 from dftseq.errors import UserError
 from dftseq.spec.model import TaskSpec
 
@@ -160,24 +162,23 @@ def run_episode(spec: TaskSpec, policy: Policy, index: int, seeds: np.random.See
                 max_transitions: int = MAX_TRANSITIONS,
                 observers: Sequence[Callable] = ()) -> Episode:
     """One episode in a new world (``observers`` are attached for its whole length)."""
-    from dftseq.bullet.runner import EpisodeLogic, outcome_of
-    from dftseq.bullet.world import BulletWorld
+    from dftseq.bullet import world as bw
 
     ws, ns, ps = seeds.spawn(3)
     t0 = time.perf_counter()
-    world = BulletWorld(spec, ws, ns)
+    world = bw.BulletWorld(spec, ws, ns)
     ep = Episode(index)
     try:
         world.observers.extend(observers)
         pt.attach(world, kinds, np.random.default_rng(ps), ep.perturbed)
-        logic = EpisodeLogic(spec)
+        task = Task(spec)
         start_tick = world.ticks
         state, progress = len(spec.behaviours), 0
         for k in range(max_transitions):
             b = policy.choose(state, progress)
             start = world.ticks
             a = world.attempt(b)
-            s2, progress, _, terminal = logic.outcome(b, a, progress)
+            s2, progress, _, terminal = task.outcome(b, a, progress)
             ep.attempts.append((index, k + 1, ep.restarts, state, b, s2, outcome_of(a), start,
                                 world.ticks))
             ep.causes.append(a.cause)
@@ -189,6 +190,7 @@ def run_episode(spec: TaskSpec, policy: Policy, index: int, seeds: np.random.See
                 ep.failures += 1
                 if ep.failures > max_restarts:
                     break
+            if task.resets_after(a, terminal):
                 world.reset()
                 ep.restarts += 1
             state = s2
@@ -250,7 +252,6 @@ def write_events(path: Path, episodes: Sequence[Episode], spec: TaskSpec,
     import h5py
 
     from dftseq.behavior.fieldlog import OUTCOMES
-    from dftseq.bullet.world import CAUSES
 
     att = np.array([a for e in episodes for a in e.attempts], dtype=np.int64)
     att = att.reshape(-1, len(ATTEMPT_COLUMNS))

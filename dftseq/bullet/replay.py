@@ -27,7 +27,9 @@ import numpy as np
 from dftseq.behavior.fieldlog import OUTCOMES, TIMELINE_COLUMNS, FieldLog
 from dftseq.bullet import panels
 from dftseq.bullet import perturb as pt
-from dftseq.bullet.runner import EpisodeLogic, load_values, outcome_of, trial_seeds
+from dftseq.bullet.attempt import outcome_of
+from dftseq.bullet.runner import load_values, trial_seeds
+from dftseq.bullet.task import Task
 from dftseq.bullet.world import BulletWorld
 from dftseq.errors import UserError
 
@@ -110,7 +112,7 @@ def status_lines(world: BulletWorld, rec: Recording) -> list[str]:
     return lines
 
 
-def run_greedy(world: BulletWorld, values: np.ndarray, logic: EpisodeLogic,
+def run_greedy(world: BulletWorld, values: np.ndarray, task: Task,
                max_transitions: int = 30, rec: Recording | None = None) -> Recording:
     """Execute the greedy policy (ties: lowest index) until the target is deposited."""
     rec = rec or Recording()
@@ -127,14 +129,14 @@ def run_greedy(world: BulletWorld, values: np.ndarray, logic: EpisodeLogic,
             b = int(np.argmax(values[state, :B]))
             start = world.ticks
             a = world.attempt(b)
-            s2, progress, _, terminal = logic.outcome(b, a, progress)
+            s2, progress, _, terminal = task.outcome(b, a, progress)
             rec.timeline.append((0, k + 1, state, b, start, world.ticks, outcome_of(a)))
             if terminal:
                 rec.deposited = True
                 for _ in range(8):  # a few more frames of the block in the container
                     world.idle_tick()
                 break
-            if not a.success:
+            if task.resets_after(a, terminal):
                 world.reset()
             state = s2
     finally:
@@ -333,7 +335,7 @@ def demo(run_dir: str | Path, out: str | Path | None = None, seed: int = 0,
         rec = Recording()
         pt.attach(world, kinds, np.random.default_rng(np.random.SeedSequence(
             seed, spawn_key=(0, 3))), rec.perturbed)
-        rec = run_greedy(world, values, EpisodeLogic(spec), rec=rec)
+        rec = run_greedy(world, values, world.task, rec=rec)
         frames = render_frames(world, rec)
         write_gif(frames, gif, world.tick_dt)
         if video:
@@ -364,7 +366,7 @@ def gui(run_dir: str | Path, seed: int = 0) -> bool:
     pace = RealTime(world.tick_dt)
     world.observers.append(pace)
     try:
-        return run_greedy(world, values, EpisodeLogic(spec)).deposited
+        return run_greedy(world, values, world.task).deposited
     finally:
         world.close()
 

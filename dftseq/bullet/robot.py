@@ -1,9 +1,11 @@
-"""The youBot body: joint map, holonomic base, arm posture, gripper, frames of camera and IR.
+"""The robot (panda-gym's ``Robot``): the youBot's joints, motors and sensors.
 
 The base is driven through the URDF's virtual planar joints (VELOCITY_CONTROL, finite forces so
 obstacles stop it); the arm follows a commanded posture ``q_cmd`` (POSITION_CONTROL with the URDF
 efforts); the fingers are coupled by a gear constraint and close with limited speed and force
-(reference youbot-pybullet.md sections 4-7 and 13).
+(reference youbot-pybullet.md sections 4-7 and 13). Its senses: odometry and joint angles,
+finger-pad and bumper contact forces, the front RGB-D camera and the IR rays, the last two with
+the :class:`~dftseq.bullet.sensors.SensorNoise` of ``noise`` (drawn from the robot's own stream).
 """
 
 from __future__ import annotations
@@ -12,8 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from dftseq.bullet.localise import RGBD
+from dftseq.bullet.sensors import IR_ANGLES, SensorNoise
 from dftseq.bullet.sim import Sim, pb
 from dftseq.data import robot_urdf
+from dftseq.spec.bullet_section import Camera
 
 ROBOT_URDF = robot_urdf()  # robots/youbot.urdf, read as package data
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
@@ -26,11 +31,14 @@ N_IR = 8
 
 
 class YouBot:
-    """A loaded youBot in a :class:`Sim` (name ``"youbot"``)."""
+    """A loaded youBot in a :class:`Sim` (name ``"youbot"``); ``noise_rng`` draws its sensor
+    noise (none by default: ``noise`` is all zero)."""
 
-    def __init__(self, sim: Sim, urdf: str | Path | None = None, finger_force: float = 10.0,
-                 finger_speed: float = 0.05) -> None:
+    def __init__(self, sim: Sim, noise_rng: np.random.Generator, urdf: str | Path | None = None,
+                 finger_force: float = 10.0, finger_speed: float = 0.05) -> None:
         self.sim = sim
+        self.noise = SensorNoise()
+        self.noise_rng = noise_rng
         self.uid = sim.load_urdf("youbot", str(urdf or ROBOT_URDF), fixed=True)
         c = sim.client
         self.joint = {}
@@ -161,3 +169,32 @@ class YouBot:
         pos = base + origins @ rot.T
         d = dirs @ rot.T
         return pos - inset * d, pos + max_range * d
+
+    # ----- exteroception: camera and IR (with the sensors' noise) ----------------------------
+    def camera_frame(self, pitch: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Eye, forward and up vectors of the front camera (pitched about its y axis)."""
+        pos, rot = self.link_pose(self.camera)
+        fwd = np.cos(pitch) * rot[:, 0] - np.sin(pitch) * rot[:, 2]
+        up = np.sin(pitch) * rot[:, 0] + np.cos(pitch) * rot[:, 2]
+        return pos, fwd, up
+
+    def camera_image(self, cam: Camera) -> tuple[RGBD, np.ndarray]:
+        """One RGB-D frame of the front camera (pixel noise added) and the camera's eye."""
+        eye, fwd, up = self.camera_frame(cam.pitch)
+        frame = self.sim.rgbd(eye, eye + fwd, up, cam.width, cam.height, cam.fov)
+        frame.rgb = self.noise.rgb(frame.rgb, self.noise_rng)
+        return frame, eye
+
+    def metric_depth(self, frame: RGBD) -> np.ndarray:
+        """The frame's planar depth in metres, with depth noise."""
+        return self.noise.depth(frame.metric_depth(), self.noise_rng)
+
+    def ir_scan(self, max_range: float) -> tuple[np.ndarray, np.ndarray]:
+        """Ranges (m, ``max_range`` = nothing) and body-frame angles of the IR sensors: every
+        body a ray hits counts, the goal included; with IR noise."""
+        outset = 0.005  # rays start just outside the hull (inside it they hit the base itself)
+        starts, ends = self.ir_rays(max_range, -outset)
+        hits = self.sim.ray_batch(starts, ends)
+        span = max_range - outset
+        ranges = np.array([max_range if uid < 0 else frac * span + outset for uid, frac in hits])
+        return self.noise.ir(ranges, max_range, self.noise_rng), IR_ANGLES.copy()

@@ -2,9 +2,10 @@
 
 Per transition and trial: the learner (:class:`dftseq.learn.agent.Learner`, the single
 implementation of the update rules) chooses behaviour b in stable state s; the physics world runs
-EB b until its CoS or CoD; the hidden sequence progress gives the shaping reward (as in the
-abstract world). When open gripper leaves the target inside the container the episode ends and
-the scene is reset; the final reward is given if that deposit completed the rewarding sequence
+EB b until its CoS or CoD; the task (:class:`~dftseq.bullet.task.Task`) gives the reward. The
+hidden sequence progress gives the shaping reward (as in the abstract world). When open gripper
+leaves the target inside the container the episode ends and the scene is reset; the final
+reward is given if that deposit completed the rewarding sequence
 (``bullet.reward_requires_sequence``, default) - a deposit reached through detours over EBs
 whose CoS already held (e.g. approach target while the target is in the gripper) ends the
 episode unrewarded. After a failure the scene is reset too.
@@ -23,15 +24,16 @@ from pathlib import Path
 import numpy as np
 
 from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
-from dftseq.bullet.world import Attempt, BulletWorld, TickObserver
+from dftseq.bullet.attempt import outcome_of
+from dftseq.bullet.task import Task
+from dftseq.bullet.world import BulletWorld, TickObserver
 from dftseq.errors import UserError
 from dftseq.learn import trials
 from dftseq.learn.agent import Learner
 from dftseq.learn.metrics import Checkpoint, TrialSummary
 from dftseq.learn.params import params_of
-from dftseq.spec.arrays import names, step_rewards
+from dftseq.spec.arrays import names
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.abstract.dynamics import PRECONDITION, SUCCESS, TIMER, next_progress
 
 (C_STATE, C_PROGRESS, C_TRANSITIONS, C_TICKS, C_EPISODES, C_DISC_TR, C_DISC_T, C_LEARN_TR,
  C_LEARN_T) = range(9)  # C_LEARN_*: exact transition / tick from which the policy is correct
@@ -42,36 +44,6 @@ def trial_seeds(root: int, trial: int) -> tuple[np.random.SeedSequence, ...]:
     """Learner, world and noise seed sequences of global trial ``trial``."""
     return tuple(np.random.SeedSequence(root, spawn_key=k) for k in ((trial,), (trial, 1),
                                                                       (trial, 2)))
-
-
-def outcome_of(a: Attempt) -> int:
-    """The abstract world's outcome code (SUCCESS, PRECONDITION or TIMER) of an attempt."""
-    return SUCCESS if a.success else (PRECONDITION if a.precondition else TIMER)
-
-
-class EpisodeLogic:
-    """Hidden progress, shaping and final reward of one trial (the abstract world's rules)."""
-
-    def __init__(self, spec: TaskSpec) -> None:
-        self.sequence = np.array([spec.behaviours.index(n) for n in spec.sequence],
-                                 dtype=np.int64)
-        self.step_reward = step_rewards(spec)
-        self.failure = len(spec.behaviours)
-        self.ends_on_failure = spec.failure.ends_episode
-        self.requires_sequence = spec.bullet.reward_requires_sequence
-
-    def outcome(self, b: int, a: Attempt, progress: int) -> tuple[int, int, float, bool]:
-        """(next state, next progress, reward, terminal) after attempt ``a`` of ``b``."""
-        if not a.success:
-            return self.failure, 0, 0.0, False
-        new = int(next_progress(self.sequence, progress, b))
-        if a.deposited:  # the world's verdict: the target is in the container (episode ends)
-            rewarded = new == self.sequence.size or not self.requires_sequence
-            return b, 0, float(self.step_reward[-1]) if rewarded else 0.0, True
-        if new == self.sequence.size:  # sequence done but the object is not in the container
-            return b, 0, 0.0, False
-        reward = float(self.step_reward[new - 1]) if new > 0 else 0.0
-        return b, new, reward, False
 
 
 class BulletRunner:
@@ -85,7 +57,7 @@ class BulletRunner:
         self.root_seed = int(spec.run.seed)
         self.params = params_of(spec)
         self.n_behaviours = len(spec.behaviours)
-        self.logic = EpisodeLogic(spec)
+        self.task = Task(spec)
         decision_states = names(spec)["decision_states"]
         self._dec = np.array([spec.states.index(s) for s in decision_states])
         self._corr = np.array([spec.behaviours.index(b) for b in spec.sequence])
@@ -141,9 +113,8 @@ class BulletRunner:
         finally:
             if sampler is not None:
                 world.observers.remove(sampler)
-        s2, prog, r, terminal = self.logic.outcome(b, a, int(c[C_PROGRESS]))
-        truncated = self.logic.ends_on_failure and not a.success
-        learner.observe(s, b, s2, r, terminal, truncated)
+        s2, prog, r, terminal = self.task.outcome(b, a, int(c[C_PROGRESS]))
+        learner.observe(s, b, s2, r, terminal, self.task.truncated(a))
         c[C_TRANSITIONS] += 1
         c[C_TICKS] = world.ticks
         self.creward[t] += r
@@ -153,7 +124,7 @@ class BulletRunner:
                 c[C_DISC_TR] = c[C_TRANSITIONS]
                 c[C_DISC_T] = world.ticks
         self._track(t)
-        if terminal or not a.success:
+        if self.task.resets_after(a, terminal):
             world.reset()
         c[C_STATE] = self.n_behaviours if terminal else s2
         c[C_PROGRESS] = prog

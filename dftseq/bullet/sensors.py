@@ -1,7 +1,7 @@
-"""The youBot's sensors: front RGB-D camera, IR range rays, grip force, odometry.
+"""The youBot's sensor model: the IR rays' geometry and the sensors' Gaussian noise.
 
-Thin wrappers over :class:`Sim` and :class:`YouBot` that return plain numpy arrays; the colour
-processing itself lives in :mod:`perception` (no pybullet there).
+Pure numpy. The robot (:class:`~dftseq.bullet.robot.YouBot`) reads camera, depth and IR through
+pybullet and adds this noise; the colour processing lives in :mod:`perception`.
 """
 
 from __future__ import annotations
@@ -9,11 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from dftseq.bullet.localise import RGBD
-from dftseq.bullet.robot import YouBot
-from dftseq.bullet.sim import Sim
-from dftseq.spec.bullet_section import Camera
 
 # body-frame directions and origins of the IR rays ir_0..ir_7 (robots/youbot.urdf)
 IR_ANGLES = np.array([0.0, 0.7854, 1.5708, 2.3562, 3.1416, -2.3562, -1.5708, -0.7854])
@@ -48,29 +43,3 @@ class SensorNoise:
         if self.ir_std <= 0:
             return ranges
         return np.clip(ranges + rng.normal(0.0, self.ir_std, ranges.shape), 0.0, max_range)
-
-
-def camera_frame(bot: YouBot, pitch: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Eye, forward and up vectors of the front camera (pitched about its y axis)."""
-    pos, rot = bot.link_pose(bot.camera)
-    fwd = np.cos(pitch) * rot[:, 0] - np.sin(pitch) * rot[:, 2]
-    up = np.sin(pitch) * rot[:, 0] + np.cos(pitch) * rot[:, 2]
-    return pos, fwd, up
-
-
-def camera_image(sim: Sim, bot: YouBot, cam: Camera) -> tuple[RGBD, np.ndarray]:
-    """One RGB-D frame of the front camera and the camera's eye position."""
-    eye, fwd, up = camera_frame(bot, cam.pitch)
-    return sim.rgbd(eye, eye + fwd, up, cam.width, cam.height, cam.fov), eye
-
-
-def ir_scan(sim: Sim, bot: YouBot, max_range: float) -> tuple[np.ndarray, np.ndarray]:
-    """Ranges (m, ``max_range`` = nothing) and body-frame angles of the IR sensors: every
-    body a ray hits counts, the goal included."""
-    outset = 0.005  # rays start just outside the hull (inside it they hit the base itself)
-    starts, ends = bot.ir_rays(max_range, -outset)
-    hits = sim.ray_batch(starts, ends)
-    span = max_range - outset
-    ranges = np.array([max_range if uid < 0 else frac * span + outset for uid, frac in hits])
-    return ranges, IR_ANGLES.copy()
-

@@ -1,21 +1,26 @@
 """The youBot world at the time-step level: sense, act, integrate the EBs, step the physics.
 
-One behaviour tick = ``substeps`` physics steps (240 Hz / 8 = 30 Hz by default): the camera is
-rendered, the perceptual field gets its input, the active EB's controller sets the motors, the
-architecture makes one Euler step, then the physics advances. :meth:`BulletWorld.attempt` runs one
-EB until its CoS or CoD node is above threshold - the stable state the learner sees. After a
-failure (and after a deposit) :meth:`reset` re-poses the robot and the scene.
+The world composes the parts panda-gym separates: the simulator (:class:`~dftseq.bullet.sim.Sim`),
+the robot (:class:`~dftseq.bullet.robot.YouBot`: joints, motors, sensors), the scene
+(:class:`~dftseq.bullet.scene.Scene`: named bodies built from the spec) and the task
+(:class:`~dftseq.bullet.task.Task`: the goal check, rewards, resets), plus the EB architecture
+and controllers. One behaviour tick = ``substeps`` physics steps (240 Hz / 8 = 30 Hz by
+default): the camera is rendered, the perceptual field gets its input, the active EB's
+controller sets the motors, the architecture makes one Euler step, then the physics advances.
+:meth:`BulletWorld.attempt` runs one EB until its CoS or CoD node is above threshold - the
+stable state the learner sees. :meth:`BulletWorld.reset` re-poses the robot and the scene
+(when the task says so: :meth:`~dftseq.bullet.task.Task.resets_after`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from dftseq.bullet import sensors
 from dftseq.bullet.architecture import MAX_RELAX_TICKS, Architecture
+from dftseq.bullet.attempt import Attempt, failure_cause
 from dftseq.bullet.behaviours import NEEDS_TARGET, Command, controllers
 from dftseq.bullet.localise import locate
 from dftseq.bullet.perception import (
@@ -29,6 +34,7 @@ from dftseq.bullet.perception import (
 from dftseq.bullet.robot import FINGER_OPEN, YouBot
 from dftseq.bullet.scene import Scene, hue_of
 from dftseq.bullet.sim import Sim
+from dftseq.bullet.task import Task
 from dftseq.errors import UserError
 from dftseq.spec.model import TaskSpec
 
@@ -39,39 +45,17 @@ DEPOSIT = "approach_deposit"  # driven by the container field
 CONTAINER_MIN_RANGE = 0.55  # m from the camera: nearer, the container is not re-localised
 
 
-@dataclass
-class Attempt:
-    """How one attempt of an EB ended."""
-
-    behaviour: int
-    success: bool
-    precondition: bool  # failed at once on an unmet precondition
-    ticks: int  # behaviour ticks (= world time steps) it took
-    deposited: bool = False  # open gripper left the target inside the container
-    # what ended a failure: "precondition", "timer" or the sensory evidence whose loss node
-    # drove the CoD ("grip lost", "target lost", "empty grasp", "collision"); "" on success
-    cause: str = ""
-
-
-CAUSES = ("", "precondition", "timer", "grip lost", "target lost", "empty grasp", "collision",
-          "sensory")  # Attempt.cause values; the index is the code in evaluate's events.h5
-
-
-def failure_cause(success: bool, precondition: bool, sensory: str) -> str:
-    """The :attr:`Attempt.cause` of an attempt's end (``sensory``: "" unless a loss node
-    was above threshold when the CoD became stable)."""
-    if success:
-        return ""
-    if precondition:
-        return "precondition"
-    return sensory or "timer"
-
-
 TickObserver = Callable[["BulletWorld"], None]
 
 
+def noise_stream(world_seed: np.random.SeedSequence) -> np.random.Generator:
+    """The sensors' own random stream: switching noise on leaves the layouts unchanged."""
+    return np.random.default_rng(np.random.SeedSequence(
+        world_seed.entropy, spawn_key=(*world_seed.spawn_key, 7)))
+
+
 class BulletWorld:
-    """Physics, scene, robot, sensors and the EB architecture of one trial."""
+    """Simulator, robot, scene, task and the EB architecture of one trial."""
 
     def __init__(self, spec: TaskSpec, world_seed: np.random.SeedSequence,
                  noise_seed: np.random.SeedSequence, gui: bool = False) -> None:
@@ -84,14 +68,11 @@ class BulletWorld:
         self.behaviours = tuple(spec.behaviours)
         self.timeout = int(spec.failure.timeout)
         self.rng = np.random.default_rng(world_seed)
-        # sensor noise has its own stream, so switching noise on leaves the layouts unchanged
-        self.noise_rng = np.random.default_rng(np.random.SeedSequence(
-            world_seed.entropy, spawn_key=(*world_seed.spawn_key, 7)))
-        self.sensor_noise = sensors.SensorNoise()
         self.sim = Sim(cfg.physics_hz, cfg.solver_iterations, gui=gui)
         self.scene = Scene(self.sim, cfg)
-        self.bot = YouBot(self.sim, cfg.robot_urdf, cfg.motion.finger_force,
-                          cfg.motion.finger_speed)
+        self.bot = YouBot(self.sim, noise_stream(world_seed), cfg.robot_urdf,
+                          cfg.motion.finger_force, cfg.motion.finger_speed)
+        self.task = Task(spec)
         cam = cfg.camera
         self.hfov = horizontal_fov(cam.fov, cam.width, cam.height)
         self.bearings = np.array([column_bearing(c, cam.width, self.hfov)
@@ -124,6 +105,15 @@ class BulletWorld:
         self.sim.close()
 
     @property
+    def sensor_noise(self) -> sensors.SensorNoise:
+        """The robot's sensor noise (``dftseq evaluate --perturb noise`` switches it on)."""
+        return self.bot.noise
+
+    @sensor_noise.setter
+    def sensor_noise(self, noise: sensors.SensorNoise) -> None:
+        self.bot.noise = noise
+
+    @property
     def active(self) -> str | None:
         """The EB with the go signal (or being released after its event), else None."""
         b = self.arch.active
@@ -151,11 +141,11 @@ class BulletWorld:
         n += self._relax()
         result = Attempt(behaviour, event.success, event.precondition, n,
                          cause=failure_cause(event.success, event.precondition, sensory))
-        if event.success and name == "open_gripper":
-            for _ in range(self.cfg.settle_ticks):
+        if event.success and name == self.task.release:
+            for _ in range(self.task.settle_ticks):
                 self.idle_tick()
-            result.ticks += self.cfg.settle_ticks
-            result.deposited = self.scene.target_in_container()  # the reward: ground truth
+            result.ticks += self.task.settle_ticks
+            result.deposited = self.task.deposited(self.scene)  # the reward: ground truth
         return result
 
     def actuate(self, cmd: Command) -> None:
@@ -205,25 +195,26 @@ class BulletWorld:
         self.pose, self.arm_q, self.finger_q = self.bot.joint_positions()
         self.grip_forces = self.bot.grip_forces()
         self.bumper = self.bot.bumper()
-        cam = cfg.camera
         active = self.active
         if frame or active in VISION or self._seeking_container() \
-                or self.ticks % cam.idle_every == 0:
-            self.frame, self.eye = sensors.camera_image(self.sim, self.bot, cam)
-            self.frame.rgb = self.sensor_noise.rgb(self.frame.rgb, self.noise_rng)
-            self.rgb = self.frame.rgb
-            counts = hue_histogram(self.rgb, cfg.perception.hue_bins, cam.min_saturation,
-                                   cam.min_value)
-            p = cfg.perception
-            self.arch.set_percept(colour_input(counts, p.input_gain, p.saturation_count))
-            self.arch.set_deposit_percept(colour_input(
-                hue_band(counts, self.container_hue), p.input_gain, p.saturation_count))
-            self.arch.set_heading_input(self.bearings)
-            if active in VISION:
-                self._localise_target()
-            if active in VISION or active == DEPOSIT:
-                self._localise_container()
+                or self.ticks % cfg.camera.idle_every == 0:
+            self._look(active)
         self.profile = self.arch.column_profile()
+
+    def _look(self, active: str | None) -> None:
+        """One camera frame -> the perceptual fields' input; localise while an EB needs it."""
+        cam, p = self.cfg.camera, self.cfg.perception
+        self.frame, self.eye = self.bot.camera_image(cam)
+        self.rgb = self.frame.rgb
+        counts = hue_histogram(self.rgb, p.hue_bins, cam.min_saturation, cam.min_value)
+        self.arch.set_percept(colour_input(counts, p.input_gain, p.saturation_count))
+        self.arch.set_deposit_percept(colour_input(
+            hue_band(counts, self.container_hue), p.input_gain, p.saturation_count))
+        self.arch.set_heading_input(self.bearings)
+        if active in VISION:
+            self._localise_target()
+        if active in VISION or active == DEPOSIT:
+            self._localise_container()
 
     def _seeking_container(self) -> bool:
         """Approach deposit needs frames until the container is localised from afar."""
@@ -231,10 +222,6 @@ class BulletWorld:
             return False
         est = self.container_estimate
         return est is None or np.hypot(*(est[:2] - self.pose[:2])) > CONTAINER_MIN_RANGE + 0.3
-
-    def _metric_depth(self) -> np.ndarray:
-        z = self.frame.metric_depth()
-        return self.sensor_noise.depth(z, self.noise_rng)
 
     def _localise(self, profile: np.ndarray, hue: float, behind: float) -> np.ndarray | None:
         """World point of the object of colour ``hue`` in the columns of ``profile``'s peak."""
@@ -244,7 +231,7 @@ class BulletWorld:
         cam = self.cfg.camera
         mask = colour_mask(self.rgb, hue, self.cfg.perception.hue_bins, cam.min_saturation,
                            cam.min_value, columns=cols)
-        depth = self._metric_depth() if self.sensor_noise.depth_std > 0 else None
+        depth = self.bot.metric_depth(self.frame) if self.bot.noise.depth_std > 0 else None
         return locate(self.frame, mask, cols, self.eye, depth, behind)
 
     def _localise_target(self) -> None:
@@ -272,8 +259,7 @@ class BulletWorld:
 
     def ir_scan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """IR ranges, body-frame angles and body-frame origins of the rays (every body)."""
-        ranges, angles = sensors.ir_scan(self.sim, self.bot, self.cfg.motion.ir_range)
-        ranges = self.sensor_noise.ir(ranges, self.cfg.motion.ir_range, self.noise_rng)
+        ranges, angles = self.bot.ir_scan(self.cfg.motion.ir_range)
         return ranges, angles, sensors.IR_ORIGINS
 
     @property
