@@ -103,3 +103,14 @@ def test_no_import_circles_between_modules():
 
 def test_every_module_has_a_layer():
     assert all(layer_of(m) for m in modules())
+
+
+def test_the_physics_world_is_its_own_layer_above_what_it_uses():
+    """dftseq.bullet (issue 20): above learn, behavior and record; dftseq.worlds is the
+    abstract world only; the demo (bullet.replay) is the one physics module higher up."""
+    assert RANK["bullet"] > max(RANK[n] for n in ("worlds.abstract", "learn", "behavior",
+                                                   "record"))
+    mods = modules()
+    worlds = {layer_of(m) for m in mods if m.startswith("dftseq.worlds")}
+    assert worlds == {"base", "worlds.abstract", "adapters"}
+    assert {layer_of(m) for m in mods if m.startswith("dftseq.bullet")} == {"bullet", "demo"}

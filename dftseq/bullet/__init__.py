@@ -5,6 +5,11 @@ The only package that imports pybullet. Public entry points (imported lazily, so
 :func:`demo` (replay a learned policy into a GIF, timeline and field log) and :func:`calibrate`
 (measure the behaviours' success rates in physics and write an abstract task). The functions
 live in ``replay.py`` and ``calibration.py`` so that their names never clash with a submodule.
+
+Its own layer, above ``behavior``, ``learn`` and ``record`` (``tests/test_layers.py``), split
+as panda-gym splits an environment: ``sim`` (the pybullet client), ``robot`` (the youBot's
+joints, motors and senses), ``scene`` (the named bodies of the ``bullet:`` section) and
+``task`` (goal check, rewards, resets), composed per trial by ``world.BulletWorld``.
 """
 
 from __future__ import annotations
