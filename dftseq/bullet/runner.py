@@ -2,10 +2,10 @@
 
 Per transition and trial: the learner (:class:`dftseq.learn.agent.Learner`, the single
 implementation of the update rules) chooses behaviour b in stable state s; the physics world runs
-EB b until its CoS or CoD; the task (:class:`~dftseq.bullet.task.Task`) gives the reward. The
-hidden sequence progress gives the shaping reward (as in the abstract world). When open gripper
-leaves the target inside the container the episode ends and the scene is reset; the final
-reward is given if that deposit completed the rewarding sequence
+EB b until its CoS or CoD; the world's task (:class:`~dftseq.bullet.task.Task`) gives the reward
+and says when to reset. The hidden sequence progress gives the shaping reward (as in the
+abstract world). When open gripper leaves the target inside the container the episode ends and
+the scene is reset; the final reward is given if that deposit completed the rewarding sequence
 (``bullet.reward_requires_sequence``, default) - a deposit reached through detours over EBs
 whose CoS already held (e.g. approach target while the target is in the gripper) ends the
 episode unrewarded. After a failure the scene is reset too.
@@ -25,7 +25,6 @@ import numpy as np
 
 from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
 from dftseq.bullet.attempt import outcome_of
-from dftseq.bullet.task import Task
 from dftseq.bullet.world import BulletWorld, TickObserver
 from dftseq.errors import UserError
 from dftseq.learn import trials
@@ -57,7 +56,6 @@ class BulletRunner:
         self.root_seed = int(spec.run.seed)
         self.params = params_of(spec)
         self.n_behaviours = len(spec.behaviours)
-        self.task = Task(spec)
         decision_states = names(spec)["decision_states"]
         self._dec = np.array([spec.states.index(s) for s in decision_states])
         self._corr = np.array([spec.behaviours.index(b) for b in spec.sequence])
@@ -113,8 +111,8 @@ class BulletRunner:
         finally:
             if sampler is not None:
                 world.observers.remove(sampler)
-        s2, prog, r, terminal = self.task.outcome(b, a, int(c[C_PROGRESS]))
-        learner.observe(s, b, s2, r, terminal, self.task.truncated(a))
+        s2, prog, r, terminal = world.task.outcome(b, a, int(c[C_PROGRESS]))
+        learner.observe(s, b, s2, r, terminal, world.task.truncated(a))
         c[C_TRANSITIONS] += 1
         c[C_TICKS] = world.ticks
         self.creward[t] += r
@@ -124,7 +122,7 @@ class BulletRunner:
                 c[C_DISC_TR] = c[C_TRANSITIONS]
                 c[C_DISC_T] = world.ticks
         self._track(t)
-        if self.task.resets_after(a, terminal):
+        if world.task.resets_after(a, terminal):
             world.reset()
         c[C_STATE] = self.n_behaviours if terminal else s2
         c[C_PROGRESS] = prog
