@@ -1,4 +1,4 @@
-"""The robot (panda-gym's ``Robot``): the youBot's joints, motors and sensors.
+"""The robot (panda-gym's ``PyBulletRobot``): the youBot's joints, motors and sensors.
 
 The base is driven through the URDF's virtual planar joints (VELOCITY_CONTROL, finite forces so
 obstacles stop it); the arm follows a commanded posture ``q_cmd`` (POSITION_CONTROL with the URDF
