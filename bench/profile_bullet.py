@@ -16,18 +16,18 @@ import os
 import pstats
 import time
 
+from dftseq.bullet.runner import trial_seeds
+from dftseq.bullet.world import KNOWN, BulletWorld
 from dftseq.spec.model import TaskSpec
-from dftseq.worlds.bullet.runner import trial_seeds
-from dftseq.worlds.bullet.world import KNOWN, BulletWorld
 
 SEQ = list(KNOWN)
 PARTS = {  # part -> (module path suffix, function name)
     "physics": ("bullet/sim.py", "step"),
-    "camera_frame": ("bullet/sensors.py", "camera_image"),
+    "camera_frame": ("bullet/robot.py", "camera_image"),
     "hue_histogram": ("bullet/perception.py", "hue_histogram"),
     "localisation": ("bullet/world.py", "_localise"),
     "dft_step": ("bullet/architecture.py", "step"),
-    "ir_scan": ("bullet/sensors.py", "ir_scan"),
+    "ir_scan": ("bullet/robot.py", "ir_scan"),
 }
 
 

@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "dftseq"
 
 #: lowest first: (layer, module prefixes)
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    # data: the bundled files, stdlib only; worlds: the namespace of the two worlds
+    # data: the bundled files, stdlib only; worlds: the namespace of the abstract world
     ("base", ("dftseq.errors", "dftseq.data", "dftseq.worlds")),
     ("stats", ("dftseq.analysis.stats",)),  # statistics: numpy/scipy only, shared by sweeps
     ("spec", ("dftseq.spec",)),
@@ -25,14 +25,14 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("dft", ("dftseq.dft",)),
     ("behavior", ("dftseq.behavior",)),
     ("record", ("dftseq.record",)),  # storage only; the physics world reads runs back
-    ("worlds.bullet", ("dftseq.worlds.bullet",)),
+    ("bullet", ("dftseq.bullet",)),  # the physics world: robot, scene, task, EB controllers
     ("build", ("dftseq.build",)),
     ("adapters", ("dftseq.worlds.abstract.gym_env",)),  # Gymnasium: builds from a spec
     ("run", ("dftseq.run",)),
     ("sweep", ("dftseq.sweep",)),
     ("analysis", ("dftseq.analysis",)),
     ("study", ("dftseq.study",)),  # studies beyond the paper: batches of sweeps + analysis
-    ("demo", ("dftseq.worlds.bullet.replay",)),  # GIFs + timeline of a run: uses analysis
+    ("demo", ("dftseq.bullet.replay",)),  # GIFs + timeline of a run: uses analysis
     ("cli", ("dftseq.cli", "dftseq.sweep.cli")),
     # the package root's facade (open_run, train, compare), -m
     ("api", ("dftseq", "dftseq.__main__", "dftseq.api")),
@@ -103,3 +103,14 @@ def test_no_import_circles_between_modules():
 
 def test_every_module_has_a_layer():
     assert all(layer_of(m) for m in modules())
+
+
+def test_the_physics_world_is_its_own_layer_above_what_it_uses():
+    """dftseq.bullet (issue 20): above learn, behavior and record; dftseq.worlds is the
+    abstract world only; the demo (bullet.replay) is the one physics module higher up."""
+    assert RANK["bullet"] > max(RANK[n] for n in ("worlds.abstract", "learn", "behavior",
+                                                   "record"))
+    mods = modules()
+    worlds = {layer_of(m) for m in mods if m.startswith("dftseq.worlds")}
+    assert worlds == {"base", "worlds.abstract", "adapters"}
+    assert {layer_of(m) for m in mods if m.startswith("dftseq.bullet")} == {"bullet", "demo"}
