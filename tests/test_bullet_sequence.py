@@ -60,7 +60,11 @@ def test_demo_replays_the_learned_policy(tmp_path):
     assert (outcome.path / "demo_timeline.png").is_file()
     assert (outcome.path / "demo_frame.png").is_file()
     with h5py.File(outcome.path / "data.h5", "r") as f:
-        g = f["fields/demo"]
+        g = f["demo"]
+        g_time = g["time"].shape[0]
         assert g["fields/percept"].shape[1:] == (24, 80)
         assert g["timeline/behaviour"][()].tolist()[-len(SEQ):] == list(range(len(SEQ)))
         assert g["timeline/outcome"][()][-1] == 0
+    xr = pytest.importorskip("xarray")  # in the test extra: never skipped there
+    tree = xr.open_datatree(outcome.path / "data.h5", engine="h5netcdf")  # the whole file,
+    assert tree["demo"].dataset.sizes["time"] == g_time  # the demo's own time beside the run's

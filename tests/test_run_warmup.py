@@ -104,3 +104,29 @@ def test_without_pybullet_a_physics_warm_up_leaves_the_error_to_the_run(
     heard: list[float | None] = []
     assert W.kind_of(spec) == "bullet" and W.warm_up(spec, heard.append) is None
     assert heard == []
+
+
+@pytest.mark.parametrize(("workers", "scheduler", "warmed"),
+                         [(2, None, True), (1, None, False), (None, "tcp://h:1", False)])
+def test_a_study_compiles_in_its_driver_before_the_local_workers_start(
+        monkeypatch: pytest.MonkeyPatch, workers: int | None, scheduler: str | None,
+        warmed: bool) -> None:
+    from dftseq.study import execute
+
+    calls: list[tuple[str, object]] = []
+
+    class PoolOpened(Exception):
+        pass
+
+    def opened(n: int | None, sched: object) -> None:
+        calls.append(("pool", n))
+        raise PoolOpened
+
+    monkeypatch.setattr(execute, "warm_kernels", lambda jobs: calls.append(("warm", len(jobs))))
+    monkeypatch.setattr(execute, "open_executor", opened)
+    monkeypatch.setattr(execute, "default_workers", lambda: 2)
+    todo = [(None, "cell a"), (None, "cell b")]
+    with pytest.raises(PoolOpened):
+        execute._drive(todo, {}, workers, scheduler)  # type: ignore[arg-type]
+    assert calls == ([("warm", 2)] if warmed else []) + [("pool", None if scheduler else
+                                                         min(2, workers or 2))]

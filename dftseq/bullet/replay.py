@@ -8,7 +8,7 @@ go to ``demo.gif`` (real time, looping), ``demo.mp4`` where imageio-ffmpeg or an
 executable is available, and one frame to ``demo_frame.png``; ``demo_timeline.png`` shows which
 EB was active when (the paper's Fig. 5, right),
 the intention activations and the perceptual field's column profile over time; the node
-activations and the decimated perceptual field go to ``data.h5`` under ``fields/demo/`` as a
+activations and the decimated perceptual field go to ``data.h5`` under ``demo/`` as a
 :class:`~dftseq.behavior.fieldlog.FieldLog`.
 """
 
@@ -277,15 +277,17 @@ def timeline_png(world: BulletWorld, rec: Recording, path: Path) -> None:
 
 
 def write_field_log(run_dir: Path, log: FieldLog) -> None:
-    """Replace ``fields/demo/`` in the run's data.h5 with this episode's log."""
+    """Replace the demo log (top-level ``demo/``; ``fields/demo/`` in files written before)
+    in the run's data.h5 with this episode's log."""
     from dftseq.record.fields import write_field_log as write
     from dftseq.record.writer import RunWriter
 
     path = run_dir / "data.h5"
     with h5py.File(path, "r+") as f:
-        if "fields/demo" in f:
-            del f["fields/demo"]
-        write(RunWriter(f), log, prefix="demo/")
+        for old in ("fields/demo", "demo"):
+            if old in f:
+                del f[old]
+        write(RunWriter(f), log, group="demo")
         f.flush()
 
 

@@ -19,6 +19,7 @@ import h5py
 import numpy as np
 
 from dftseq.record import dims
+from dftseq.record import schema as S
 from dftseq.record.writer import RunWriter
 
 
@@ -32,31 +33,34 @@ def _as_mapping(log: Any) -> Mapping[str, Any]:
     raise TypeError(f"cannot record a field log of type {type(log).__name__}")
 
 
-def write_field_log(writer: RunWriter, log: Any, prefix: str = "") -> None:
-    """Append every array of ``log`` under ``fields/<prefix><name>``; label its dimensions."""
-    _write(writer, log, prefix)
-    writer.label_field_log(f"fields/{prefix}".rstrip("/"))
+def write_field_log(writer: RunWriter, log: Any, prefix: str = "",
+                    group: str = S.FIELDS_GROUP) -> None:
+    """Append every array of ``log`` under ``<group>/<prefix><name>`` (``fields/`` unless
+    told; a physics demo's log goes to its own top-level ``demo/``, whose ``time`` is not the
+    run's); label its dimensions."""
+    _write(writer, log, prefix, group)
+    writer.label_field_log(f"{group}/{prefix}".rstrip("/"))
 
 
-def _stored(writer: RunWriter, key: str) -> str:
+def _stored(writer: RunWriter, key: str, group_name: str) -> str:
     """``key``'s name in the file: the one a resumed older file already holds, else the
     current one (``trial`` -> ``sample_trial``, see :func:`dims.series_name`)."""
-    group = writer.f.get("fields")
+    group = writer.f.get(group_name)
     old = group is not None and key in group and dims.series_name(key) not in group
     return key if old else dims.series_name(key)
 
 
-def _write(writer: RunWriter, log: Any, prefix: str) -> None:
+def _write(writer: RunWriter, log: Any, prefix: str, group: str) -> None:
     attrs: dict[str, Any] = {}
     for name, value in _as_mapping(log).items():
         key = f"{prefix}{name}"
         if isinstance(value, np.ndarray) and value.ndim >= 1:
-            writer.append_series(_stored(writer, key), value)
+            writer.append_series(_stored(writer, key, group), value, group=group)
         elif isinstance(value, Mapping) or dataclasses.is_dataclass(value):
-            _write(writer, value, f"{key}/")
+            _write(writer, value, f"{key}/", group)
         elif isinstance(value, (list, tuple)) and value and isinstance(value[0], str):
             attrs[name] = np.array(value, dtype=h5py.string_dtype())
         elif isinstance(value, (str, int, float, bool, np.generic)):
             attrs[name] = value
     if attrs:
-        writer.set_attrs(f"fields/{prefix}".rstrip("/"), attrs)
+        writer.set_attrs(f"{group}/{prefix}".rstrip("/"), attrs)

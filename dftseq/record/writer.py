@@ -255,12 +255,13 @@ class RunWriter:
             ds[start:] = rows
 
     def append_series(self, name: str, data: np.ndarray, attrs: Mapping[str, Any] | None = None,
-                      chunk_rows: int | None = None) -> None:
-        """Append rows (axis 0) to ``fields/<name>``, creating it on first use."""
+                      chunk_rows: int | None = None, group: str = S.FIELDS_GROUP) -> None:
+        """Append rows (axis 0) to ``<group>/<name>`` (``fields/`` unless told), creating it
+        on first use."""
         data = np.asarray(data)
         if data.ndim == 0:
             raise ValueError("a field series needs a leading time axis")
-        path = f"{S.FIELDS_GROUP}/{name}"
+        path = f"{group}/{name}"
         if path not in self.f:
             row_bytes = max(int(np.prod(data.shape[1:], dtype=np.int64)) * data.itemsize, 1)
             rows = chunk_rows or S.chunk_rows(row_bytes, 4096)

@@ -21,7 +21,7 @@ import numpy as np
 
 from dftseq.run.executors import default_workers, open_executor
 from dftseq.sweep import layout
-from dftseq.sweep.runner import SweepPlan, cell_result
+from dftseq.sweep.runner import SweepPlan, cell_result, warm_kernels
 from dftseq.sweep.work import CellJob, run_cell
 
 if TYPE_CHECKING:
@@ -80,6 +80,8 @@ def _reuse(plan: SweepPlan, todo: list[tuple[SweepPlan, CellJob]]) -> dict[int, 
 def _drive(todo: list[tuple[SweepPlan, CellJob]], results: dict[Path, dict[int, dict]],
            workers: int | None, scheduler: SchedulerLike | None) -> None:
     n = None if scheduler else min(len(todo), workers or default_workers())
+    if scheduler is None and n > 1:  # compiled once here, not in every worker at once
+        warm_kernels([job for _, job in todo])
     with open_executor(n, scheduler) as pool:
         futures: dict[Future, tuple[SweepPlan, CellJob]] = {}
         try:

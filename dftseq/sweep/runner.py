@@ -215,7 +215,7 @@ def _run_locked(plan: SweepPlan, workers: int | None, scheduler: SchedulerLike |
     return todo, results
 
 
-def _warm_kernels(todo: list[CellJob]) -> None:
+def warm_kernels(todo: list[CellJob]) -> None:
     """Compile each kind of kernel the cells use here, once, before the local workers
     start (on a cold cache they would all compile the same kernels at once;
     :mod:`dftseq.run.warmup`). The cells' data do not depend on it."""
@@ -239,7 +239,7 @@ def _drive(plan: SweepPlan, todo: list[CellJob], results: dict[int, dict[str, An
         raise UserError(f"--workers must be at least 1, got {workers}")
     n = None if scheduler else min(len(todo), default_workers() if workers is None else workers)
     if scheduler is None and n > 1:
-        _warm_kernels(todo)
+        warm_kernels(todo)
     with open_executor(n, scheduler) as pool:
         futures: dict[Future, CellJob] = {}
         try:
