@@ -10,6 +10,11 @@
   other people's load). Target: >= 10x.
 * ``episode_wall_s``: wall time of one scripted pick-and-place episode (the correct sequence
   executed once by the EBs, default settings). Target: < 10 s.
+* ``rtf_physics_only``: the physics engine alone on the same scene for the same number of
+  physics steps (``stepSimulation`` only: no camera, no DFT, no control), measured in the same
+  run; ``loop_over_physics_default`` / ``loop_over_physics_camera`` = the full loop's RTF
+  divided by it (CPU time). Absolute RTFs do not travel between machines, these ratios do.
+  Targets (issue 19): >= 0.60 and >= 0.45.
 """
 
 from __future__ import annotations
@@ -43,22 +48,42 @@ def episode(idle_every: int, seed: int) -> dict[str, float]:
     return {"wall": wall, "cpu": cpu, "sim": sim_s, "deposited": bool(ok and a.deposited)}
 
 
+def physics_only(seed: int, steps: int) -> dict[str, float]:
+    """``steps`` bare physics steps of the same scene (the robot standing, motors holding)."""
+    spec = TaskSpec(name="bench", world="bullet", behaviours=SEQ, sequence=SEQ)
+    _, ws, ns = trial_seeds(seed, 0)
+    world = BulletWorld(spec, ws, ns)
+    t0, c0 = time.perf_counter(), time.process_time()
+    world.sim.step(steps)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    sim_s = steps / world.cfg.physics_hz
+    world.close()
+    return {"wall": wall, "cpu": cpu, "sim": sim_s}
+
+
 def main() -> None:
     seeds = range(3)
     full = [episode(1, s) for s in seeds]
     default = [episode(4, s) for s in seeds]
+    hz = TaskSpec(name="bench", world="bullet", behaviours=SEQ, sequence=SEQ).bullet.physics_hz
+    bare = [physics_only(s, int(round(r["sim"] * hz))) for s, r in zip(seeds, default, strict=True)]
 
     def rtf(runs: list[dict], key: str) -> float:
         return round(sum(r["sim"] for r in runs) / sum(r[key] for r in runs), 2)
 
     out = {
         "bench": "bullet",
-        "physics_hz": 240, "tick_hz": 30, "camera": "80x60 tiny renderer",
+        "physics_hz": hz, "tick_hz": 30, "camera": "80x60 tiny renderer",
         "rtf_camera_every_tick_wall": rtf(full, "wall"),
         "rtf_camera_every_tick_cpu": rtf(full, "cpu"),
         "rtf_default_wall": rtf(default, "wall"),
         "rtf_default_cpu": rtf(default, "cpu"),
         "rtf_target": 10.0,
+        "rtf_physics_only_wall": rtf(bare, "wall"),
+        "rtf_physics_only_cpu": rtf(bare, "cpu"),
+        "loop_over_physics_default": round(rtf(default, "cpu") / rtf(bare, "cpu"), 3),
+        "loop_over_physics_camera": round(rtf(full, "cpu") / rtf(bare, "cpu"), 3),
+        "loop_over_physics_targets": [0.60, 0.45],
         "episode_wall_s": round(float(np.median([r["wall"] for r in default])), 3),
         "episode_cpu_s": round(float(np.median([r["cpu"] for r in default])), 3),
         "episode_sim_s": round(float(np.median([r["sim"] for r in default])), 2),
