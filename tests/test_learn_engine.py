@@ -160,3 +160,27 @@ def test_logged_run_checkpoints_match_unlogged() -> None:
     logged = logged_batch.advance_recording(9000, 3000)  # 4096-transition log chunks
     _equal(plain, logged)
     assert len(logged_batch.events()["trial"]) == 18000
+
+
+def test_the_serial_kernel_gives_the_parallel_kernels_data(monkeypatch) -> None:
+    """Workers (one thread) run ``advance_batch_serial``, in-process runs with threads
+    ``advance_batch``: the same trials, bit for bit."""
+    import numba
+
+    from dftseq.build import make_runner
+    from dftseq.learn import engine
+    from dftseq.spec import load_task
+
+    spec = load_task("pick_place", ["run.trials=6", "run.transitions=3000",
+                                    "run.checkpoint_every=500"]).spec
+    out = {}
+    for threads in (1, 2):
+        monkeypatch.setattr(engine.numba, "get_num_threads", lambda t=threads: t)
+        runner = make_runner(spec, np.arange(6, dtype=np.int64))
+        res = runner.advance_recording(3000, 500)
+        out[threads] = (res, runner.state_dict())
+    assert numba.get_num_threads() >= 1
+    (res1, st1), (res2, st2) = out[1], out[2]
+    for key in st1:
+        np.testing.assert_array_equal(st1[key], st2[key], err_msg=key)
+    np.testing.assert_array_equal(res1.policy_correctness, res2.policy_correctness)

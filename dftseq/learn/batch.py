@@ -158,6 +158,26 @@ def advance_batch(
         )
 
 
+@numba.njit(cache=True)
+def advance_batch_serial(
+    p, fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, fail_ends, dec, corr,
+    dix, trk, trkf, phi,
+    rng, values, traces, active, ivars, fvars, wvars, creward, n_steps, every, first,
+    rec_corr, rec_margin, rec_reward, rec_eps, rec_episodes, rec_time, rec_values,
+    log_int, log_reward, log_n,
+):
+    """:func:`advance_batch` on one thread: the trials one after another (the same calls, so
+    the same data). Worker processes run one thread each; without the parallel region a
+    first run compiles in two thirds of the time."""
+    for t in range(rng.shape[0]):
+        _advance_trial(
+            p, fail_prob, fail_kind, dlo, dhi, timeout, seq, step_reward, fail_ends, dec, corr,
+            dix, trk[t], trkf[t], phi, rng[t], values[t], traces[t], active[t], ivars[t],
+            fvars[t], wvars[t], creward, t, n_steps, every, first, rec_corr, rec_margin,
+            rec_reward, rec_eps, rec_episodes, rec_time, rec_values, log_int, log_reward, log_n,
+        )
+
+
 def _refresh_caches() -> None:
     """Flush the compiled caches if any inlined source changed (see ``_jitcache``)."""
     import sys

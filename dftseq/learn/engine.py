@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from dftseq.learn import batch as kernel
@@ -118,8 +119,10 @@ class TrialBatch:
 
     # ---- running ---------------------------------------------------------------------
     def _run(self, n: int, every: int, first: int, rec: tuple, log: tuple) -> None:
-        """One call of the compiled kernel (``rec``/``log``: output arrays, see ``batch``)."""
-        kernel.advance_batch(
+        """One call of the compiled kernel (``rec``/``log``: output arrays, see ``batch``):
+        the parallel one when numba has threads to give, else the serial one (a worker)."""
+        run = kernel.advance_batch if numba.get_num_threads() > 1 else kernel.advance_batch_serial
+        run(
             self._p, *self._world, self._fail_ends, self._dec, self._corr, self._dix, self.trk,
             self.trkf, self._phi,
             self.rng, self.values, self.traces, self.active, self.ivars, self.fvars,
