@@ -26,7 +26,7 @@ import numpy as np
 
 from dftseq.behavior import compiled as cx
 from dftseq.behavior import neural_agent as na
-from dftseq.behavior.lockstep import advance_lockstep
+from dftseq.behavior.lockstep import advance_lockstep, advance_lockstep_serial
 from dftseq.behavior.transition import choose_and_attempt, conclude
 from dftseq.learn import rules
 from dftseq.learn.metrics import Checkpoint, policy_metrics
@@ -169,7 +169,8 @@ class BatchedNeuralRunner:
             self._run(rows, n)
             return
         self._stuck[rows] = 0
-        advance_lockstep(
+        kernel = advance_lockstep if shares > 1 else advance_lockstep_serial  # a worker: 1
+        kernel(
             shares, rows, n, self._p, self._kworld, bool(self.world.failure_ends_episode),
             sec.selection == "competitive", r._competition, float(sec.dt),
             int(sec.max_attempt_steps), seg, data, h, rate, beta, theta, noise_scale, n_noisy,

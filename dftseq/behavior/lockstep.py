@@ -278,3 +278,18 @@ def advance_lockstep(shares, rows, n_steps, p, world, fail_ends, competitive, cp
         _run_share(rows[lo:hi], n_steps, p, world, fail_ends, competitive, cp, dt, max_steps,
                    sysa, kind, idx, signals, lrng, values, traces, active, ivars, fvars, wrng,
                    nrng, lanes, u, out, timers, counters, creward, n_normals, stuck)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def advance_lockstep_serial(shares, rows, n_steps, p, world, fail_ends, competitive, cp, dt,
+                            max_steps, seg, data, h, rate, beta, theta, noise_scale, n_noisy,
+                            kind, idx, signals, lrng, values, traces, active, ivars, fvars,
+                            wrng, nrng, lanes, u, out, timers, counters, creward, n_normals,
+                            stuck):
+    """:func:`advance_lockstep` with one share (``shares`` must be 1), without the parallel
+    region: what a one-thread worker runs (the same call, so the same data), compiled in
+    two thirds of the time."""
+    sysa = ((seg, data), h, rate, beta, theta, noise_scale, n_noisy)
+    _run_share(rows[0:rows.shape[0]], n_steps, p, world, fail_ends, competitive, cp, dt,
+               max_steps, sysa, kind, idx, signals, lrng, values, traces, active, ivars, fvars,
+               wrng, nrng, lanes, u, out, timers, counters, creward, n_normals, stuck)
