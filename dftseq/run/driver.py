@@ -27,6 +27,7 @@ from dftseq.record.writer import RunWriter, quiet_h5_teardown
 from dftseq.run import _testhooks
 from dftseq.run.block import BlockStep, checkpoint_step
 from dftseq.run.events import ProgressEvent, ProgressFn, RunOutcome, StopEvent
+from dftseq.run.executors import one_thread
 from dftseq.run.stopping import Stop, stop_on_signals
 
 TARGET_CALL_S = 0.1  # wall time per runner.advance call: bounds the reaction to a stop
@@ -92,7 +93,9 @@ class Driver:
     def run(self, stop_event: StopEvent | None, handle_signals: bool) -> RunOutcome:
         stop = Stop(stop_event)
         try:
-            with stop_on_signals(stop, handle_signals), self.manifest.beating():
+            # an in-process runner advances on one thread, as a worker does (the same
+            # kernels the warm-up compiled; more cores: --workers); workers are unaffected
+            with stop_on_signals(stop, handle_signals), self.manifest.beating(), one_thread():
                 finished = self._loop(stop)
         except (KeyboardInterrupt, RunInterrupted):
             return self._end(M.INTERRUPTED)
