@@ -41,7 +41,8 @@ CONDITION_PALETTE = (_O["orange"], _O["sky_blue"], _O["reddish_purple"], _O["bla
                      _O["yellow"])
 #: the one colour of each learner, in every figure (compare, plot, reproduce, studies)
 LEARNER_COLOURS = {"tlearn": _O["blue"], "sarsa": _O["vermillion"],
-                   "qlambda": _O["bluish_green"]}
+                   "qlambda": _O["bluish_green"], "dqn": _O["reddish_purple"],
+                   "ppo": _O["black"]}
 #: an EB's outcome in timelines: success is blue, the failures vermillion and yellow-orange
 OUTCOME_COLOURS = {"success": _O["blue"], "timer": _O["vermillion"],
                    "precondition": _O["orange"]}
@@ -118,7 +119,8 @@ def new_figure(width: float, height: float) -> Figure:
 
 
 def learner_colour(kind: str) -> str:
-    """The colour of learner ``kind`` (``tlearn``, ``sarsa``, ``qlambda``); grey if unknown."""
+    """The colour of learner ``kind`` (``tlearn``, ``sarsa``, ``qlambda``, the deep baselines
+    ``dqn`` and ``ppo``); grey if unknown."""
     return LEARNER_COLOURS.get(kind, OTHER_COLOUR)
 
 

@@ -220,34 +220,51 @@ def load_average() -> tuple[float, float, float]:
     return tuple(round(x, 2) for x in os.getloadavg())  # type: ignore[return-value]
 
 
+#: the figures' learner labels and the kinds of ``analysis.style.learner_colour``
+LABEL_KIND = {"T(λ)": "tlearn", "SARSA(λ)": "sarsa", "DQN": "dqn", "PPO": "ppo"}
+
+
 def kaplan_meier_figure(trials: Sequence[Trial], learners: Sequence[str],
                         tasks: Sequence[str], out_dir: Path, stem: str) -> list[Path]:
     """One panel per task: the fraction of trials with a fully correct greedy policy
-    (1 − Kaplan–Meier survival) against transitions (log scale), one line per learner;
-    a learner run again with a longer budget (label ``"T(λ), 150k"``) is dashed."""
-    from dftseq.analysis.style import PALETTE, new_figure, save, style
+    (1 − Kaplan–Meier survival) against transitions (log scale), one line per learner in
+    its colour, ending in a tick at its budget (later trials are censored there); a learner
+    run again with a longer budget (label ``"T(λ), 150k"``) is dashed. The budget every
+    learner had is a dotted grey line."""
+    from dftseq.analysis.style import OTHER_COLOUR, learner_colour, new_figure, save, style
     from dftseq.analysis.survival import censor, kaplan_meier
 
-    colour = {lr: PALETTE[i % len(PALETTE)] for i, lr in enumerate(learners)}
-    fig = new_figure(2.9 * len(tasks) + 1.2, 2.6)
+    fig = new_figure(2.9 * len(tasks) + 1.6, 2.6)
     with style():
         axes = fig.subplots(1, len(tasks), squeeze=False, sharey=True)[0]
+    start = min(t.budget for t in trials) / 100
     for ax, task in zip(axes, tasks, strict=True):
-        names = dict.fromkeys(t.learner for t in trials if t.task == task)
+        names = [lr for lr in dict.fromkeys(t.learner for t in trials if t.task == task)
+                 if lr.split(",")[0] in learners]
+        none_by_budget = []  # learners of the common budget with no trial correct in it
         for learner in names:
             sel = [t for t in trials if t.task == task and t.learner == learner]
-            base = learner.split(",")[0]
+            base, long = learner.split(",")[0], "," in learner
             budget = max(t.budget for t in sel)
             times, cens = censor(np.array([t.first_correct for t in sel], float), budget)
             km = kaplan_meier(times, cens)
-            start = min(t.budget for t in trials) / 100
-            x = np.concatenate(([start], km.times, [budget]))
             end = 1 - km.survival[-1] if km.survival.size else 0.0
+            x = np.concatenate(([start], km.times, [budget]))
             y = np.concatenate(([0.0], 1 - km.survival, [end]))
-            long = "," in learner  # "T(λ), 150k": the paper's budget for this task
-            ax.step(x, y, where="post", color=colour.get(base, "0.5"),
-                    linestyle="--" if long else "-",
-                    label=f"{base}, paper's budget" if long else learner)
+            colour = learner_colour(LABEL_KIND.get(base, base))
+            ax.step(x, y, where="post", color=colour, linestyle="--" if long else "-",
+                    label=f"{base}, longer budget" if long else base)
+            ax.plot([budget], [end], marker="|", markersize=9, markeredgewidth=1.6,
+                    color=colour, linestyle="none")
+            if not long and end == 0.0:
+                none_by_budget.append(base)
+        common = min(t.budget for t in trials if t.task == task and "," not in t.learner)
+        ax.axvline(common, color=OTHER_COLOUR, linestyle=":", linewidth=1.0,
+                   label="budget of every learner")
+        if len(none_by_budget) > 1:  # their lines lie on top of each other at 0
+            who = "all four" if len(none_by_budget) == 4 else " and ".join(none_by_budget)
+            ax.text(start * 1.5, 0.06, f"{who}: no trial\ncorrect by {common:,}",
+                    ha="left", va="bottom", fontsize="small", color="0.3")
         ax.set_xscale("log")
         ax.set_title(task)
         ax.set_xlabel("transitions (log scale)")

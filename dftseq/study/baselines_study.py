@@ -343,8 +343,11 @@ def section(ctx: Context, plan: Plan, tuned: dict[str, list[Tuned]], best: dict[
     lines += ["", f"![Fraction of trials fully correct (1 − Kaplan–Meier survival) against "
               f"transitions, per task and learner]({FIG_DIR}/{figure.name})", "",
               f"*Fraction of the {plan.seeds} trials whose greedy policy is fully correct by "
-              "a given number of transitions (1 − Kaplan–Meier survival; censored trials "
-              "keep the curve flat after the budget).*", "",
+              "a given number of transitions (1 − Kaplan–Meier survival). Each line ends in "
+              "a tick at its learner's budget, where the trials not yet correct are "
+              "censored; the dotted line is the budget every learner had, dashed lines the "
+              "engine learners again with a longer one. T(λ) and SARSA(λ) share their "
+              "random streams, so their solid lines often lie on top of each other.*", "",
               f"Cost: {cost[0]:.0f} s wall, {cost[1]:.0f} s CPU for the whole study "
               f"(tuning included). Versions: "
               + ", ".join(f"{k} {v}" for k, v in versions().items()) + "."]
