@@ -25,7 +25,6 @@ import numpy as np
 from dftseq.analysis.stats import wilson_interval
 from dftseq.analysis.survival import censor, fmt_median, kaplan_meier
 from dftseq.build import make_runner
-from dftseq.learn.tracking import TK_LEARNED_TR
 from dftseq.spec import load_task
 from dftseq.study.tasks import chain_task, write_task
 
@@ -65,7 +64,7 @@ def learned_times(task: str, overrides: list[str]) -> tuple[np.ndarray, int]:
     runner = make_runner(spec, np.arange(TRIALS, dtype=np.int64))
     budget = int(spec.run.transitions)
     runner.advance(budget)
-    return runner.trk[:, TK_LEARNED_TR].copy(), budget
+    return runner.summary().learned_transition, budget
 
 
 def cell(task: str, overrides: list[str]) -> str:
