@@ -97,7 +97,7 @@ def _advance_trial(
     cum_r = creward[t]
     until_record = first  # transitions until the first checkpoint of this call (0: none)
     c = 0
-    low = tracking.bound(trk, trkf, n_done)  # drift up to which no row can change sign
+    low = -np.inf  # drift up to which no row can change sign: unknown, so refresh first
     for _ in range(n_steps):
         b = rules.select(p, values, fvars, K, B, s, rng)
         s2, progress, r, dur, outcome, terminal = attempt(

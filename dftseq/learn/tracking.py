@@ -126,19 +126,6 @@ def _bound(trkf: np.ndarray, D: int, d: int) -> float:
 
 
 @numba.njit(cache=True, inline="always")
-def bound(trk: np.ndarray, trkf: np.ndarray, transition: int) -> float:
-    """The drift up to which no row in the window can change its sign (after
-    ``transition``): the value :func:`refresh` returns, for a start from stored trackers."""
-    D = (trk.shape[0] - N_HEAD) // 2
-    oldest = transition - trk[TK_WINDOW]
-    low = np.inf
-    for d in range(D):
-        if trk[N_HEAD + D + d] >= oldest:
-            low = min(low, _bound(trkf, D, d))
-    return low
-
-
-@numba.njit(cache=True, inline="always")
 def refresh(values: np.ndarray, fvars: np.ndarray, K: int, n_choices: int, dec: np.ndarray,
             corr: np.ndarray, trk: np.ndarray, trkf: np.ndarray, transition: int,
             time: int) -> float:
