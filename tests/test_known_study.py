@@ -263,4 +263,6 @@ def test_measured_crossover_interpolates_where_the_rate_falls_below_half():
     assert measured_crossover(rows, True, "sarsa") == pytest.approx(0.1 + 0.4 / 0.6 * 0.2)
     assert measured_crossover([_row(0.2, 0.4), _row(0.4, 0.1)], True, "sarsa") == 0.2
     assert measured_crossover([_row(0.2, 0.6), _row(0.4, 0.5)], True, "sarsa") is None
+    assert measured_crossover([], True, "sarsa") is None  # nothing swept for this learner
+    assert measured_crossover([_row(0.2, 0.1)], False, "sarsa") is None  # other series
     assert measured_crossover(rows, True, "tlearn") == 0.2

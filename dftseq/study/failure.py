@@ -117,8 +117,10 @@ def _series(rows, wrong: bool, kind: str) -> list[dict[str, Any]]:  # noqa: ANN0
 
 def measured_crossover(rows, wrong: bool, kind: str) -> float | None:  # noqa: ANN001
     """The p at which the learned fraction first falls below 50 % (linear interpolation
-    between the swept p on either side); ``None`` if it never does."""
+    between the swept p on either side); ``None`` if it never does or nothing was swept."""
     rs = _series(rows, wrong, kind)
+    if not rs:
+        return None
     for a, b in zip([None, *rs[:-1]], rs, strict=True):
         if b["rate"][0] < 0.5:
             if a is None:
