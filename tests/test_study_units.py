@@ -136,3 +136,52 @@ def test_reproduce_robust_section_reports_the_runs_iqm(tmp_path):
     assert cells[5].startswith(f"{stats.trim_mean(speed_b, 0.25):.3f} [")
     assert "](figures/robust_profiles.png)" in "\n".join(lines)
     assert (tmp_path / "figures" / "robust_profiles.png").stat().st_size > 5000
+
+
+def _learned(n: int, sets: dict, trials: int = 20, budget: int = 60_000) -> int:
+    """Trials of the n-chain (B = n) whose policy is fully correct to the end of the run."""
+    from dftseq.build import learner_params
+    from dftseq.learn.engine import run_trials
+    from dftseq.spec.overrides import apply_overrides
+
+    texts = [f"{k}={str(v).lower() if isinstance(v, bool) else v}" for k, v in sets.items()]
+    data = apply_overrides(chain_task(n), texts)
+    spec = spec_from_text(task_text(data), "chain.yaml")
+    res = run_trials(world_model(spec), learner_params(spec), 0, trials, budget, 5000)
+    return int((res.convergence_transition >= 0).sum())
+
+
+def test_the_documented_remedy_learns_a_chain_the_paper_settings_do_not():
+    """beyond.md §4: with ε per state (decay 0.998) and α 0.2, T(λ) learns the 12-chain in
+    every trial, where the paper's T(λ) learns it in few (its exploration has decayed
+    before the frontier reaches the end); the remedy is a valid spec override set."""
+    from dftseq.study import remedies
+
+    rem, kind = remedies.BEST
+    assert kind == "tlearn" and rem in remedies.REMEDIES
+    sets = remedies.REMEDIES[rem][1]
+    paper = _learned(12, {"learner.kind": "tlearn"})
+    remedy = _learned(12, {"learner.kind": "tlearn", **sets})
+    assert remedy == 20
+    assert paper <= 10
+
+
+def test_a_study_rewrites_only_its_section_and_keeps_the_notes_between(tmp_path):
+    from dftseq.study import beyond
+
+    beyond.write_section(tmp_path, "remedies", "## 4. old")
+    beyond.write_section(tmp_path, "scaling", "## 1. old")
+    path = tmp_path / beyond.FILENAME
+    text = path.read_text(encoding="utf-8").replace(
+        "<!-- /study:scaling -->\n", "<!-- /study:scaling -->\n\nA note on scaling.\n", 1)
+    path.write_text(text + "\nA note after the last section.\n", encoding="utf-8")
+    beyond.write_section(tmp_path, "scaling", "## 1. new")
+    beyond.write_section(tmp_path, "failure", "## 2. new")
+    text = path.read_text(encoding="utf-8")
+    assert beyond.sections(text) == {"scaling": "## 1. new", "failure": "## 2. new",
+                                     "remedies": "## 4. old"}
+    assert beyond.notes(text) == {"scaling": "A note on scaling.", "failure": "",
+                                  "remedies": "A note after the last section."}
+    assert text.index("A note on scaling.") < text.index("<!-- study:failure -->")
+    beyond.write_section(tmp_path, "failure", "## 2. new")
+    assert path.read_text(encoding="utf-8") == text  # rewriting the same is a fixed point

@@ -40,6 +40,15 @@ CONFIGS = [
     "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.995",
     "learner.kind=tlearn,exploration.epsilon_min=0.1",
     "learner.kind=tlearn,exploration.decay=0.99998",
+    # the documented configuration (beyond.md §4) and its neighbourhood
+    "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.998,learner.alpha=0.2",
+    "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.998",
+    "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.998,learner.alpha=0.1",
+    "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.998,learner.alpha=0.5",
+    "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.999,learner.alpha=0.2",
+    "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.997,learner.alpha=0.2",
+    "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.995,learner.alpha=0.2",
+    "learner.kind=sarsa,exploration.per_state=true,exploration.decay=0.998,learner.alpha=0.2",
 ]
 
 

@@ -31,23 +31,33 @@ def _end(name: str) -> str:
     return f"<!-- /study:{name} -->"
 
 
+_SECTION = re.compile(r"<!-- study:(\w+) -->\n(.*?)\n<!-- /study:\1 -->\n?(.*?)"
+                      r"(?=<!-- study:\w+ -->|\Z)", re.S)
+
+
 def sections(text: str) -> dict[str, str]:
     """The studies' sections of an existing ``beyond.md`` (name -> markdown)."""
-    found = {}
-    for m in re.finditer(r"<!-- study:(\w+) -->\n(.*?)\n<!-- /study:\1 -->", text, re.S):
-        found[m.group(1)] = m.group(2)
-    return found
+    return {m.group(1): m.group(2) for m in _SECTION.finditer(text)}
+
+
+def notes(text: str) -> dict[str, str]:
+    """Hand-written text after each study's end marker, up to the next study's section
+    (name -> markdown, stripped): a study's rerun keeps it."""
+    return {m.group(1): m.group(3).strip("\n") for m in _SECTION.finditer(text)}
 
 
 def write_section(out: Path, name: str, markdown: str) -> Path:
-    """Replace (or add) study ``name``'s section of ``out/beyond.md``."""
+    """Replace (or add) study ``name``'s section of ``out/beyond.md``; every other section
+    and the text between sections stay as they were."""
     path = Path(out) / FILENAME
-    old = sections(path.read_text(encoding="utf-8")) if path.is_file() else {}
+    text = path.read_text(encoding="utf-8") if path.is_file() else ""
+    old, kept = sections(text), notes(text)
     old[name] = markdown.strip("\n")
     names = [n for n in ORDER if n in old] + sorted(n for n in old if n not in ORDER)
     parts = [HEADER.format(names=", ".join(f"`{n}`" for n in ORDER))]
     for n in names:
-        parts.append(f"{_begin(n)}\n{old[n]}\n{_end(n)}\n")
+        note = f"\n{kept[n]}\n" if kept.get(n) else ""
+        parts.append(f"{_begin(n)}\n{old[n]}\n{_end(n)}\n{note}")
     path.parent.mkdir(parents=True, exist_ok=True)
     write_text_atomic(path, "\n".join(parts))
     return path

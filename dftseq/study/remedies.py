@@ -9,7 +9,11 @@ frontier moves. Remedies, each a spec option with the paper's setting as default
 * potential-based shaping (``reward.shaping.potential``, Ng, Harada & Russell 1999);
 * ε per state, decaying with that state's visits (``exploration.per_state``);
 * optimistic initial values (``learner.initial_value``): every untried choice looks
-  better than a tried one, so the frontier's correct step gets tried.
+  better than a tried one, so the frontier's correct step gets tried;
+* ε per state with a faster per-visit decay and a larger step size (0.998, α = 0.2): the
+  states of the learned prefix turn greedy within ~10³ visits, so the frontier is reached,
+  and a few successes there lift the correct step above searching again while the
+  frontier's own ε is still high.
 
 Each on chains n = 7, 10, 14, 20 with B = n and B = n + 5, T(λ) and SARSA(λ), and on the
 paper's 7-behaviour tasks (which must not get worse).
@@ -40,9 +44,14 @@ REMEDIES: dict[str, tuple[str, dict[str, Any]]] = {
     "per_state": ("ε per state, decay 0.999 per visit",
                   {"exploration.per_state": True, "exploration.decay": 0.999}),
     "optimistic": ("optimistic initial values 2", {"learner.initial_value": 2.0}),
+    "per_state_fast": ("ε per state, decay 0.998 per visit, α 0.2",
+                       {"exploration.per_state": True, "exploration.decay": 0.998,
+                        "learner.alpha": 0.2}),
 }
-BEST = ("optimistic", "sarsa")  # the documented configuration
+BEST = ("per_state_fast", "tlearn")  # the documented configuration
 TARGET_N, TARGET_RATE = 20, 0.95
+MARKERS = "os^Dv"  # one per remedy, in the order of REMEDIES
+LINES = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)))
 PAPER_TASKS = ("pick_place", "pick_place_high_failure")
 
 
@@ -142,7 +151,7 @@ def _series(rows, rem: str, kind: str, extra: int) -> list[dict[str, Any]]:  # n
 
 
 def _figure(rows, s: Scale, ctx: Context):  # noqa: ANN001, ANN202
-    fig = new_figure(10, 3.6 * len(s.distractors))
+    fig = new_figure(10, 3.6 * len(s.distractors) + 1.2)
     axes = fig.subplots(len(s.distractors), 2, squeeze=False)
     for i, extra in enumerate(s.distractors):
         a_rate, a_med = axes[i]
@@ -153,8 +162,8 @@ def _figure(rows, s: Scale, ctx: Context):  # noqa: ANN001, ANN202
                     continue
                 ns = np.array([r["n"] for r in rs])
                 rate = np.array([r["rate"] for r in rs])
-                st = dict(color=learner_colour(kind), marker="os^D"[j % 4],
-                          linestyle=("-", "--", ":", "-.")[j % 4], label=_label(rem, kind))
+                st = dict(color=learner_colour(kind), marker=MARKERS[j % len(MARKERS)],
+                          linestyle=LINES[j % len(LINES)], label=_label(rem, kind))
                 a_rate.errorbar(ns, rate[:, 0], capsize=2, **st,
                                 yerr=np.clip([rate[:, 0] - rate[:, 1], rate[:, 2] - rate[:, 0]],
                                              0, None))
@@ -174,7 +183,8 @@ def _figure(rows, s: Scale, ctx: Context):  # noqa: ANN001, ANN202
                   yscale="log", title=f"{b_text}: KM median [95 % CI]")
         for ax in (a_rate, a_med):
             ax.set_xticks(s.ns)
-    axes[0, 1].legend(*axes[0, 0].get_legend_handles_labels(), fontsize=6, loc="upper left")
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), fontsize=7, ncol=3,
+               loc="outside lower center")
     apply_style(fig)
     return save(fig, ctx.fig_dir, "remedies")[0]
 
@@ -182,16 +192,20 @@ def _figure(rows, s: Scale, ctx: Context):  # noqa: ANN001, ANN202
 def _mechanism_figure(fronts: dict[tuple[int, int], Frontier], ctx: Context):  # noqa: ANN202
     fig = new_figure(10, 3.4)
     a_pos, a_val, a_eps = fig.subplots(1, 3)
-    for j, ((n, b), f) in enumerate(fronts.items()):
-        c = CONDITION_PALETTE[j % len(CONDITION_PALETTE)]
+    ns = sorted({n for n, _ in fronts})
+    for (n, b), f in fronts.items():
+        # colour = n, line and marker = B (B = n solid and round, B > n dashed and crossed)
+        c = CONDITION_PALETTE[ns.index(n) % len(CONDITION_PALETTE)]
+        ls, mk = ("-", "o") if b == n else ("--", "x")
         lab = f"n = {n}, B = {b} ({f.unlearned.size} of {f.trials} unlearned)"
         if f.unlearned.size == 0:
             continue
         a_pos.hist(f.position / n, bins=np.linspace(0, 1, 21), histtype="step", color=c,
-                   lw=1.5, label=lab)
-        a_val.scatter(f.correct_value, f.greedy_value, s=8, color=c, alpha=0.6, label=lab)
+                   lw=1.5, ls=ls, label=lab)
+        a_val.scatter(f.correct_value, f.greedy_value, s=8, color=c, alpha=0.6, marker=mk,
+                      label=lab)
         a_eps.hist(np.log10(np.maximum(f.eps_stalled, 1e-12)), bins=20, histtype="step",
-                   color=c, lw=1.5, label=lab)
+                   color=c, lw=1.5, ls=ls, label=lab)
     lim = a_val.get_xlim()[0], max(a_val.get_ylim()[1], a_val.get_xlim()[1])
     a_val.plot(lim, lim, color="black", lw=0.5)
     a_pos.set(xlabel="frontier k / n (learned prefix)", ylabel="unlearned trials",
@@ -265,7 +279,11 @@ def _markdown(ctx, s: Scale, chains, paper, fronts, planned, cost, fig,  # noqa:
         "reveals (`reward.shaping.potential: 1`); ε per state decaying with its own visits "
         "(`exploration.per_state: true`, `exploration.decay: 0.999`); optimistic initial "
         "values (`learner.initial_value: 2`, above the value any choice reaches on the "
-        "chain except next to the goal). Each for T(λ) and SARSA(λ), "
+        "chain except next to the goal); ε per state with a faster decay and a larger "
+        "step size (`exploration.decay: 0.998`, `learner.alpha: 0.2`: the prefix turns "
+        "greedy sooner, so the frontier is reached, and a few successes there outweigh "
+        "searching again while the frontier's own ε is still high). Each for T(λ) and "
+        "SARSA(λ), "
         f"{s.trials} trials × {s.budget:,} transitions per cell, seed {ctx.seed}.", "",
         cost_line(ctx, cost, RemediesStudy.name), "",
         f"![remedies]({rel(fig)})", "",
