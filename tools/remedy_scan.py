@@ -11,6 +11,7 @@ that both compute agree to the transition. Used for the "further configurations"
 
     python tools/remedy_scan.py                     # the table there
     python tools/remedy_scan.py "learner.kind=sarsa,learner.initial_value=1.5"  # others
+    python tools/remedy_scan.py --seed 1 "learner.kind=tlearn"   # another root seed
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ CONFIGS = [
     "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.998,learner.alpha=0.1",
     "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.998,learner.alpha=0.5",
     "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.999,learner.alpha=0.2",
+    "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.9985,learner.alpha=0.2",
     "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.997,learner.alpha=0.2",
     "learner.kind=tlearn,exploration.per_state=true,exploration.decay=0.995,learner.alpha=0.2",
     "learner.kind=sarsa,exploration.per_state=true,exploration.decay=0.998,learner.alpha=0.2",
@@ -66,10 +68,13 @@ def tasks(directory: Path) -> list[tuple[str, str, list[str]]]:
     return out
 
 
+SEED = 0  # the root seed of every cell (``--seed``)
+
+
 def learned_times(task: str, overrides: list[str]) -> tuple[np.ndarray, int]:
     """Per trial the exact transition from which the policy is correct (-1: never), and the
     budget."""
-    spec = load_task(task, [*overrides, f"run.trials={TRIALS}", "run.seed=0"]).spec
+    spec = load_task(task, [*overrides, f"run.trials={TRIALS}", f"run.seed={SEED}"]).spec
     runner = make_runner(spec, np.arange(TRIALS, dtype=np.int64))
     budget = int(spec.run.transitions)
     runner.advance(budget)
@@ -99,4 +104,7 @@ def main(configs: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or CONFIGS)
+    args = sys.argv[1:]
+    if args[:1] == ["--seed"]:
+        SEED, args = int(args[1]), args[2:]
+    main(args or CONFIGS)
