@@ -1,15 +1,17 @@
-"""The youBot's neural-dynamic architecture: perceptual field plus the seven EBs (no pybullet).
+"""The youBot's neural-dynamic architecture: perceptual field plus its EBs (no pybullet).
 
 Everything lives in one two-phase :class:`~dftseq.dft.Simulator` (dt = one behaviour tick):
 
 * ``percept`` (hue x image column, eq. (1)): colour-histogram input plus a Gaussian ridge at the
-  target hue, local excitation and global inhibition, so only the target colour forms a peak
+  hue of the selected EB's block (the paper's colour ridge; it stays until another EB is
+  selected), local excitation and global inhibition, so only that colour forms a peak
   (reference dft.md section 3.6);
 * the EBs of :mod:`dftseq.behavior.eb` (task, intention, CoS, CoD, precondition nodes, shared
   failure node). Visual search has a CoS field over the image columns, fed by the percept's max
   over hue and preshaped by its intention over the central columns, so its CoS ignites only
   when the target is centred. The EBs that need the target (approach, orient, reach) have a
-  precondition on visual search's CoS memory, which the failure node resets;
+  precondition on the CoS memory of the visual search bound to the same block (or on the
+  behaviours the task's ``preconditions`` name), which the failure node resets;
 * visual search's **heading intention field** over the body-frame heading direction [-pi, pi):
   boosted by its intention node, fed by the percept's column output mapped onto the columns'
   bearings, so its peak (when the target is seen) sets the turning attractor;
@@ -40,9 +42,9 @@ from dftseq.behavior.eb import (
 )
 from dftseq.bullet.perception import hue_ridge
 from dftseq.dft import Contract, Gauss, Kernel, Simulator, gauss_pattern
+from dftseq.spec.binding import SEARCH
 from dftseq.spec.bullet_section import Perception
 
-SEARCH = "visual_search"
 PERCEPT = "percept"
 DEPOSIT = "approach_deposit"
 DEPOSIT_PERCEPT = "deposit_percept"
@@ -58,6 +60,18 @@ LOSS_TO_COD = 4.0
 def heading_angles(n: int = HEADING_SAMPLES) -> np.ndarray:
     """Body-frame headings (rad, counter-clockwise) of the heading field's samples."""
     return -np.pi + 2 * np.pi * (np.arange(n) + 0.5) / n
+
+
+@dataclass(frozen=True)
+class EBWiring:
+    """What the architecture needs of one EB: name, kind (spec/binding.py), the hue of the
+    block it acts on (the perceptual ridge while it is selected) and the EBs whose CoS
+    memory its precondition needs."""
+
+    name: str
+    kind: str
+    hue: float
+    needs: tuple[str, ...] = ()
 
 
 @dataclass
@@ -76,45 +90,50 @@ def eb_params(timeout: int) -> EBParams:
 class Architecture:
     """Fields and EB nodes; the organiser gives the go signal to one EB at a time."""
 
-    def __init__(self, behaviours: Sequence[str], needs_target: set[str], width: int,
-                 target_hue: float, cfg: Perception, timeout: int,
+    def __init__(self, wiring: Sequence[EBWiring], width: int, cfg: Perception, timeout: int,
                  seed: np.random.SeedSequence) -> None:
-        self.behaviours = tuple(behaviours)
+        self.wiring = tuple(wiring)
+        self.behaviours = tuple(w.name for w in self.wiring)
+        self.kinds = tuple(w.kind for w in self.wiring)
         self.cfg = cfg
         sim = self.sim = Simulator(dt=1.0, seed=seed)
         hb = cfg.hue_bins
         kern = Kernel((Gauss(cfg.excitation, (cfg.excitation_sigma, cfg.excitation_sigma)),),
                       global_inhibition=cfg.global_inhibition)
         sim.add_field(PERCEPT, (hb, width), tau=cfg.tau, h=cfg.h, kernel=kern)
-        self.ridge = hue_ridge(target_hue, hb, width, cfg.ridge_amplitude, cfg.ridge_sigma)
+        self.ridges = {w.hue: hue_ridge(w.hue, hb, width, cfg.ridge_amplitude, cfg.ridge_sigma)
+                       for w in self.wiring}
+        self.ridge = self.ridges[self.wiring[0].hue]  # the selected EB's target hue
         params = eb_params(timeout)
         failure = add_failure_node(sim, params)
         preshape = gauss_pattern((width,), ((width - 1) / 2.0,), cfg.cos_sigma)
         ebs = []
-        for name in self.behaviours:
+        for w in self.wiring:
             cos_field = heading = None
-            if name == SEARCH:
+            if w.kind == SEARCH:
                 cos_field = FieldSpec((width,), tau=cfg.tau, h=cfg.h, boost=3.0,
                                       preshape=preshape, to_node=2.0)
                 heading = FieldSpec((HEADING_SAMPLES,), tau=cfg.tau, h=cfg.h, boost=3.0,
                                     kernel=Kernel((Gauss(4.0, 2.0),), global_inhibition=-0.3))
-            eb = build_eb(sim, name, params, failure, intention_field=heading,
+            eb = build_eb(sim, w.name, params, failure, intention_field=heading,
                           cos_field=cos_field)
-            sim.add_node(f"{name}.loss", params.tau, params.h, params.node_sigmoid)
-            sim.connect(eb.intention, f"{name}.loss", 2.0)
-            sim.connect(f"{name}.loss", eb.cod, LOSS_TO_COD)
+            sim.add_node(f"{w.name}.loss", params.tau, params.h, params.node_sigmoid)
+            sim.connect(eb.intention, f"{w.name}.loss", 2.0)
+            sim.connect(f"{w.name}.loss", eb.cod, LOSS_TO_COD)
             ebs.append(eb)
         sim.add_field(DEPOSIT_PERCEPT, (width,), tau=cfg.tau, h=cfg.h,
                       kernel=Kernel((Gauss(4.0, 1.5),), global_inhibition=-0.05))
         self.system = BehaviourSystem(sim, ebs, failure)
-        if DEPOSIT in self.behaviours:  # the container field is boosted more while intended
-            sim.connect(self.system.eb(DEPOSIT).intention, DEPOSIT_PERCEPT, 1.5)
-        if SEARCH in self.behaviours:
-            search = self.system.eb(SEARCH)
-            sim.connect(PERCEPT, search.cos_field, PERCEPT_TO_COS_FIELD,
+        self.searches = [w.name for w in self.wiring if w.kind == SEARCH]
+        for w in self.wiring:  # the container field is boosted more while intended
+            if w.kind == DEPOSIT:
+                sim.connect(self.system.eb(w.name).intention, DEPOSIT_PERCEPT, 1.5)
+        for name in self.searches:
+            sim.connect(PERCEPT, self.system.eb(name).cos_field, PERCEPT_TO_COS_FIELD,
                         Contract(axes=(0,), mode="max"))
-            for name in sorted(set(needs_target) & set(self.behaviours)):
-                add_precondition(sim, self.system.eb(name), search, failure)
+        for w in sorted(self.wiring, key=lambda w: w.name):
+            for needed in w.needs:
+                add_precondition(sim, self.system.eb(w.name), self.system.eb(needed), failure)
         self.index = {n: i for i, n in enumerate(self.behaviours)}
         self.active: int | None = None
         self.set_percept(np.zeros((hb, width)))
@@ -123,6 +142,7 @@ class Architecture:
     def start(self, behaviour: str) -> None:
         """The go signal to one EB (its timer starts when its intention is on)."""
         self.active = self.index[behaviour]
+        self.ridge = self.ridges[self.wiring[self.active].hue]  # bias to its target's colour
         self.system.select(self.active)
 
     def release(self) -> None:
@@ -145,9 +165,10 @@ class Architecture:
                 self.sim.set_input(eb.memory, eb.params.memory_bias)
         self.active = None
 
-    def remember_target(self) -> None:
-        """Switch visual search's CoS memory on (staging: as if the search had succeeded)."""
-        search = self.system.eb(SEARCH)
+    def remember_target(self, search_name: str | None = None) -> None:
+        """Switch a visual search's CoS memory on (staging: as if the search had succeeded);
+        default: the first visual search."""
+        search = self.system.eb(search_name or self.searches[0])
         if search.memory is not None:
             i = self.sim.element(search.memory).index
             self.sim.nodes.u[i] = 3.0
@@ -164,19 +185,23 @@ class Architecture:
 
     def set_heading_input(self, bearings: np.ndarray) -> None:
         """Project the percept's column output onto the heading field (column -> bearing)."""
-        if SEARCH not in self.index:
+        if not self.searches:
             return
         prof = self.column_profile()
-        field = self.system.eb(SEARCH).intention_field
         ang = heading_angles()
         idx = np.clip(np.searchsorted(ang, bearings), 0, ang.size - 1)
         x = np.zeros(ang.size)
         np.maximum.at(x, idx, prof)
-        self.sim.set_input(field, HEADING_INPUT * x)
+        for name in self.searches:
+            self.sim.set_input(self.system.eb(name).intention_field, HEADING_INPUT * x)
 
     def heading_output(self) -> np.ndarray:
-        """Visual search's heading field output over :func:`heading_angles`."""
-        return self.sim.fields[self.system.eb(SEARCH).intention_field].output
+        """The heading field output over :func:`heading_angles` of the active visual search
+        (else of the first)."""
+        b = self.active
+        name = self.behaviours[b] if b is not None and self.kinds[b] == SEARCH \
+            else self.searches[0]
+        return self.sim.fields[self.system.eb(name).intention_field].output
 
     def motor_gate(self) -> float:
         """The active EB's intention output rectified at threshold: max(0, 2 f(u) - 1)."""
@@ -193,7 +218,7 @@ class Architecture:
         for i, eb in enumerate(self.system.ebs):
             self.sim.set_input(f"{eb.name}.loss",
                                LOSS_INPUT * failure_signal if i == b else 0.0)
-        if b is not None and self.behaviours[b] != SEARCH:
+        if b is not None and self.kinds[b] != SEARCH:
             self.system.ebs[b].set_cos_signal(self.sim, cos_signal)
         self.system.step()
         if b is None:
@@ -223,7 +248,8 @@ class Architecture:
 
     @property
     def found(self) -> bool:
-        search = self.system.eb(SEARCH) if SEARCH in self.index else None
+        """The first visual search's CoS memory is on (its target was found)."""
+        search = self.system.eb(self.searches[0]) if self.searches else None
         return bool(search and search.memory and self.sim.activation(search.memory) > 0)
 
     @property

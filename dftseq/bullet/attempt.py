@@ -23,6 +23,7 @@ class Attempt:
     # what ended a failure: "precondition", "timer" or the sensory evidence whose loss node
     # drove the CoD ("grip lost", "target lost", "empty grasp", "collision"); "" on success
     cause: str = ""
+    misplaced: bool = False  # bullet.deliver: a block lies where the goal's order does not want it
 
 
 CAUSES = ("", "precondition", "timer", "grip lost", "target lost", "empty grasp", "collision",

@@ -293,4 +293,9 @@ def controllers() -> dict[str, Controller]:
     }
 
 
+def controller(kind: str) -> Controller:
+    """A fresh controller for an EB of ``kind``."""
+    return controllers()[kind]
+
+
 NEEDS_TARGET = {"approach_target", "orient_arm", "reach"}

@@ -1,11 +1,13 @@
 """The find-pick-and-place scene: floor, coloured blocks on pedestals, obstacles, a container.
 
-Built once from the task's ``bullet:`` section (today's scene is its default) as named objects:
-:attr:`Scene.blocks` (``block_<i>``, each on ``pedestal_<i>``), obstacles (``obstacle_<i>``) and
-:attr:`Scene.containers` (``container``), so a task asks for its objects by name
-(:meth:`Scene.inside`). :meth:`Scene.reset` re-poses every body (the paper: "after failure ...
-the environment's state" is reset), optionally jittered by the trial's random generator, so no
-``resetSimulation`` is needed.
+Built once from the task's ``bullet:`` section (``bullet.scene``, whose empty default is today's
+scene; ``BulletSection.resolved_scene``) as named objects: :attr:`Scene.blocks` (by name, e.g.
+``red_block`` on ``red_block_pedestal`` or the floor; today's ``block_<i>`` on ``pedestal_<i>``),
+obstacles (``obstacle_<i>``) and :attr:`Scene.containers` (by name; today's one is
+``container``), so a task asks for its objects by name (:meth:`Scene.inside`).
+:meth:`Scene.reset` re-poses every body (the paper: "after failure ... the environment's state"
+is reset), optionally jittered by the trial's random generator, so no ``resetSimulation`` is
+needed.
 
 Ground truth (``layout``, positions, body ids) is read only by the reset, by the task's goal
 check (:meth:`Scene.target_in_container`), by perturbations, metrics and tests; the robot's
@@ -40,11 +42,13 @@ def hue_of(colour: str) -> float:
 
 @dataclass(frozen=True)
 class Block:
-    """A movable block: its body's name, colour and the pedestal it starts on."""
+    """A movable block: its body's name, colour, edge and what it starts on (``floor`` or
+    its pedestal's body name)."""
 
     name: str
     colour: str
     support: str
+    size: float = 0.04
 
 
 @dataclass(frozen=True)
@@ -63,8 +67,13 @@ class Layout:
 
     blocks: np.ndarray  # (n_blocks, 2)
     obstacles: np.ndarray  # (n_obstacles, 2)
-    container: np.ndarray  # (2,)
+    containers: np.ndarray  # (n_containers, 2)
     robot: np.ndarray  # (3,) x, y, yaw
+
+    @property
+    def container(self) -> np.ndarray:
+        """The first (in today's scene: the only) container's place."""
+        return self.containers[0]
 
 
 class Scene:
@@ -72,69 +81,85 @@ class Scene:
 
     def __init__(self, sim: Sim, cfg: BulletSection) -> None:
         self.sim, self.cfg = sim, cfg
-        self.half = cfg.block_size / 2
+        self.sites = sites = cfg.resolved_scene()
         sim.create_plane("floor", FLOOR)
         self.blocks: dict[str, Block] = {}
-        for i, b in enumerate(cfg.blocks):
-            self.blocks[f"block_{i}"] = Block(f"block_{i}", b.colour, f"pedestal_{i}")
-            ph = b.pedestal_height
-            sim.create_box(f"pedestal_{i}", (0.06, 0.06, ph / 2), (*b.position, ph / 2), PEDESTAL)
-            sim.create_box(f"block_{i}", (self.half,) * 3, (*b.position, ph + self.half),
+        for b in sites.blocks:
+            support = b.support
+            self.blocks[b.name] = Block(b.name, b.colour, support, b.size)
+            ph, half = b.pedestal_height, b.size / 2
+            if ph > 0:
+                sim.create_box(support, (0.06, 0.06, ph / 2), (*b.position, ph / 2), PEDESTAL)
+            sim.create_box(b.name, (half,) * 3, (*b.position, ph + half),
                            (*RGB[b.colour], 1.0), mass=cfg.block_mass, friction=1.0)
-        for i, o in enumerate(cfg.obstacles):
+        for i, o in enumerate(sites.obstacles):
             sim.create_cylinder(f"obstacle_{i}", o.radius, o.height, (*o.position, o.height / 2),
                                 OBSTACLE)
-        k = cfg.container
-        sim.create_open_box(CONTAINER, (*k.position, 0.0), k.inner, k.wall, k.wall_height,
-                            (*RGB[k.colour], 1.0))
-        self.containers = {CONTAINER: Container(CONTAINER, k.colour, k.inner, k.wall_height)}
-        self.target_index = [b.colour for b in cfg.blocks].index(cfg.target_colour)
+        self.containers: dict[str, Container] = {}
+        for k in sites.containers:
+            sim.create_open_box(k.name, (*k.position, 0.0), k.inner, k.wall, k.wall_height,
+                                (*RGB[k.colour], 1.0))
+            self.containers[k.name] = Container(k.name, k.colour, k.inner, k.wall_height)
+        names = sites.block_names
+        self.target_index = names.index(cfg.target_block) if cfg.target_block in names else 0
+        self.half = sites.blocks[self.target_index].size / 2  # the target's half edge
         self.layout = self.nominal()
 
     @property
     def target(self) -> str:
         """The block of ``bullet.target_colour``: the single-target task's object."""
-        return f"block_{self.target_index}"
+        return self.sites.blocks[self.target_index].name
 
     @property
     def target_support(self) -> str:
         return self.blocks[self.target].support
 
     def nominal(self) -> Layout:
-        cfg = self.cfg
+        sites = self.sites
         return Layout(
-            blocks=np.array([b.position for b in cfg.blocks], dtype=np.float64).reshape(-1, 2),
-            obstacles=np.array([o.position for o in cfg.obstacles],
+            blocks=np.array([b.position for b in sites.blocks], dtype=np.float64).reshape(-1, 2),
+            obstacles=np.array([o.position for o in sites.obstacles],
                                dtype=np.float64).reshape(-1, 2),
-            container=np.array(cfg.container.position, dtype=np.float64),
-            robot=np.array(cfg.robot_start, dtype=np.float64))
+            containers=np.array([k.position for k in sites.containers],
+                                dtype=np.float64).reshape(-1, 2),
+            robot=np.array(self.cfg.robot_start, dtype=np.float64))
 
     def draw_layout(self, rng: np.random.Generator | None) -> Layout:
-        """The nominal layout, randomised by ``rng`` if the task asks for it: the blocks swap
-        their sites at random, then every position is jittered."""
+        """The nominal layout, randomised by ``rng`` if the task asks for it: the blocks at a
+        fixed position swap their sites at random (``scene.shuffle``), then every position is
+        jittered; a block with a region gets a uniform site in it (drawn last)."""
         lay = self.nominal()
         if rng is None or not self.cfg.randomise:
             return lay
         j = self.cfg.jitter
-        lay.blocks = lay.blocks[rng.permutation(len(lay.blocks))]  # which colour on which box
-        lay.blocks += rng.uniform(-j, j, lay.blocks.shape)
+        fixed = [i for i, b in enumerate(self.sites.blocks) if b.region is None]
+        if self.sites.shuffle:  # which colour on which box
+            lay.blocks[fixed] = lay.blocks[fixed][rng.permutation(len(fixed))]
+        lay.blocks[fixed] += rng.uniform(-j, j, (len(fixed), 2))
         lay.obstacles += rng.uniform(-j, j, lay.obstacles.shape)
-        lay.container += rng.uniform(-j, j, 2)
+        lay.containers += rng.uniform(-j, j, lay.containers.shape)
         lay.robot[:2] += rng.uniform(-j, j, 2)
         lay.robot[2] += rng.uniform(-self.cfg.yaw_jitter, self.cfg.yaw_jitter)
+        for i, b in enumerate(self.sites.blocks):
+            if b.region is not None:
+                (x0, x1), (y0, y1) = b.region
+                lay.blocks[i] = (rng.uniform(x0, x1), rng.uniform(y0, y1))
         return lay
 
     def reset(self, rng: np.random.Generator | None) -> Layout:
         """Re-pose every body to a (possibly jittered) layout; returns it."""
         lay = self.draw_layout(rng)
         sim = self.sim
-        for i, b in enumerate(self.cfg.blocks):
+        for i, b in enumerate(self.sites.blocks):
             x, y = lay.blocks[i]
-            sim.move_base(f"pedestal_{i}", (x, y, b.pedestal_height / 2))
-            sim.set_base_pose(f"block_{i}", (x, y, b.pedestal_height + self.half), 0.0)
-        for i, o in enumerate(self.cfg.obstacles):
+            ph = b.pedestal_height
+            if ph > 0:
+                sim.move_base(self.blocks[b.name].support, (x, y, ph / 2))
+            sim.set_base_pose(b.name, (x, y, ph + b.size / 2), 0.0)
+        for i, o in enumerate(self.sites.obstacles):
             sim.move_base(f"obstacle_{i}", (*lay.obstacles[i], o.height / 2))
-        sim.move_base(CONTAINER, (*lay.container, 0.0))
+        for i, k in enumerate(self.sites.containers):
+            sim.move_base(k.name, (*lay.containers[i], 0.0))
         self.layout = lay
         return lay
 
@@ -150,9 +175,9 @@ class Scene:
         """Whether ``block`` rests inside ``container``'s opening, below its rim."""
         p = self.position(block)
         k = self.containers[container]
-        centre = self.layout.container  # the one container's place after the reset
+        centre = self.layout.containers[list(self.containers).index(container)]
         inside = np.all(np.abs(p[:2] - centre) < k.inner / 2)
-        return bool(inside and p[2] < k.wall_height + self.half)
+        return bool(inside and p[2] < k.wall_height + self.blocks[block].size / 2)
 
     def target_in_container(self) -> bool:
         """Whether the target block rests inside the container (the task's goal check)."""

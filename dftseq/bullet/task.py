@@ -6,6 +6,10 @@ and the spec's reward section; it never moves a body. Its rules are the abstract
 physics: the episode ends when the goal check after the release EB holds - for
 ``pick_place_bullet`` the target block rests inside the container, asked of the
 :class:`~dftseq.bullet.scene.Scene` (ground truth, read only here and by metrics and tests).
+With ``bullet.deliver`` the goal is a list of (block, container) in order: an earlier delivery
+is an ordinary correct step (shaping, if it is the sequence's next), the final reward comes
+when the last one holds with every earlier one still in place, and a block in a container out
+of that order ends the episode unrewarded (:meth:`Task.misplaced`).
 
 A new task with other rules is a subclass that overrides :meth:`Task.deposited` (what counts
 as done, asking the scene for its objects by name) and, if needed, :meth:`Task.outcome`.
@@ -30,6 +34,8 @@ class GoalScene(Protocol):
 
     def target_in_container(self) -> bool: ...
 
+    def inside(self, block: str, container: str) -> bool: ...
+
 
 class Task:
     """Hidden progress, shaping and final reward of a trial; resets and episode ends."""
@@ -44,10 +50,30 @@ class Task:
         self.ends_on_failure = spec.failure.ends_episode
         self.requires_sequence = spec.bullet.reward_requires_sequence
         self.settle_ticks = int(spec.bullet.settle_ticks)  # idle ticks before the goal check
+        # bullet.deliver: (block, container) in the goal's order; empty: today's goal
+        self.deliveries = tuple((d.block, d.into) for d in spec.bullet.deliver)
+        sites = spec.bullet.resolved_scene()
+        self.blocks, self.containers = sites.block_names, sites.container_names
 
     def deposited(self, scene: GoalScene) -> bool:
-        """The goal check after the release EB's CoS: the target inside the container."""
-        return scene.target_in_container()
+        """The goal check after the release EB's CoS: every delivery of ``bullet.deliver``
+        holds; without one, the target inside the container (today's goal)."""
+        if not self.deliveries:
+            return scene.target_in_container()
+        return all(scene.inside(b, c) for b, c in self.deliveries)
+
+    def misplaced(self, scene: GoalScene) -> bool:
+        """``bullet.deliver`` only: some block lies in a container out of the goal's order -
+        in a container not its own, not in the goal at all, or before an earlier delivery is
+        done. The physics cannot take it back, so the episode ends unrewarded."""
+        if not self.deliveries:
+            return False
+        done = 0
+        while done < len(self.deliveries) and scene.inside(*self.deliveries[done]):
+            done += 1
+        allowed = set(self.deliveries[:done])
+        return any(scene.inside(b, c) and (b, c) not in allowed
+                   for b in self.blocks for c in self.containers)
 
     def outcome(self, b: int, a: Attempt, progress: int) -> tuple[int, int, float, bool]:
         """(next state, next progress, reward, terminal) after attempt ``a`` of ``b``."""
@@ -57,6 +83,8 @@ class Task:
         if a.deposited:  # the world's verdict: the target is in the container (episode ends)
             rewarded = new == self.sequence.size or not self.requires_sequence
             return b, 0, float(self.step_reward[-1]) if rewarded else 0.0, True
+        if a.misplaced:  # a block where the goal's order does not want it (episode ends)
+            return b, 0, 0.0, True
         if new == self.sequence.size:  # sequence done but the object is not in the container
             return b, 0, 0.0, False
         reward = float(self.step_reward[new - 1]) if new > 0 else 0.0

@@ -19,9 +19,9 @@ from collections.abc import Callable
 import numpy as np
 
 from dftseq.bullet import sensors
-from dftseq.bullet.architecture import MAX_RELAX_TICKS, Architecture
+from dftseq.bullet.architecture import MAX_RELAX_TICKS, Architecture, EBWiring
 from dftseq.bullet.attempt import Attempt, failure_cause
-from dftseq.bullet.behaviours import NEEDS_TARGET, Command, controllers
+from dftseq.bullet.behaviours import Command, controller, controllers
 from dftseq.bullet.localise import locate
 from dftseq.bullet.perception import (
     colour_input,
@@ -36,6 +36,7 @@ from dftseq.bullet.scene import Scene, hue_of
 from dftseq.bullet.sim import Sim
 from dftseq.bullet.task import Task
 from dftseq.errors import UserError
+from dftseq.spec.binding import NEEDS_SEARCH, SEARCH, Binding
 from dftseq.spec.model import TaskSpec
 
 KNOWN = tuple(controllers())  # the behaviours this world has controllers for, in sequence order
@@ -46,6 +47,21 @@ CONTAINER_MIN_RANGE = 0.55  # m from the camera: nearer, the container is not re
 
 
 TickObserver = Callable[["BulletWorld"], None]
+
+
+def wiring(bindings: tuple[Binding, ...], scene: Scene,
+           preconditions: dict[str, list[str]]) -> list[EBWiring]:
+    """The architecture's view of the bound EBs: each one's target hue and the EBs whose CoS
+    memory it needs - the task's ``preconditions`` entry if it has one, else (approach
+    target, orient arm, reach) the visual search bound to the same block."""
+    search = {b.target: b.name for b in bindings if b.kind == SEARCH}
+    out = []
+    for b in bindings:
+        needs = tuple(preconditions.get(b.name, ()))
+        if b.name not in preconditions and b.kind in NEEDS_SEARCH and b.target in search:
+            needs = (search[b.target],)
+        out.append(EBWiring(b.name, b.kind, hue_of(scene.blocks[b.target].colour), needs))
+    return out
 
 
 def noise_stream(world_seed: np.random.SeedSequence) -> np.random.Generator:
@@ -60,12 +76,14 @@ class BulletWorld:
     def __init__(self, spec: TaskSpec, world_seed: np.random.SeedSequence,
                  noise_seed: np.random.SeedSequence, gui: bool = False) -> None:
         """``gui``: show the physics in pybullet's window (needs a display)."""
-        unknown = [b for b in spec.behaviours if b not in KNOWN]
+        self.bindings = spec.bindings()
+        unknown = [b.kind for b in self.bindings if b.kind not in KNOWN]
         if unknown:
             raise UserError(f"world bullet has no behaviour {unknown[0]!r}",
                             hint=f"the youBot's behaviours are: {', '.join(KNOWN)}")
         cfg = self.cfg = spec.bullet
         self.behaviours = tuple(spec.behaviours)
+        self.binding: Binding = self.bindings[0]  # the EB started last (its objects are sought)
         self.timeout = int(spec.failure.timeout)
         self.rng = np.random.default_rng(world_seed)
         self.sim = Sim(cfg.physics_hz, cfg.solver_iterations, gui=gui)
@@ -77,12 +95,9 @@ class BulletWorld:
         self.hfov = horizontal_fov(cam.fov, cam.width, cam.height)
         self.bearings = np.array([column_bearing(c, cam.width, self.hfov)
                                   for c in range(cam.width)])
-        self.target_hue = hue_of(cfg.target_colour)
-        self.container_hue = hue_of(cfg.container.colour)
-        self.arch = Architecture(self.behaviours, NEEDS_TARGET & set(self.behaviours), cam.width,
-                                 hue_of(cfg.target_colour), cfg.perception, self.timeout,
-                                 noise_seed)
-        self.controllers = controllers()
+        self.arch = Architecture(wiring(self.bindings, self.scene, spec.preconditions),
+                                 cam.width, cfg.perception, self.timeout, noise_seed)
+        self.controllers = {b.name: controller(b.kind) for b in self.bindings}
         self.tick_dt = cfg.substeps / cfg.physics_hz
         self.ticks = 0  # world time steps since creation
         self.observers: list[TickObserver] = []
@@ -96,8 +111,7 @@ class BulletWorld:
         lay = self.scene.reset(self.rng)
         self.bot.reset(tuple(lay.robot), np.array(self.cfg.motion.rest_arm))  # ground truth
         self.sim.step(SETTLE_STEPS)
-        self.target_estimate: np.ndarray | None = None
-        self.container_estimate: np.ndarray | None = None
+        self.estimates: dict[str, np.ndarray] = {}  # localised objects (world frame), by name
         self.command = Command()
         self.sense(frame=True)
 
@@ -119,10 +133,50 @@ class BulletWorld:
         b = self.arch.active
         return None if b is None else self.behaviours[b]
 
+    @property
+    def active_kind(self) -> str | None:
+        """The kind of the active EB (spec/binding.py), else None."""
+        b = self.arch.active
+        return None if b is None else self.bindings[b].kind
+
+    # ----- the objects of the EB started last: what the senses localise ---------------------
+    @property
+    def target_hue(self) -> float:
+        return hue_of(self.scene.blocks[self.binding.target].colour)
+
+    @property
+    def container_hue(self) -> float:
+        return hue_of(self.scene.containers[self.binding.container].colour)
+
+    @property
+    def target_estimate(self) -> np.ndarray | None:
+        """Where the senses last localised the current EB's block (None: not yet)."""
+        return self.estimates.get(self.binding.target)
+
+    @target_estimate.setter
+    def target_estimate(self, p: np.ndarray | None) -> None:
+        self._estimate(self.binding.target, p)
+
+    @property
+    def container_estimate(self) -> np.ndarray | None:
+        """Where the senses last localised the current EB's container (None: not yet)."""
+        return self.estimates.get(self.binding.container)
+
+    @container_estimate.setter
+    def container_estimate(self, p: np.ndarray | None) -> None:
+        self._estimate(self.binding.container, p)
+
+    def _estimate(self, name: str, p: np.ndarray | None) -> None:
+        if p is None:
+            self.estimates.pop(name, None)
+        else:
+            self.estimates[name] = p
+
     def attempt(self, behaviour: int) -> Attempt:
         """Run EB ``behaviour`` until its CoS (success) or CoD (failure) is stable."""
         name = self.behaviours[behaviour]
         ctrl = self.controllers[name]
+        self.binding = self.bindings[behaviour]
         self.arch.start(name)
         ctrl.start(self)
         n = 0
@@ -141,11 +195,12 @@ class BulletWorld:
         n += self._relax()
         result = Attempt(behaviour, event.success, event.precondition, n,
                          cause=failure_cause(event.success, event.precondition, sensory))
-        if event.success and name == self.task.release:
+        if event.success and self.binding.kind == self.task.release:
             for _ in range(self.task.settle_ticks):
                 self.idle_tick()
             result.ticks += self.task.settle_ticks
             result.deposited = self.task.deposited(self.scene)  # the reward: ground truth
+            result.misplaced = not result.deposited and self.task.misplaced(self.scene)
         return result
 
     def actuate(self, cmd: Command) -> None:
@@ -195,7 +250,7 @@ class BulletWorld:
         self.pose, self.arm_q, self.finger_q = self.bot.joint_positions()
         self.grip_forces = self.bot.grip_forces()
         self.bumper = self.bot.bumper()
-        active = self.active
+        active = self.active_kind
         if frame or active in VISION or self._seeking_container() \
                 or self.ticks % cfg.camera.idle_every == 0:
             self._look(active)
@@ -218,7 +273,7 @@ class BulletWorld:
 
     def _seeking_container(self) -> bool:
         """Approach deposit needs frames until the container is localised from afar."""
-        if self.active != DEPOSIT:
+        if self.active_kind != DEPOSIT:
             return False
         est = self.container_estimate
         return est is None or np.hypot(*(est[:2] - self.pose[:2])) > CONTAINER_MIN_RANGE + 0.3
@@ -235,14 +290,15 @@ class BulletWorld:
         return locate(self.frame, mask, cols, self.eye, depth, behind)
 
     def _localise_target(self) -> None:
-        p = self._localise(self.arch.column_profile(), self.target_hue, self.cfg.block_size / 2)
+        size = self.scene.blocks[self.binding.target].size
+        p = self._localise(self.arch.column_profile(), self.target_hue, size / 2)
         if p is not None:
             self.target_estimate = p
 
     def _localise_container(self) -> None:
         """The container's centre from its near wall; only from afar, where the whole box is
         in view (close up the wall fills the image), so the estimate is kept in memory."""
-        k = self.cfg.container
+        k = self.scene.sites.container(self.binding.container)
         p = self._localise(self.arch.deposit_profile(), self.container_hue,
                            k.inner / 2 + k.wall / 2)
         if p is not None and np.hypot(*(p[:2] - self.eye[:2])) > CONTAINER_MIN_RANGE:

@@ -7,14 +7,23 @@ named otherwise. The CoD timer is the task's ``failure.timeout`` (in behaviour t
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated
 
 from pydantic import Field, StrictBool, model_validator
 
 from dftseq.spec.base import AsTuple, Positive, StrictModel
-
-Colour = Literal["yellow", "red", "blue", "green", "orange", "cyan", "magenta"]
-XY = Annotated[tuple[float, float], AsTuple]
+from dftseq.spec.scene_section import (
+    DEFAULT_CONTAINER,
+    XY,
+    BlockSite,
+    Colour,
+    ContainerSite,
+    Delivery,
+    ObstacleSite,
+    ResolvedScene,
+    SceneSection,
+    scene_problems,
+)
 
 
 class Block(StrictModel):
@@ -132,6 +141,13 @@ class BulletSection(StrictModel):
         description="Cylindrical obstacles.",
     )
     container: Container = Field(default_factory=Container)
+    scene: SceneSection = Field(
+        default_factory=SceneSection, description="Named blocks, containers and obstacles "
+        "(docs/bullet.md); an empty part keeps `blocks`, `container`, `obstacles`.")
+    deliver: list[Delivery] = Field(
+        default_factory=list, description="The goal: which block goes into which container, "
+        "in this order; the final reward when the last one is in and all earlier ones still "
+        "are. Empty: the block of `target_colour` into the only container.")
     robot_start: Annotated[tuple[float, float, float], AsTuple] = Field(
         (0.0, 0.0, 0.0), description="Base pose (x, y, yaw) at reset."
     )
@@ -152,8 +168,54 @@ class BulletSection(StrictModel):
         None, description="Start the learner from the values in this .npy file or run directory."
     )
 
+    def resolved_scene(self) -> ResolvedScene:
+        """Every body of the scene by name: ``scene`` where given, else today's ``blocks``
+        (``block_<i>`` on ``pedestal_<i>``), ``container`` (``container``), ``obstacles``."""
+        sc = self.scene
+        if sc.blocks:
+            blocks = tuple(BlockSite(
+                n, b.colour, b.position if b.position is not None else b.region.centre,
+                None if b.region is None else (b.region.x, b.region.y),
+                float(b.size or self.block_size),
+                b.pedestal_height if b.on == "pedestal" else 0.0,
+                f"{n}_pedestal" if b.on == "pedestal" else "floor")
+                for n, b in sc.blocks.items())
+        else:
+            blocks = tuple(BlockSite(f"block_{i}", b.colour, b.position, None, self.block_size,
+                                     b.pedestal_height, f"pedestal_{i}")
+                           for i, b in enumerate(self.blocks))
+        k = self.container
+        containers = tuple(ContainerSite(n, c.colour, c.position, c.inner, c.wall_height,
+                                         c.wall) for n, c in sc.containers.items()) or (
+            ContainerSite(DEFAULT_CONTAINER, k.colour, k.position, k.inner, k.wall_height,
+                          k.wall),)
+        obstacles = self.obstacles if sc.obstacles is None else sc.obstacles
+        return ResolvedScene(blocks, containers, tuple(
+            ObstacleSite(o.position, o.radius, o.height) for o in obstacles), sc.shuffle)
+
+    @property
+    def target_block(self) -> str | None:
+        """The block of ``target_colour``: what the plain (unbound) behaviours act on."""
+        return self.resolved_scene().block_of_colour(self.target_colour)
+
+    @model_validator(mode="after")
+    def _scene_usable(self) -> BulletSection:
+        if self.scene.blocks and "blocks" in self.model_fields_set:
+            raise ValueError("give the blocks either in `blocks` or in `scene.blocks`, not both")
+        if self.scene.containers and "container" in self.model_fields_set:
+            raise ValueError("give the container either in `container` or in "
+                             "`scene.containers`, not both")
+        if self.scene.obstacles is not None and "obstacles" in self.model_fields_set:
+            raise ValueError("give the obstacles either in `obstacles` or in "
+                             "`scene.obstacles`, not both")
+        for problem in scene_problems(self.resolved_scene()):
+            raise ValueError(problem)
+        return self
+
     @model_validator(mode="after")
     def _target_present(self) -> BulletSection:
+        if self.scene.blocks or self.scene.containers:
+            return self  # a named scene: checked by _scene_usable and the spec's semantics
         colours = [b.colour for b in self.blocks]
         if self.target_colour not in colours:
             raise ValueError(f"target_colour {self.target_colour!r} is not the colour of any "

@@ -19,11 +19,12 @@ from ruamel.yaml.error import MarkedYAMLError, YAMLError
 
 from dftseq.errors import SpecError
 from dftseq.spec import semantics
+from dftseq.spec.binding import BindArgs
 from dftseq.spec.bundled import resolve_task
 from dftseq.spec.keys import allowed_keys
 from dftseq.spec.limits import check_flow_depth, check_overridden, plain_tree, read_task_text
 from dftseq.spec.locate import contains, locate
-from dftseq.spec.model import TaskSpec
+from dftseq.spec.model import UNION_TAGS, TaskSpec
 from dftseq.spec.overrides import apply_overrides
 
 
@@ -137,13 +138,14 @@ def _first_error(
 
 def _explain(err: Any) -> tuple[tuple[str | int, ...], str, str | None]:
     """Key path, message and hint of one pydantic error, in the words of a task file."""
-    loc = tuple(err["loc"])
+    loc = tuple(p for p in err["loc"] if p not in UNION_TAGS)  # pydantic's union tags
     kind = err["type"]
     message = err["msg"]
     hint = None
     if kind == "extra_forbidden":
         message = "unknown key"
-        allowed = allowed_keys(loc[:-1])
+        allowed = allowed_keys(loc[:-1]) or (
+            list(BindArgs.model_fields) if loc[:1] == ("behaviours",) else [])
         close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
         hint = f"did you mean '{close[0]}'?" if close else f"allowed keys: {', '.join(allowed)}"
     elif kind == "missing" and loc and isinstance(loc[-1], int):

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field, StrictBool
+from pydantic import Discriminator, Field, StrictBool, Tag
 
 from dftseq.spec.base import AsTuple, Probability, StrictModel
+from dftseq.spec.binding import Binding, BoundEntry, entry_name, resolve_bindings
 from dftseq.spec.bullet_section import BulletSection
 from dftseq.spec.neural_section import NeuralSection
 
@@ -21,6 +22,17 @@ DurationRange = Annotated[tuple[Annotated[int, Field(ge=1)], Annotated[int, Fiel
                           AsTuple]
 MAX_SEED = 2**63 - 1  # seeds are int64 in the engine and in HDF5 attributes
 MAX_COUNT = 10**12  # transitions, checkpoint intervals: far beyond any run, within int64
+
+
+
+def _entry_tag(value: object) -> str:
+    return "bound" if isinstance(value, dict) else "plain"
+
+
+#: a ``behaviours:`` entry: a plain name or ``{kind: {target: ..., ...}}`` (spec/binding.py)
+BehaviourEntry = Annotated[Annotated[Name, Tag("plain")] | Annotated[BoundEntry, Tag("bound")],
+                           Discriminator(_entry_tag)]
+UNION_TAGS = ("plain", "bound")  # pydantic puts them into error locations; the loader drops them
 
 FAILURE_STATE = "failure"
 DEFAULT_DURATION = (20, 120)  # time steps of a success when ``durations`` has no entry
@@ -155,7 +167,11 @@ class TaskSpec(StrictModel):
         description="transition = fast transition-level learner; neural = DFT "
         "elementary behaviours at the time-step level.",
     )
-    behaviours: list[Name] = Field(min_length=1, description="Elementary behaviours, in order.")
+    behaviour_entries: list[BehaviourEntry] = Field(
+        alias="behaviours", min_length=1,
+        description="Elementary behaviours, in order: names, or (world bullet) EB kinds bound "
+        "to objects, e.g. `approach_target: {target: red_block}` (named "
+        "approach_target_red_block; docs/bullet.md).")
     sequence: list[Name] = Field(min_length=1, description="The rewarding sequence of behaviours.")
     failure: Failure = Field(default_factory=Failure)
     preconditions: dict[str, list[str]] = Field(
@@ -175,6 +191,15 @@ class TaskSpec(StrictModel):
     log: Log = Field(default_factory=Log)
     neural: NeuralSection = Field(default_factory=NeuralSection)
     bullet: BulletSection = Field(default_factory=BulletSection)
+
+    @property
+    def behaviours(self) -> list[str]:
+        """The behaviours' names, in order (a bound entry's name: spec/binding.py)."""
+        return [entry_name(e) for e in self.behaviour_entries]
+
+    def bindings(self) -> tuple[Binding, ...]:
+        """Kind and objects of every behaviour (the physics world's view)."""
+        return resolve_bindings(self.behaviour_entries, self.bullet)
 
     @property
     def states(self) -> list[str]:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterator
 
+from dftseq.spec.binding import KINDS, entry_kind
 from dftseq.spec.model import DEFAULT_DURATION, FAILURE_STATE, TaskSpec
 
 Problem = tuple[tuple[str | int, ...], str, str | None]
@@ -22,6 +23,8 @@ def _unknown(kind: str, name: str, known: list[str]) -> tuple[str, str | None]:
 def problems(spec: TaskSpec) -> Iterator[Problem]:
     """All semantic problems of a structurally valid spec, in document order."""
     yield from _behaviour_names(spec)
+    yield from _bindings(spec)
+    yield from _deliveries(spec)
     yield from _sequence(spec)
     yield from _failure_names(spec)
     yield from _precondition_names(spec)
@@ -38,6 +41,68 @@ def _behaviour_names(spec: TaskSpec) -> Iterator[Problem]:
         if name in seen:
             yield ("behaviours", i), f"behaviour '{name}' is declared twice", None
         seen.add(name)
+
+
+def _bindings(spec: TaskSpec) -> Iterator[Problem]:
+    """Bound entries name a known kind, arguments it takes and objects of the scene; in the
+    physics world a plain name is a kind acting on the block of ``bullet.target_colour``."""
+    scene = spec.bullet.resolved_scene()
+    blocks, containers = scene.block_names, scene.container_names
+    bullet = spec.world == "bullet"
+    for i, entry in enumerate(spec.behaviour_entries):
+        kind, args = entry_kind(entry)
+        if isinstance(entry, str) and not bullet:
+            continue
+        if kind not in KINDS:
+            msg, hint = _unknown("behaviour kind", kind, list(KINDS))
+            yield ("behaviours", i) + (() if isinstance(entry, str) else (kind,)), msg, hint
+            continue
+        at = ("behaviours", i, kind)
+        if args.container is not None and "container" not in KINDS[kind]:
+            yield ((*at, "container"), f"'{kind}' takes no container",
+                   f"{kind} takes: {', '.join(KINDS[kind])}")
+        if args.target is not None and args.target not in blocks:
+            msg, hint = _unknown("block", args.target, blocks)
+            yield (*at, "target"), msg, hint
+        elif args.target is None and spec.bullet.target_block is None:
+            yield (at if isinstance(entry, dict) else ("behaviours", i),
+                   f"'{kind}' acts on the block of bullet.target_colour "
+                   f"'{spec.bullet.target_colour}', which the scene does not have",
+                   f"bind it to a block: {kind}: {{target: {blocks[0] if blocks else '...'}}}")
+        if args.container is not None and args.container not in containers:
+            msg, hint = _unknown("container", args.container, containers)
+            yield (*at, "container"), msg, hint
+        elif (args.container is None and "container" in KINDS[kind] and len(containers) > 1
+              and bullet):
+            yield (at if isinstance(entry, dict) else ("behaviours", i),
+                   f"'{kind}' does not say which container (the scene has "
+                   f"{', '.join(containers)})",
+                   f"bind it: {kind}: {{target: ..., container: {containers[0]}}}")
+
+
+def _deliveries(spec: TaskSpec) -> Iterator[Problem]:
+    """``bullet.deliver`` names blocks and containers of the scene, each block once."""
+    scene = spec.bullet.resolved_scene()
+    blocks, containers = scene.block_names, scene.container_names
+    seen: set[str] = set()
+    for i, d in enumerate(spec.bullet.deliver):
+        if d.block not in blocks:
+            msg, hint = _unknown("block", d.block, blocks)
+            yield ("bullet", "deliver", i, "block"), msg, hint
+        elif d.block in seen:
+            yield ("bullet", "deliver", i, "block"), f"block '{d.block}' is delivered twice", None
+        seen.add(d.block)
+        if d.into not in containers:
+            msg, hint = _unknown("container", d.into, containers)
+            yield ("bullet", "deliver", i, "into"), msg, hint
+    if spec.world == "bullet" and not spec.bullet.deliver and len(containers) > 1:
+        yield (("bullet", "scene", "containers"),
+               f"the scene has {len(containers)} containers, so the goal must say which block "
+               "goes where", "add bullet.deliver: [{block: ..., into: ...}, ...]")
+    if spec.world == "bullet" and not spec.bullet.deliver and spec.bullet.target_block is None:
+        yield (("bullet", "target_colour"),
+               f"no block has target_colour '{spec.bullet.target_colour}', so the goal is "
+               "undefined", "add bullet.deliver: [{block: ..., into: ...}, ...]")
 
 
 def _sequence(spec: TaskSpec) -> Iterator[Problem]:
