@@ -83,3 +83,31 @@ def test_the_walkthrough_shows_the_committed_file():
     text = EXAMPLE.read_text(encoding="utf-8")
     assert len(blocks) >= 4 and all(b in text for b in blocks)
     assert "docs/examples/sort_two_bins_bullet.yaml" in section
+
+
+def test_evaluate_counts_an_out_of_order_end_as_no_deposit(monkeypatch):
+    from dftseq.bullet import world as bw
+    from dftseq.bullet.attempt import Attempt
+    from dftseq.bullet.evaluate import Scripted, run_episode
+
+    spec = load_task(SORT).spec
+    seq = [spec.behaviours.index(b) for b in spec.sequence]
+
+    class Stub:  # every attempt succeeds; open gripper (yellow) leaves a block out of order
+        def __init__(self, *_: object) -> None:
+            self.observers: list = []
+            self.ticks = 0
+
+        def attempt(self, b: int) -> Attempt:
+            self.ticks += 10
+            return Attempt(b, True, False, 10, misplaced=b == seq[6])
+
+        def reset(self) -> None:
+            pass
+
+        def close(self) -> None:
+            pass
+
+    monkeypatch.setattr(bw, "BulletWorld", Stub)
+    ep = run_episode(spec, Scripted(seq), 0, np.random.SeedSequence(1), ())
+    assert ep.transitions == 7 and not ep.deposited and ep.failures == 0

@@ -183,8 +183,8 @@ def run_episode(spec: TaskSpec, policy: Policy, index: int, seeds: np.random.See
                                 world.ticks))
             ep.causes.append(a.cause)
             ep.transitions = k + 1
-            if terminal:
-                ep.deposited = True
+            if terminal:  # the goal done, or (bullet.deliver) a block out of order
+                ep.deposited = a.deposited
                 break
             if not a.success:
                 ep.failures += 1

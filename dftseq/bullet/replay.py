@@ -131,8 +131,8 @@ def run_greedy(world: BulletWorld, values: np.ndarray, task: Task,
             a = world.attempt(b)
             s2, progress, _, terminal = task.outcome(b, a, progress)
             rec.timeline.append((0, k + 1, state, b, start, world.ticks, outcome_of(a)))
-            if terminal:
-                rec.deposited = True
+            if terminal:  # the goal done, or (bullet.deliver) a block out of order
+                rec.deposited = a.deposited
                 for _ in range(8):  # a few more frames of the block in the container
                     world.idle_tick()
                 break
