@@ -132,6 +132,17 @@ def test_two_containers_need_a_goal_and_named_containers():
     assert "container" in str(e) and e.key == "behaviours.0.open_gripper"
 
 
+def test_a_physics_precondition_cannot_need_itself_as_an_abstract_list_would():
+    e = _error("""behaviours:
+  - visual_search: {target: red_block}
+  - approach_target: {target: red_block}
+sequence: [visual_search_red_block, approach_target_red_block]
+preconditions:
+  approach_target_red_block: [visual_search_red_block, approach_target_red_block]
+""")
+    assert e.key == "preconditions.approach_target_red_block.1" and "carry over" in e.hint
+
+
 def test_the_cli_prints_one_error_line_and_exits_2(tmp_path):
     task = tmp_path / "bad.yaml"
     task.write_text(HEAD + "behaviours:\n  - approach_target: {target: red_blok}\n"

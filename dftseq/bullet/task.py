@@ -23,10 +23,9 @@ import numpy as np
 
 from dftseq.bullet.attempt import Attempt
 from dftseq.spec.arrays import step_rewards
+from dftseq.spec.binding import RELEASE  # the kind whose CoS is followed by the goal check
 from dftseq.spec.model import TaskSpec
 from dftseq.worlds.abstract.dynamics import next_progress
-
-RELEASE = "open_gripper"  # the EB whose CoS is followed by the task's goal check
 
 
 class GoalScene(Protocol):

@@ -28,6 +28,7 @@ def problems(spec: TaskSpec) -> Iterator[Problem]:
     yield from _sequence(spec)
     yield from _failure_names(spec)
     yield from _precondition_names(spec)
+    yield from _bullet_preconditions(spec)
     yield from _duration_names(spec)
     yield from _precondition_contradictions(spec)
     yield from _event_log(spec)
@@ -159,6 +160,21 @@ def _precondition_names(spec: TaskSpec) -> Iterator[Problem]:
             if state not in states:
                 msg, hint = _unknown("state", state, states)
                 yield ("preconditions", name, i), msg, hint
+
+
+def _bullet_preconditions(spec: TaskSpec) -> Iterator[Problem]:
+    """In the physics world a precondition lists the behaviours whose CoS memory an EB needs
+    (all of them), not the states it may start from: it cannot name itself or the failure."""
+    if spec.world != "bullet":
+        return
+    for name, required in spec.preconditions.items():
+        for i, state in enumerate(required):
+            if state in (name, FAILURE_STATE):
+                yield (("preconditions", name, i),
+                       f"in the physics world '{name}' needs the success of each behaviour "
+                       f"listed; it cannot need '{state}'",
+                       "list the behaviours whose CoS it needs since the last reset (the "
+                       "abstract world's 'states it may start from' do not carry over)")
 
 
 def _duration_names(spec: TaskSpec) -> Iterator[Problem]:
