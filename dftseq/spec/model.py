@@ -170,8 +170,9 @@ class TaskSpec(StrictModel):
     behaviour_entries: list[BehaviourEntry] = Field(
         alias="behaviours", min_length=1,
         description="Elementary behaviours, in order: names, or (world bullet) EB kinds bound "
-        "to objects, e.g. `approach_target: {target: red_block}` (named "
-        "approach_target_red_block; docs/bullet.md).")
+        "to objects, `{kind: {target: block, container: container, name: name}}` (each key "
+        "optional), e.g. `approach_target: {target: red_block}`, named "
+        "approach_target_red_block (docs/bullet.md).")
     sequence: list[Name] = Field(min_length=1, description="The rewarding sequence of behaviours.")
     failure: Failure = Field(default_factory=Failure)
     preconditions: dict[str, list[str]] = Field(

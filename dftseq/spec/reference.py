@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterator
-from typing import Any
+from types import UnionType
+from typing import Any, Union, get_args, get_origin
 
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined, to_jsonable_python
@@ -55,8 +56,10 @@ def _type_name(schema: dict[str, Any]) -> str:
         return " \\| ".join(json.dumps(v) for v in schema["enum"])
     if "const" in schema:
         return json.dumps(schema["const"])
-    if "anyOf" in schema:
-        return " \\| ".join(_type_name(s) for s in schema["anyOf"])
+    if "anyOf" in schema or "oneOf" in schema:
+        return " \\| ".join(_type_name(s) for s in schema.get("anyOf", schema.get("oneOf")))
+    if "$ref" in schema:
+        return schema["$ref"].rsplit("/", 1)[-1]
     kind = schema.get("type", "object")
     if kind == "array" and "prefixItems" in schema:
         return "[" + ", ".join(_type_name(s) for s in schema["prefixItems"]) + "]"
@@ -65,6 +68,9 @@ def _type_name(schema: dict[str, Any]) -> str:
     if kind == "object" and "additionalProperties" in schema:
         inner = schema["additionalProperties"]
         return f"mapping of name to {_type_name(inner) if isinstance(inner, dict) else 'value'}"
+    if kind == "object" and "patternProperties" in schema:
+        (inner,) = schema["patternProperties"].values()
+        return f"mapping of name to {_type_name(inner)}"
     bounds = [
         f"{op} {schema[k]}"
         for k, op in (
@@ -106,6 +112,25 @@ def rows(model: type[BaseModel] = TaskSpec, prefix: str = "") -> Iterator[str]:
             continue
         desc = (field.description or "").replace("|", "\\|")
         yield f"| `{path}` | {_type_name(props.get(key, {}))} | {_default(field)} | {desc} |"
+        element = _element_model(ann)
+        if element is not None:  # the keys of each item: `<path>.<name>.key` or `<path>[].key`
+            mapping = get_origin(_optional_inner(ann)) is dict
+            yield from rows(element, f"{path}.<name>." if mapping else f"{path}[].")
+
+
+def _optional_inner(ann: Any) -> Any:
+    """``X`` of ``X | None``, else ``ann``."""
+    args = [a for a in get_args(ann) if a is not type(None)]
+    return args[0] if get_origin(ann) in (Union, UnionType) and len(args) == 1 else ann
+
+
+def _element_model(ann: Any) -> type[BaseModel] | None:
+    """The model of the items of a ``list[Model]`` or ``dict[str, Model]`` field, else None."""
+    inner = _optional_inner(ann)
+    if get_origin(inner) not in (list, dict):
+        return None
+    item = get_args(inner)[-1]
+    return item if isinstance(item, type) and issubclass(item, BaseModel) else None
 
 
 def markdown_reference() -> str:

@@ -50,8 +50,9 @@ class SceneBlock(StrictModel):
 
     colour: Colour = Field(description="Colour name; its hue is what the camera sees.")
     position: XY | None = Field(None, description="Site (x, y); give this or `region`.")
-    region: Region | None = Field(None, description="Random site at each reset (trial seed); "
-                                  "give this or `position`.")
+    region: Region | None = Field(None, description="`{x: [min, max], y: [min, max]}`: a "
+                                  "uniform site at each reset (trial seed); give this or "
+                                  "`position`.")
     size: Positive | None = Field(None, description="Edge of the cube (default bullet.block_size).")
     on: Literal["pedestal", "floor"] = Field("pedestal", description="What the block rests on.")
     pedestal_height: float = Field(
