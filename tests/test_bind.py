@@ -201,6 +201,18 @@ def test_blocks_in_both_spellings_are_refused():
                                                                  "position": [0, 0]}}}})
 
 
+@pytest.mark.parametrize("path", [SORT, EXAMPLE, ROOT / "tasks/sort_two.yaml"],
+                         ids=lambda p: p.stem)
+def test_a_resolved_spec_loads_back_identical(path):
+    """spec.resolved.yaml spells out today's scene beside the named one; it must load back
+    (demo, evaluate and resume read it)."""
+    from dftseq.spec.resolved import dump_resolved
+
+    spec = load_task(path).spec
+    again = spec_from_text(dump_resolved(spec), "spec.resolved.yaml")
+    assert again == spec and again.bindings() == spec.bindings()
+
+
 # ------------------------------------------------------------------ the ordered goal
 class GoalStub:
     """Ground truth of a scene: which (block, container) pairs hold."""

@@ -200,17 +200,24 @@ class BulletSection(StrictModel):
 
     @model_validator(mode="after")
     def _scene_usable(self) -> BulletSection:
-        if self.scene.blocks and "blocks" in self.model_fields_set:
-            raise ValueError("give the blocks either in `blocks` or in `scene.blocks`, not both")
-        if self.scene.containers and "container" in self.model_fields_set:
-            raise ValueError("give the container either in `container` or in "
-                             "`scene.containers`, not both")
-        if self.scene.obstacles is not None and "obstacles" in self.model_fields_set:
-            raise ValueError("give the obstacles either in `obstacles` or in "
-                             "`scene.obstacles`, not both")
-        for problem in scene_problems(self.resolved_scene()):
-            raise ValueError(problem)
+        # a part given in both spellings is refused; a default one beside the other spelling
+        # is not (a resolved spec, spec.resolved.yaml, spells out every default)
+        for part, legacy in (("blocks", "blocks"), ("containers", "container"),
+                             ("obstacles", "obstacles")):
+            given = getattr(self.scene, part)
+            if given and self._changed(legacy):
+                raise ValueError(f"give the {part} either in `{legacy}` or in "
+                                 f"`scene.{part}`, not both")
+        if self.scene.blocks or self.scene.containers:  # today's scene: _target_present
+            for problem in scene_problems(self.resolved_scene()):
+                raise ValueError(problem)
         return self
+
+    def _changed(self, name: str) -> bool:
+        """Whether field ``name`` differs from its default."""
+        field = type(self).model_fields[name]
+        default = field.default_factory() if field.default_factory else field.default
+        return getattr(self, name) != default
 
     @model_validator(mode="after")
     def _target_present(self) -> BulletSection:
