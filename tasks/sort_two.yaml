@@ -90,12 +90,18 @@ learner:
   gamma: 0.2
   lambda: 0.95
 
+# Exploration is slower than the single-block task's (decay 0.999 there): with 0.999, 0 of 4
+# trials (seed 0) found the 14-step sequence within 20,000 transitions (epsilon is ~0 by
+# ~5,000). With 0.9999, within 100,000 transitions (measured 2026-12-20, 8 trials per root
+# seed): seed 0 7/8, seed 1 4/8, seed 2 2/8 learned a fully correct policy (13/24 = 54 %,
+# Wilson 95 % 35-72 %; the others are right-censored at 100,000), first correct sequence at a
+# median of 30,159 / 23,657 / 25,814 transitions among those that learned.
 exploration:
   epsilon0: 1.0
-  decay: 0.999
+  decay: 0.9999
 
 run:
   trials: 20
-  transitions: 20000
+  transitions: 100000
   seed: 0
-  checkpoint_every: 200
+  checkpoint_every: 500
