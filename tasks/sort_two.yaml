@@ -1,4 +1,5 @@
 # yaml-language-server: $schema=./dftseq-task.schema.json
+# abstract twin of sort_two_bullet: 14 behaviours, single-block calibrated rates per block
 # sort_two: the abstract twin of sort_two_bullet - the same 14 behaviours (the seven EBs bound
 # to the yellow block, then to the red block) on the transition simulator; the rewarding
 # sequence deposits the yellow block, then the red block.

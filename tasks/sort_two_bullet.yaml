@@ -1,4 +1,5 @@
 # yaml-language-server: $schema=./dftseq-task.schema.json
+# the youBot in pybullet sorts two blocks: yellow, then red, into the container; 14 bound EBs
 # sort_two_bullet: the yellow block, then the red block, into the green container - the paper's
 # "bring coloured objects to the grey box" with two objects, learned in physics (pybullet).
 # The seven EBs are bound to each block (docs/bullet.md, "Behaviours bound to objects"): 14
