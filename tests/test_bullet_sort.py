@@ -111,3 +111,36 @@ def test_evaluate_counts_an_out_of_order_end_as_no_deposit(monkeypatch):
     monkeypatch.setattr(bw, "BulletWorld", Stub)
     ep = run_episode(spec, Scripted(seq), 0, np.random.SeedSequence(1), ())
     assert ep.transitions == 7 and not ep.deposited and ep.failures == 0
+
+
+def test_a_named_scene_builds_floor_and_region_blocks_and_draws_regions_from_the_seed():
+    from dftseq.bullet.scene import Scene
+    from dftseq.bullet.sim import Sim
+    from dftseq.spec.bullet_section import BulletSection
+
+    cfg = BulletSection.model_validate({"scene": {
+        "blocks": {"r": {"colour": "red", "region": {"x": [0.5, 0.9], "y": [1.0, 1.2]}},
+                   "y": {"colour": "yellow", "position": [1.0, -0.5], "on": "floor",
+                         "size": 0.03}},
+        "containers": {"a": {"colour": "green", "position": [0, -1]},
+                       "b": {"colour": "cyan", "position": [1, -1]}}, "obstacles": []}})
+    sim = Sim()
+    try:
+        sc = Scene(sim, cfg)
+        assert sc.blocks["y"].support == "floor" and "r_pedestal" in sim.bodies
+        assert "y_pedestal" not in sim.bodies and list(sc.containers) == ["a", "b"]
+        sites = []
+        for seed in range(3):
+            lay = sc.reset(np.random.default_rng(seed))
+            sim.step(10)
+            x, y = lay.blocks[0]
+            assert 0.5 <= x <= 0.9 and 1.0 <= y <= 1.2
+            sites.append((x, y))
+            assert sc.position("y")[2] == pytest.approx(0.015, abs=2e-3)  # on the floor
+            k = lay.containers[1]
+            sim.set_base_pose("y", (k[0], k[1], 0.03))
+            sim.step(10)
+            assert sc.inside("y", "b") and not sc.inside("y", "a")
+        assert len(set(sites)) == 3  # a fresh site from each seed
+    finally:
+        sim.close()
