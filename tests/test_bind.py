@@ -296,3 +296,47 @@ def test_preconditions_of_the_task_replace_the_default_search():
     w = {x.name: x for x in wiring(spec.bindings(), scene, pre)}
     assert w["approach_target_red_block"].needs == ("visual_search_red_block",
                                                     "open_gripper_yellow_block")
+
+
+def test_push_and_drop_act_on_the_block_of_the_active_bound_eb():
+    from types import SimpleNamespace
+
+    from dftseq.bullet import perturb as pt
+
+    objects = pt.acted_on(load_task(SORT).spec)
+    assert objects["approach_target_red_block"] == pt.ActedOn(
+        "approach_target", "red_block", "red_block_pedestal", 1)
+    assert pt.acted_on(load_task(ROOT / "tasks/pick_place_bullet.yaml").spec)[
+        "approach_target"] == pt.ActedOn("approach_target", "block_0", "pedestal_0", 0)
+
+    class Sim:
+        def __init__(self) -> None:
+            self.pos = {n: np.array([x, 0.0, 0.05]) for n, x in (
+                ("red_block", 1.0), ("red_block_pedestal", 1.0), ("yellow_block", -1.0),
+                ("yellow_block_pedestal", -1.0))}
+            self.moved: list[str] = []
+
+        def base_position(self, name: str) -> np.ndarray:
+            return self.pos[name].copy()
+
+        def move_base(self, name: str, xyz) -> None:
+            self.moved.append(name)
+            self.pos[name] = np.array(xyz, dtype=float)
+
+    layout = SimpleNamespace(blocks=[[-1.0, 0.0], [1.0, 0.0], [0.0, 1.2]], obstacles=[],
+                             container=[0.0, -0.9])
+    scene = SimpleNamespace(sim=Sim(), target="yellow_block", layout=layout, target_index=0,
+                            target_support="yellow_block_pedestal", half=0.02)
+    w = SimpleNamespace(active="approach_target_yellow_block", ticks=50, scene=scene,
+                        bot=SimpleNamespace(pose=lambda: np.zeros(3)))
+    push = pt.Push(np.random.default_rng(0), (1, 1), [], objects)
+    push(w)  # an approach of the yellow block: the yellow block and its pedestal move
+    assert scene.sim.moved == ["yellow_block_pedestal", "yellow_block"]
+    scene.sim.moved.clear()
+    push = pt.Push(np.random.default_rng(0), (1, 1), [], objects)
+    w.active = "reach_red_block"
+    push(w)
+    assert scene.sim.moved == [] and push.ticks == 0  # another kind: no count
+    w.active = "approach_target_red_block"
+    push(w)
+    assert scene.sim.moved == ["red_block_pedestal", "red_block"]  # the active EB's block

@@ -170,7 +170,7 @@ def run_episode(spec: TaskSpec, policy: Policy, index: int, seeds: np.random.See
     ep = Episode(index)
     try:
         world.observers.extend(observers)
-        pt.attach(world, kinds, np.random.default_rng(ps), ep.perturbed)
+        pt.attach(world, kinds, np.random.default_rng(ps), ep.perturbed, pt.acted_on(spec))
         task = Task(spec)
         start_tick = world.ticks
         state, progress = len(spec.behaviours), 0

@@ -4,7 +4,7 @@ Each perturbation is a per-tick observer ``f(world)`` (``world.observers``) that
 episode at a random tick of the EB it targets; the robot learns of it only through its sensors.
 The environment may move ground truth (the scene's bodies), the controllers may not:
 
-* ``push``: while approach target runs, the target block and its pedestal slide 10-20 cm
+* ``push``: while approach target runs, its block and its pedestal slide 10-20 cm
   sideways or away from the robot (never onto another body);
 * ``drop``: while approach deposit runs (transport), the block is pulled out of the fingers
   and put on the floor beside the robot;
@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dftseq.errors import UserError
+from dftseq.spec.model import TaskSpec
 
 KINDS = ("push", "drop", "noise")
 CHOICES = ("none", *KINDS, "all")
@@ -30,7 +31,27 @@ DROP_DELAY = (4, 16)  # ticks into approach deposit before the block is pulled o
 PUSH_CLEARANCE = 0.22  # m between the pushed pedestal and any other body's centre
 DROP_RADIUS = 0.55  # m from the base centre where the pulled-out block lands
 HELD_DISTANCE = 0.06  # m from the TCP within which the block counts as carried
+FLOOR = "floor"  # the support of a block without pedestal (scene.py)
 NOISE = {"pixel_std": 12.0, "depth_std": 0.01, "ir_std": 0.02}  # grey levels, m, m
+
+
+@dataclass(frozen=True)
+class ActedOn:
+    """What an EB acts on, for the perturbations: its kind, block, the block's support and
+    the block's index in the scene (``spec/binding.py``)."""
+
+    kind: str
+    block: str
+    support: str
+    index: int
+
+
+def acted_on(spec: TaskSpec) -> dict[str, ActedOn]:
+    """Every behaviour's :class:`ActedOn`, by name (plain behaviours: the target block)."""
+    scene = spec.bullet.resolved_scene()
+    names = scene.block_names
+    return {b.name: ActedOn(b.kind, b.target, scene.block(b.target).support,
+                            names.index(b.target)) for b in spec.bindings()}
 
 
 @dataclass(frozen=True)
@@ -61,22 +82,34 @@ def noise_available() -> bool:
 
 
 class Once:
-    """Acts once, ``delay`` ticks after the EB ``during`` became active (counted over all
-    its attempts in the episode)."""
+    """Acts once, ``delay`` ticks after an EB of kind ``during`` became active (counted over
+    all its attempts in the episode). ``objects`` (:func:`acted_on`) says which behaviours
+    are of that kind and which block each acts on; without it the EB named ``during`` and the
+    scene's target."""
 
     kind = ""
     during = ""
 
     def __init__(self, rng: np.random.Generator, delay: Sequence[int],
-                 log: list[Perturbed]) -> None:
+                 log: list[Perturbed], objects: dict[str, ActedOn] | None = None) -> None:
         self.rng = rng
         self.delay = int(rng.integers(delay[0], delay[1] + 1))
         self.log = log
         self.ticks = 0
         self.done = False
+        self.objects = objects
+        self.names = {self.during} if objects is None else {
+            n for n, o in objects.items() if o.kind == self.during}
+
+    def target(self, world) -> tuple[str, str, int]:
+        """(block, its support, its index in the scene) of the active EB."""
+        o = None if self.objects is None else self.objects.get(world.active)
+        if o is None:
+            return world.scene.target, world.scene.target_support, world.scene.target_index
+        return o.block, o.support, o.index
 
     def __call__(self, world) -> None:
-        if self.done or world.active != self.during:
+        if self.done or world.active not in self.names:
             return
         self.ticks += 1
         if self.ticks >= self.delay and self.ready(world):
@@ -98,12 +131,12 @@ class Push(Once):
     kind, during = "push", "approach_target"
 
     def act(self, world) -> np.ndarray | None:
-        scene = world.scene
-        sim = scene.sim
-        here = sim.base_position(scene.target_support)[:2]
+        sim = world.scene.sim
+        block, support, index = self.target(world)
+        here = sim.base_position(block if support == FLOOR else support)[:2]
         robot = world.bot.pose()[:2]
         towards_robot = np.arctan2(*(robot - here)[::-1])
-        others = obstacles_xy(world)
+        others = obstacles_xy(world, index)
         for _ in range(20):
             side = self.rng.choice((-1.0, 1.0))
             angle = towards_robot + side * self.rng.uniform(np.pi / 3, np.pi)
@@ -111,8 +144,9 @@ class Push(Once):
             d = dist * np.array([np.cos(angle), np.sin(angle)])
             if not others.size or np.min(np.linalg.norm(others - (here + d), axis=1)) \
                     > PUSH_CLEARANCE:
-                shift(sim, scene.target_support, d)
-                shift(sim, scene.target, d)
+                if support != FLOOR:  # a block on the floor slides alone
+                    shift(sim, support, d)
+                shift(sim, block, d)
                 return d
         return None  # no free place nearby: no push this episode
 
@@ -124,37 +158,41 @@ class Drop(Once):
 
     def ready(self, world) -> bool:
         """Only a block that is carried can be pulled out (else wait for the next transport)."""
-        return held(world)
+        block, support, _ = self.target(world)
+        return held(world, block, support)
 
     def act(self, world) -> np.ndarray | None:
         scene = world.scene
         sim = scene.sim
-        block = sim.base_position(scene.target)
+        name = self.target(world)[0]
+        block = sim.base_position(name)
         base = world.bot.pose()[:2]
         out = block[:2] - base
         norm = float(np.linalg.norm(out))
         out = out / norm if norm > 1e-6 else np.array([1.0, 0.0])
         place = base + DROP_RADIUS * out
-        sim.move_base(scene.target, (place[0], place[1], scene.half + 0.002))
+        sim.move_base(name, (place[0], place[1], scene.half + 0.002))
         return place - block[:2]
 
 
-def held(world) -> bool:
-    """Whether the target is in the gripper (ground truth: near the TCP and off its pedestal,
-    lifted or carried away)."""
+def held(world, block_name: str | None = None, support_name: str | None = None) -> bool:
+    """Whether the block (default: the scene's target) is in the gripper (ground truth: near
+    the TCP and off its support, lifted or carried away)."""
     scene, sim = world.scene, world.scene.sim
-    block = sim.base_position(scene.target)
-    support = sim.base_position(scene.target_support)
+    block = sim.base_position(block_name or scene.target)
+    support = sim.base_position(support_name or scene.target_support)
     near = np.linalg.norm(block - world.bot.tcp_position()) < HELD_DISTANCE
     lifted = block[2] > 2 * support[2] + scene.half + 0.005
     moved = np.linalg.norm(block[:2] - support[:2]) > 0.03
     return bool(near and (lifted or moved))
 
 
-def obstacles_xy(world) -> np.ndarray:
-    """Floor positions of every body but the target and its pedestal (ground truth)."""
+def obstacles_xy(world, index: int | None = None) -> np.ndarray:
+    """Floor positions of every body but block ``index`` (default: the target) and its
+    pedestal (ground truth)."""
     lay = world.scene.layout
-    blocks = np.delete(np.asarray(lay.blocks).reshape(-1, 2), world.scene.target_index, axis=0)
+    skip = world.scene.target_index if index is None else index
+    blocks = np.delete(np.asarray(lay.blocks).reshape(-1, 2), skip, axis=0)
     return np.vstack([blocks, np.asarray(lay.obstacles).reshape(-1, 2),
                       np.asarray(lay.container).reshape(1, 2)])
 
@@ -173,9 +211,10 @@ def set_noise(world, on: bool) -> None:
 
 
 def attach(world, kinds: Sequence[str], rng: np.random.Generator,
-           log: list[Perturbed]) -> list:
-    """Switch noise on and add the push/drop observers of ``kinds`` to ``world``; returns the
-    observers added (remove them with :func:`detach`)."""
+           log: list[Perturbed], objects: dict[str, ActedOn] | None = None) -> list:
+    """Switch noise on and add the push/drop observers of ``kinds`` to ``world`` (acting on
+    the blocks ``objects`` names, :func:`acted_on`); returns the observers added (remove
+    them with :func:`detach`)."""
     if "noise" in kinds:
         if not noise_available():
             raise UserError("this youBot world has no sensor noise (sensors.SensorNoise)",
@@ -184,9 +223,9 @@ def attach(world, kinds: Sequence[str], rng: np.random.Generator,
         log.append(Perturbed("noise", int(world.ticks), 0.0, 0.0))
     added: list = []
     if "push" in kinds:
-        added.append(Push(rng, PUSH_DELAY, log))
+        added.append(Push(rng, PUSH_DELAY, log, objects))
     if "drop" in kinds:
-        added.append(Drop(rng, DROP_DELAY, log))
+        added.append(Drop(rng, DROP_DELAY, log, objects))
     world.observers.extend(added)
     return added
 
