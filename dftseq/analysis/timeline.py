@@ -98,6 +98,9 @@ def _bars(ax: Axes, timeline: dict[str, np.ndarray], rows: np.ndarray, behaviour
     ax.set_ylim(len(behaviours) - 0.5, -0.5)
 
 
+LINESTYLES = ("-", "--", ":")  # past the palette's colours (more EBs than colours: bound EBs)
+
+
 def _traces(ax: Axes, data: FieldData, trial: int, t0: int, t1: int, kind: str) -> bool:
     """Every EB's ``kind`` node (intention, cos) over [t0, t1]; False if none was logged."""
     sel = (data.trial == trial) & (data.time >= t0) & (data.time <= t1)
@@ -108,6 +111,7 @@ def _traces(ax: Axes, data: FieldData, trial: int, t0: int, t1: int, kind: str) 
         u = data.nodes.get(f"{b}.{kind}")
         if u is not None:
             ax.plot(t, u[sel], color=PALETTE[i % len(PALETTE)], linewidth=0.9,
+                    linestyle=LINESTYLES[i // len(PALETTE) % len(LINESTYLES)],
                     label=b.replace("_", " "))
     ax.axhline(0.0, color="black", linewidth=0.5, linestyle=":")
     ax.set_ylabel(f"{'CoS' if kind == 'cos' else kind} node\nactivation u")

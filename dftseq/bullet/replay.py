@@ -260,9 +260,10 @@ def timeline_png(world: BulletWorld, rec: Recording, path: Path) -> None:
     ax1.set_ylim(len(names) - 0.5, -0.5)
     ax1.set_title("greedy policy in physics" + (": target deposited" if rec.deposited else ""))
     nodes = np.array(rec.nodes)
-    for n in names:
+    for i, n in enumerate(names):  # past the 10 default colours (bound EBs): dashed
         j = world.arch.node_names.index(f"{n}.intention")
-        ax2.plot(t, nodes[:, j], linewidth=0.9, label=n.replace("_", " "))
+        ax2.plot(t, nodes[:, j], linewidth=0.9, linestyle="-" if i < 10 else "--",
+                 label=n.replace("_", " "))
     ax2.axhline(0.0, color="k", linewidth=0.5, linestyle=":")
     ax2.set_ylabel("intention u")
     ax2.legend(fontsize=6, ncol=4, frameon=False, loc="upper right")
