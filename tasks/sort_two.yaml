@@ -91,15 +91,18 @@ learner:
   gamma: 0.2
   lambda: 0.95
 
-# Exploration is slower than the single-block task's (decay 0.999 there): with 0.999, 0 of 4
-# trials (seed 0) found the 14-step sequence within 20,000 transitions (epsilon is ~0 by
-# ~5,000). With 0.9999, within 100,000 transitions (measured 2026-12-20, 8 trials per root
-# seed): seed 0 7/8, seed 1 4/8, seed 2 2/8 learned a fully correct policy (13/24 = 54 %,
-# Wilson 95 % 35-72 %; the others are right-censored at 100,000), first correct sequence at a
-# median of 30,159 / 23,657 / 25,814 transitions among those that learned.
+# Exploration: epsilon per state, decaying 0.998 with each visit of that state (the
+# long-sequence configuration of docs/reproduction/beyond.md section 4, with this file's
+# alpha 0.3). Measured 2026-12-20, 100 trials x 100,000 transitions: root seed 0 100/100
+# learned (Wilson 95 % [96, 100]), KM median 30,191 [29,464, 30,559] transitions; seed 1
+# 100/100, 30,317 [29,623, 30,963]. With one global epsilon decaying 0.9999 per transition
+# instead (--set exploration.per_state=false --set exploration.decay=0.9999), seed 0 learns
+# in 36/100 [27, 46], the rest right-censored at 100,000; with 0.999, 0 of 4 found the
+# sequence within 20,000.
 exploration:
   epsilon0: 1.0
-  decay: 0.9999
+  per_state: true
+  decay: 0.998
 
 run:
   trials: 20

@@ -52,9 +52,10 @@ learner:             # pick_place_bullet's physics settings
   gamma: 0.2
   lambda: 0.95
 
-exploration:
-  epsilon0: 1.0
-  decay: 0.999
+exploration:         # epsilon per state, 0.998 per visit: the long-sequence configuration
+  epsilon0: 1.0      # (docs/reproduction/beyond.md section 4; the abstract twin
+  per_state: true    # tasks/sort_two.yaml learns with it in 100 of 100 trials, median
+  decay: 0.998       # ~30,000 transitions, and in 36 of 100 with a global decay 0.9999)
 
 run:
   trials: 1
