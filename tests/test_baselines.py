@@ -169,3 +169,12 @@ def test_deep_learners_on_some_tasks_only(tmp_path: Path) -> None:
     assert "--tasks pick_place`" in text
     with pytest.raises(UserError, match="unknown task 'pick'"):
         bs.run(ctx, factories=factories, deep_tasks=("pick",))
+
+
+def test_cost_sums_every_trial_including_ones_reused_from_the_cache():
+    from dftseq.study.baselines_study import trial_cost
+
+    trials = [bl.Trial("t", "DQN", i, -1, 10, 10, wall, cpu)
+              for i, (wall, cpu) in enumerate([(2.0, 1.5), (3.0, 0.25), (0.5, 0.5)])]
+    assert trial_cost(trials) == (5.5, 2.25)
+    assert trial_cost([]) == (0.0, 0.0)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import contextlib
 import json
 import platform
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from functools import partial
@@ -80,9 +79,10 @@ class Plan:
             return Plan(2, {"pick_place": 2000, "pick_place_high_failure": 2000,
                             "chain_n10": 2000}, {"pick_place": 20_000}, 100, 1, 2000,
                         {k: v[:2] for k, v in GRIDS.items()})
-        # the deep learners' budgets are what 2 shared cores allowed (≈ 200 steps/s)
-        return Plan(10, {"pick_place": 10_000, "pick_place_high_failure": 3_000,
-                         "chain_n10": 3_000},
+        # the deep learners' budgets are what 2 cores allow in about an hour (DQN ≈ 4.4 ms,
+        # PPO ≈ 1.3 ms of CPU per step, idle); the engine's paper budgets run beside them
+        return Plan(10, {"pick_place": 10_000, "pick_place_high_failure": 50_000,
+                         "chain_n10": 50_000},
                     {"pick_place": 20_000, "pick_place_high_failure": 150_000,
                      "chain_n10": 200_000}, 100, 1, 10_000)
 
@@ -237,12 +237,11 @@ def run(ctx: Context, log: Callable[[str], None] | None = None,
         require()
         factories = sb3_factories()
     plan = Plan.of(ctx.quick)
-    w0, c0 = time.perf_counter(), time.process_time()
     cache = Cache(ctx.study_dir(NAME) / "trials.jsonl")
     tuned = tune(ctx, plan, factories, log, cache)
     best = {k: max(v, key=lambda t: t.score).hyper for k, v in tuned.items()}
     trials = evaluate(ctx, plan, factories, best, log, cache, deep_tasks)
-    cost = (time.perf_counter() - w0, time.process_time() - c0)
+    cost = trial_cost([*trials, *(t for v in tuned.values() for u in v for t in u.trials)])
     learners = [*ENGINE, *factories]
     summaries = [summarise(sel) for task in TASKS for lr in dict.fromkeys(
                  t.learner for t in trials if t.task == task)
@@ -259,6 +258,12 @@ def run(ctx: Context, log: Callable[[str], None] | None = None,
                       json.dumps(data, indent=1, default=str) + "\n")
     log(f"baselines: {cost[0]:.0f} s wall, {cost[1]:.0f} s CPU -> {path}")
     return path
+
+
+def trial_cost(trials: Sequence[Trial]) -> tuple[float, float]:
+    """Wall and CPU seconds summed over the trials: a trial reused from the cache counts
+    with the time it took when it ran, so a resumed study states its whole cost."""
+    return (float(sum(t.wall_s for t in trials)), float(sum(t.cpu_s for t in trials)))
 
 
 def versions() -> dict[str, str]:
@@ -319,7 +324,8 @@ def section(ctx: Context, plan: Plan, tuned: dict[str, list[Tuned]], best: dict[
     lines += [
         "", "Every learner has the same budget per task; the rows \"T(λ), 150k\" etc. are "
         "the engine learners again with the paper's budgets (20k, 150k; 200k for the "
-        "chain), which the deep learners could not be given on the shared machine. "
+        "chain); the deep learners' budgets are what about an hour of the 2 cores allows "
+        "(DQN ≈ 4 ms, PPO ≈ 1.3 ms of CPU per step, most of it gradient steps). "
         "Wall and CPU time are totals over the trials (the engine runs its trials as "
         "one batch; its time is shared equally). The deep learners' time is dominated by "
         f"gradient steps; measured with load average {load[0]:.1f} / {load[1]:.1f} / "
@@ -348,7 +354,8 @@ def section(ctx: Context, plan: Plan, tuned: dict[str, list[Tuned]], best: dict[
               "censored; the dotted line is the budget every learner had, dashed lines the "
               "engine learners again with a longer one. T(λ) and SARSA(λ) share their "
               "random streams, so their solid lines often lie on top of each other.*", "",
-              f"Cost: {cost[0]:.0f} s wall, {cost[1]:.0f} s CPU for the whole study "
-              f"(tuning included). Versions: "
+              f"Cost: {cost[0]:.0f} s wall, {cost[1]:.0f} s CPU, summed over the trials "
+              "(tuning included; a trial reused from an earlier run counts with the time it "
+              "took then). Versions: "
               + ", ".join(f"{k} {v}" for k, v in versions().items()) + "."]
     return "\n".join(lines)
