@@ -60,7 +60,7 @@ def check_flow_depth(text: str, filename: str) -> None:
                 continue
             if ch == quote and quote != "#":
                 quote = ""
-        elif ch == "#" and prev in " \t\n":
+        elif ch == "#" and (i == 0 or text[i - 1] in " \t\n"):  # YAML: after a blank
             quote = "#"
         elif ch in "'\"" and prev in " \t\n:,[{-?":
             quote = ch
