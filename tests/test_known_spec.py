@@ -5,17 +5,21 @@ are written out by hand from the inputs."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from ruamel.yaml import YAML
 
 from dftseq.errors import SpecError
 from dftseq.spec import limits, semantics, spec_from_text
+from dftseq.spec.arrays import names, step_rewards
 from dftseq.spec.bundled import bundled_tasks, describe, resolve_task
 from dftseq.spec.locate import contains, locate, to_plain
 from dftseq.spec.model import TaskSpec
 from dftseq.spec.overrides import apply_overrides, parse_value, split_override
+from dftseq.spec.schema import json_schema, schema_text
 
 BASE = {"name": "tiny", "behaviours": ["a", "b", "c"], "sequence": ["a", "b", "c"]}
 
@@ -426,3 +430,40 @@ def test_bundled_tasks_are_sorted_with_their_descriptions():
     pp = next(t for t in tasks if t.name == "pick_place")
     assert pp.description == describe(pp.path.read_text()) and pp.description.startswith(
         "Sec. IV-B")
+
+
+# ------------------------------------------------------------------------ arrays, model, schema
+def test_step_rewards_by_hand():
+    on = {"enabled": True, "step": 2.5}
+    assert step_rewards(spec(reward={"final": 7, "shaping": on})).tolist() == [0.0, 2.5, 7.0]
+    first = {**on, "reward_first": True}
+    assert step_rewards(spec(reward={"final": 7, "shaping": first})).tolist() == [2.5, 2.5, 7.0]
+    off = {"enabled": False, "step": 2.5, "reward_first": True}
+    assert step_rewards(spec(reward={"final": 7, "shaping": off})).tolist() == [0.0, 0.0, 7.0]
+    assert step_rewards(spec(reward={"final": 7, "shaping": on})).dtype == np.float64
+
+
+def test_names_beside_the_arrays():
+    got = names(spec(sequence=["b", "a", "c"]))
+    assert got == {"states": ["a", "b", "c", "failure"], "targets": ["a", "b", "c", "failure"],
+                   "behaviours": ["a", "b", "c"], "decision_states": ["failure", "b", "a"],
+                   "sequence": ["b", "a", "c"]}
+    assert names(spec(learner={"kind": "sarsa"}))["targets"] == ["a", "b", "c"]
+
+
+def test_duration_of_a_behaviour_its_entry_then_default_then_built_in():
+    s = spec(durations={"a": [1, 2], "default": [3, 4]})
+    assert (s.duration("a"), s.duration("b")) == ((1, 2), (3, 4))
+    assert spec(durations={"a": [1, 2]}).duration("b") == (20, 120)
+    assert spec().duration("c") == (20, 120)
+
+
+def test_json_schema_is_labelled_draft_2020_12():
+    doc = json_schema()
+    assert doc["$schema"] == "https://json-schema.org/draft/2020-12/schema"
+    assert doc["title"] == "dftseq task" and list(doc)[:2] == ["$schema", "title"]
+    assert doc["properties"].keys() == TaskSpec.model_json_schema(by_alias=True)[
+        "properties"].keys()
+    text = schema_text()
+    assert text.endswith("}\n") and json.loads(text) == doc and '\n  "title"' in text
+    assert "\\u" not in text  # written as UTF-8, not escaped
