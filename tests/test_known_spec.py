@@ -280,6 +280,24 @@ def test_split_override_errors_name_the_override():
     assert e.hint == "key paths are names joined by single dots, e.g. learner.alpha"
 
 
+def test_a_bad_value_names_its_whole_override():
+    with pytest.raises(SpecError) as err:
+        split_override("learner.alpha=[1")
+    assert (err.value.message, err.value.file) == ("cannot parse value '[1'",
+                                                   "--set learner.alpha=[1")
+    with pytest.raises(SpecError) as err:
+        split_override("x=" + "[" * 33)
+    assert (err.value.file, err.value.col) == ("--set x=" + "[" * 33, 33)
+
+
+def test_a_set_value_is_read_by_the_safe_loader_as_plain_data():
+    for text in ("!foo bar", "!!python/object:os.system x", "!!python/name:os.system"):
+        with pytest.raises(SpecError, match="cannot parse value"):  # a tag: never kept
+            parse_value(text, "k=" + text)
+    got = parse_value("{a: [1, 2.5]}", "k")
+    assert type(got) is dict and type(got["a"]) is list and type(got["a"][1]) is float
+
+
 def test_split_override_strips_segments_and_keeps_later_equals_signs():
     assert split_override(" learner . alpha =0.5") == (["learner", "alpha"], 0.5)
     assert split_override("name=a=b") == (["name"], "a=b")
@@ -309,6 +327,9 @@ def test_an_unknown_override_key_is_named_with_a_hint_or_none():
     assert (e.message, e.hint, e.file, e.key) == (
         "unknown key", "did you mean 'learner.alpha'?", "--set learner.alpah=1",
         "learner.alpah")
+    with pytest.raises(SpecError) as err:  # the key named is the first unknown segment
+        apply_overrides({}, ["reward.shapin.step.x=1"])
+    assert (err.value.key, err.value.hint) == ("reward.shapin", "did you mean 'reward.shaping'?")
     with pytest.raises(SpecError) as err:
         apply_overrides({}, ["zzzzzzzz.q=1"])
     assert (err.value.key, err.value.hint) == ("zzzzzzzz", None)
@@ -371,7 +392,7 @@ def test_locate_gives_the_deepest_existing_element(path, pos):
 
 def test_locate_without_positions_and_contains():
     assert locate({"a": 1}, ("a",)) == (None, None)
-    assert contains(DOC, ("b", "c", 1)) and contains(DOC, ())
+    assert contains(DOC, ("b", "c", 1)) and contains(DOC, ("b", "c", 0)) and contains(DOC, ())
     assert not contains(DOC, ("b", "c", 2)) and not contains(DOC, ("b", "c", -1))
     assert not contains(DOC, ("a", "q")) and not contains(DOC, ("b", "c", "x"))
 
@@ -380,7 +401,11 @@ def test_to_plain_gives_plain_python_values():
     out = to_plain(DOC)
     assert out == {"a": 1, "b": {"c": ["x", "y"], "d": [{"e": 2}]}}
     assert type(out["b"]) is dict and type(out["b"]["c"]) is list
-    assert to_plain((1, 2.0, None, True, "s")) == [1, 2.0, None, True, "s"]
+    got = to_plain((1, 2.0, None, True, "s"))
+    assert got == [1, 2.0, None, True, "s"]
+    assert [type(v) for v in got] == [int, float, type(None), bool, str]
+    scalar = YAML(typ="rt").load("v: 2.5\n")["v"]  # ruamel's ScalarFloat
+    assert type(scalar) is not float and type(to_plain(scalar)) is float
     assert to_plain(b"x") == b"x"
 
 
@@ -390,6 +415,8 @@ def test_describe_takes_the_first_comment_after_the_schema_line():
     assert describe("# yaml-language-server: $schema=./x.json\n#  First line \n# two\n") == \
         "First line"
     assert describe("#First\nname: x\n") == "First"
+    assert describe("## Xylophone: #1\n") == "Xylophone: #1"  # only the leading '#'s go
+    assert describe("#Xylophone\n") == "Xylophone"
     assert describe("name: x\n# later\n") == ""
     assert describe("# yaml-language-server: $schema=./x.json\nname: x\n") == ""
     assert describe("") == ""
@@ -464,6 +491,8 @@ def test_json_schema_is_labelled_draft_2020_12():
     assert doc["title"] == "dftseq task" and list(doc)[:2] == ["$schema", "title"]
     assert doc["properties"].keys() == TaskSpec.model_json_schema(by_alias=True)[
         "properties"].keys()
+    learner = doc["$defs"]["Learner"]["properties"]
+    assert "lambda" in learner and "lambda_" not in learner  # keys as a task file spells them
     text = schema_text()
     assert text.endswith("}\n") and json.loads(text) == doc and '\n  "title"' in text
     assert "\\u" not in text  # written as UTF-8, not escaped
