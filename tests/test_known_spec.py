@@ -118,11 +118,11 @@ def test_the_built_in_duration_must_be_shorter_than_the_timeout():
 
 
 def test_a_failing_precondition_pair_is_a_contradiction_unless_it_always_fails():
-    base = {"preconditions": {"b": ["a"]}}
+    base = {"preconditions": {"b": ["a", "failure"]}}
     got = problems(**base, failure={"from": {"c": {"b": 0.5}}})
     assert got == [(("failure", "from", "c", "b"),
-                    "'b' has a precondition (a) that 'c' does not meet, so it always fails "
-                    "from there", "drop this pair or add the state to the precondition")]
+                    "'b' has a precondition (a, failure) that 'c' does not meet, so it always "
+                    "fails from there", "drop this pair or add the state to the precondition")]
     assert problems(**base, failure={"from": {"c": {"b": 1.0}}}) == []
     assert problems(**base, failure={"from": {"a": {"b": 0.5}}}) == []
 
@@ -131,7 +131,9 @@ def test_the_event_log_is_refused_only_for_the_abstract_neural_agent():
     got = problems(agent="neural", log={"events": True})
     assert [(p[0], p[1]) for p in got] == [
         (("log", "events"), "the neural agent writes no transition event log")]
-    assert "fields/timeline" in got[0][2]
+    assert got[0][2] == ("its logged trials' transitions are in fields/timeline "
+                         "(neural.log.trials, neural.log.timeline); use agent: transition for "
+                         "events/transitions")
     assert problems(agent="neural", log={"events": False}) == []
     assert problems(agent="transition", log={"events": True}) == []
 
@@ -230,8 +232,29 @@ def test_unreadable_task_files_say_why(tmp_path):
                                  "(invalid start byte at byte 8)")
     with pytest.raises(SpecError) as err:
         limits.read_task_text(tmp_path)  # a directory
-    assert err.value.message.startswith(f"cannot read task file {tmp_path}: ")
-    assert "Is a directory" in err.value.message
+    assert err.value.message == f"cannot read task file {tmp_path}: Is a directory"
+
+
+def test_a_task_file_is_read_at_most_one_byte_past_the_limit(tmp_path, monkeypatch):
+    """``/dev/zero`` or a huge file is never read whole: one read of MAX_FILE_BYTES + 1."""
+    asked = []
+
+    class Endless:
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def read(self, n=-1):
+            asked.append(n)
+            assert n is not None and n > 0, "an unbounded read"
+            return b"#" * n
+
+    monkeypatch.setattr("builtins.open", lambda *a, **k: Endless())
+    with pytest.raises(SpecError, match="larger than 1024 KiB"):
+        limits.read_task_text(tmp_path / "zero")
+    assert asked == [limits.MAX_FILE_BYTES + 1]
 
 
 def test_plain_tree_positions_of_bad_keys_and_values():
@@ -496,3 +519,34 @@ def test_json_schema_is_labelled_draft_2020_12():
     text = schema_text()
     assert text.endswith("}\n") and json.loads(text) == doc and '\n  "title"' in text
     assert "\\u" not in text  # written as UTF-8, not escaped
+
+
+def test_plain_tree_names_the_file_and_the_hint():
+    for text, message in (("a:\n  1: x\n", "keys must be strings (got int 1)"),
+                          ("a: 2001-01-01\n", "unsupported YAML value of type date"),
+                          ("a: !x {b: 1}\n", "invalid YAML: tag !x is not allowed")):
+        with pytest.raises(SpecError) as err:
+            limits.plain_tree(YAML(typ="rt").load(text), "task.yaml")
+        assert (err.value.message, err.value.file) == (message, "task.yaml")
+    with pytest.raises(SpecError) as err:
+        limits.plain_tree(YAML(typ="rt").load("a: 2001-01-01\n"), "f")
+    assert err.value.hint == "values are mappings, lists, strings, numbers, booleans or null"
+
+
+def test_plain_tree_of_plain_python_data():
+    """No ruamel positions or tags (data built in Python): the same tree; errors at the
+    position of the enclosing node, the root's (1, 1)."""
+    data = {"a": [1, {"b": 2.5}], "c": None}
+    assert limits.plain_tree(data, "f") == data
+    with pytest.raises(SpecError) as err:
+        limits.plain_tree({1: 2}, "f")
+    assert (err.value.line, err.value.col, err.value.file) == (1, 1, "f")
+
+
+@pytest.mark.parametrize("open_, close", [("[", "]"), ("{a: ", "}")])
+def test_plain_tree_depth_limit_exactly_at_and_one_past_it(open_, close):
+    ok = YAML(typ="rt").load(open_ * 32 + "1" + close * 32)
+    limits.plain_tree(ok, "f")
+    with pytest.raises(SpecError) as err:
+        limits.plain_tree(YAML(typ="rt").load(open_ * 33 + "1" + close * 33), "f")
+    assert err.value.message == "nested deeper than 32 levels" and err.value.file == "f"
