@@ -340,3 +340,18 @@ def test_push_and_drop_act_on_the_block_of_the_active_bound_eb():
     w.active = "approach_target_red_block"
     push(w)
     assert scene.sim.moved == ["red_block_pedestal", "red_block"]  # the active EB's block
+
+
+def test_calibrated_task_keeps_the_bullet_tasks_learner_options():
+    """calibrate's abstract task learns as the bullet task does: options that differ from
+    their defaults (ε per state, initial values) are copied; the others stay unwritten."""
+    from dftseq.bullet.calibration import _learning_lines
+    from dftseq.spec import load_task
+
+    sort = _learning_lines(load_task(SORT).spec)
+    assert "  per_state: true" in sort and "  decay: 0.998" in sort
+    tuned = load_task(SORT, ["learner.initial_value=2.0", "learner.ties=first"]).spec
+    lines = _learning_lines(tuned)
+    assert "  initial_value: 2.0" in lines and "  ties: first" in lines
+    plain = _learning_lines(load_task(ROOT / "tasks/pick_place_bullet.yaml").spec)
+    assert not any(k in line for line in plain for k in ("per_state", "initial_value", "ties"))

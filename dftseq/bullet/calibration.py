@@ -14,6 +14,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from dftseq.bullet.runner import trial_seeds
 from dftseq.bullet.world import BulletWorld
@@ -21,6 +22,9 @@ from dftseq.errors import UserError
 from dftseq.spec.bundled import SCHEMA_MODELINE
 from dftseq.spec.model import TaskSpec
 from dftseq.spec.schema import SCHEMA_FILE
+
+if TYPE_CHECKING:
+    from pydantic import BaseModel
 
 MAX_STAGING_TRIES = 3
 Progress = Callable[[str, str, "Tally"], None]  # (state, behaviour, its tally) after each pair
@@ -142,10 +146,24 @@ def _learning_lines(spec: TaskSpec) -> list[str]:
         "", "reward:", f"  final: {r.final}",
         f"  shaping: {{enabled: {str(r.shaping.enabled).lower()}, step: {r.shaping.step}}}", "",
         "learner:", f"  kind: {lr.kind}", f"  alpha: {lr.alpha}", f"  gamma: {lr.gamma}",
-        f"  lambda: {lr.lambda_}", "", "exploration:", f"  epsilon0: {ex.epsilon0}",
-        f"  decay: {ex.decay}", "", "run:", "  trials: 20", "  transitions: 5000",
+        f"  lambda: {lr.lambda_}", *_other_options(lr, ("kind", "alpha", "gamma", "lambda_")),
+        "", "exploration:", f"  epsilon0: {ex.epsilon0}", f"  decay: {ex.decay}",
+        *_other_options(ex, ("epsilon0", "decay")),
+        "", "run:", "  trials: 20", "  transitions: 5000",
         "  seed: 0", "  checkpoint_every: 100", "",
     ]
+
+
+def _other_options(section: BaseModel, written: tuple[str, ...]) -> list[str]:
+    """``  key: value`` for every other field of ``section`` that differs from its default
+    (e.g. ``per_state: true``), so the abstract task learns as the bullet task does."""
+    out = []
+    for name, info in type(section).model_fields.items():
+        value = getattr(section, name)
+        if name not in written and value != info.default:
+            text = str(value).lower() if isinstance(value, bool) else value
+            out.append(f"  {info.alias or name}: {text}")
+    return out
 
 
 def calibrate(task_path: str | Path, attempts: int, out_path: str | Path,
