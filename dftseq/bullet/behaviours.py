@@ -29,6 +29,11 @@ COLLISION_FORCE = 2.0  # N of bumper force that make the collision evidence ~0.7
 # presses with finger_force once the command is past the contact
 FINGER_COMMAND_RATE = 0.5
 SPEED_TAU = 0.25  # s: time constant of the base's speed dynamics
+OPEN_GAP = 0.0008  # m short of the finger limit that counts as open
+DEPOSIT_BACK_OFF = 0.30  # m the base backs off after release before looking (sensed deposit)
+DEPOSIT_BACK_SPEED = 0.25  # m/s
+DEPOSIT_LOOK_TICKS = 9  # ticks of looking (>= 2 camera frames at camera.idle_every 4)
+NOT_DEPOSITED = "block not seen in container"  # open gripper's sensed-deposit cause
 
 
 class Senses(Protocol):
@@ -262,22 +267,63 @@ class Gripper:
 
     CoS evidence: closing, the weaker finger's contact force above the threshold; opening,
     both fingers at the limit. Failure evidence when closing: fingers shut on nothing.
+
+    Without scene resets (``bullet.reset`` robot or none) closing starts by opening fingers
+    that are shut on nothing (a failed grasp left them so). With ``bullet.sensed_deposit``
+    opening is followed by the deposit check (:meth:`check_deposit`): the base backs off until
+    the floor in front of the container is in view, then the CoS needs the target's colour
+    absent from the perceptual field, and its presence is failure evidence ("block not seen in
+    container": it lies outside). The camera (15 cm up) cannot see over the 13 cm walls, so
+    the block inside is sensed as released there and not seen outside.
     """
 
     def __init__(self, close: bool) -> None:
         self.close = close
 
     def start(self, w: Senses) -> None:
-        pass
+        shut = float(w.finger_q.min()) < FINGER_OPEN - OPEN_GAP
+        self.reopen = self.close and w.cfg.reset != "scene" and shut and gripping(w) < 0.5
+        self.sensed = not self.close and w.cfg.deposit_sensed
+        self.origin: np.ndarray | None = None  # odometry where the deposit check began
+        self.looked = 0  # ticks spent looking after backing off
 
     def tick(self, w: Senses) -> Command:
+        if self.close and self.reopen:
+            if FINGER_OPEN - float(w.finger_q.min()) > OPEN_GAP:
+                return Command(fingers=FINGER_COMMAND_RATE)
+            self.reopen = False
         if self.close:
             grip = gripping(w)
             empty = below(float(w.finger_q.max()), 0.002, 0.0005) * (1.0 - grip)
             failure, cause = strongest(empty_grasp=empty, collision=collision(w))
             return Command(fingers=-FINGER_COMMAND_RATE, cos=grip, failure=failure, cause=cause)
         gap = FINGER_OPEN - float(w.finger_q.min())
-        return Command(fingers=FINGER_COMMAND_RATE, cos=below(gap, 0.0008, 0.0002))
+        opened = below(gap, 0.0008, 0.0002)
+        if not self.sensed:
+            return Command(fingers=FINGER_COMMAND_RATE, cos=opened)
+        return self.check_deposit(w, opened)
+
+    def check_deposit(self, w: Senses, opened: float) -> Command:
+        """Back off ``DEPOSIT_BACK_OFF`` (odometry) once the fingers are open, look for
+        ``DEPOSIT_LOOK_TICKS``, then: target colour not seen -> CoS, seen -> failure."""
+        if opened < 0.5:
+            return Command(fingers=FINGER_COMMAND_RATE)
+        if self.origin is None:
+            self.origin = w.pose[:2].copy()
+        backed = float(np.hypot(*(w.pose[:2] - self.origin)))
+        if backed < DEPOSIT_BACK_OFF:
+            return Command(base=(-DEPOSIT_BACK_SPEED, 0.0, 0.0), fingers=FINGER_COMMAND_RATE)
+        self.looked += 1
+        if self.looked < DEPOSIT_LOOK_TICKS:
+            return Command(fingers=FINGER_COMMAND_RATE)
+        seen = block_seen(w)
+        return Command(fingers=FINGER_COMMAND_RATE, cos=opened * (1.0 - seen),
+                       failure=seen, cause=NOT_DEPOSITED)
+
+
+def block_seen(w: Senses) -> float:
+    """Graded evidence that the target's colour is in view (the perceptual field's peak)."""
+    return float(min(1.0, max(0.0, float(w.profile.max()))))
 
 
 def controllers() -> dict[str, Controller]:

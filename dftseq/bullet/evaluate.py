@@ -6,11 +6,16 @@ new youBot world whose layout, search direction, node noise and perturbations co
 ``SeedSequence(seed).spawn(episodes)[i]``, so episode i is the same however many are run. An
 episode ends at a deposit, at its ``max_restarts + 1``-th failure, or after
 ``max_transitions`` transitions. A failure (a CoD: timer, precondition or sensory) sends the
-robot to the failure state: the scene is reset and the policy starts again (a restart).
+robot to the failure state and the policy starts again; ``reset`` (``bullet.reset``, the task's
+unless given) says what is put back first: the scene (a restart, the paper's), only the robot,
+or nothing (a recovery without reset).
 
 The summary gives Wilson 95 % intervals (``scipy.stats.binomtest``) of the deposit rate within
-``max_restarts`` restarts and without any, the mean episode time, the failures that occurred and
-the episodes that recovered from them. Results go to ``<out>/<time>_seed<N>_<perturb>/``
+``max_restarts`` failures, split into deposits with no failure, after failures recovered from
+without any reset, and after resets; the deposits by number of failures (so the rate within
+fewer failures is read off the same run), the mean episode time, the failures by cause, the
+episodes that recovered, and the silent ones (neither deposited nor ended by a named CoD).
+Results go to ``<out>/<time>_seed<N>_<perturb>/``
 (``summary.json``, ``events.h5``), assembled in a hidden directory and renamed into place, so
 an evaluation is complete or absent and never replaces an older one.
 """
@@ -32,6 +37,7 @@ from dftseq.bullet.attempt import CAUSES, outcome_of
 from dftseq.bullet.task import Task
 from dftseq.errors import UserError
 from dftseq.spec.model import TaskSpec
+from dftseq.worlds.abstract.dynamics import SUCCESS
 
 MAX_RESTARTS = 3
 MAX_TRANSITIONS = 60
@@ -90,7 +96,7 @@ class Episode:
     index: int
     deposited: bool = False
     failures: int = 0  # CoDs (each one a restart unless it was the last allowed)
-    restarts: int = 0
+    restarts: int = 0  # failures after which something was put back (bullet.reset)
     transitions: int = 0
     ticks: int = 0
     wall_s: float = 0.0
@@ -157,11 +163,24 @@ def episode_seeds(seed: int, episodes: int) -> list[np.random.SeedSequence]:
     return np.random.SeedSequence(seed).spawn(episodes)
 
 
+def with_reset(spec: TaskSpec, reset: str | None) -> TaskSpec:
+    """``spec`` with ``bullet.reset`` set to ``reset`` (None: unchanged)."""
+    from dftseq.bullet.resets import MODES
+
+    if reset is None or reset == spec.bullet.reset:
+        return spec
+    if reset not in MODES:
+        raise UserError(f"--reset {reset!r}: unknown reset", hint=f"choose one of: "
+                        f"{', '.join(MODES)}")
+    return spec.model_copy(update={"bullet": spec.bullet.model_copy(update={"reset": reset})})
+
+
 def run_episode(spec: TaskSpec, policy: Policy, index: int, seeds: np.random.SeedSequence,
                 kinds: Sequence[str], max_restarts: int = MAX_RESTARTS,
                 max_transitions: int = MAX_TRANSITIONS,
                 observers: Sequence[Callable] = ()) -> Episode:
     """One episode in a new world (``observers`` are attached for its whole length)."""
+    from dftseq.bullet import resets
     from dftseq.bullet import world as bw
 
     ws, ns, ps = seeds.spawn(3)
@@ -190,9 +209,9 @@ def run_episode(spec: TaskSpec, policy: Policy, index: int, seeds: np.random.See
                 ep.failures += 1
                 if ep.failures > max_restarts:
                     break
-            if task.resets_after(a, terminal):
-                world.reset()
-                ep.restarts += 1
+            what = task.reset_after(a, terminal)
+            resets.put_back(world, what)
+            ep.restarts += what != "none"
             state = s2
         ep.ticks = world.ticks - start_tick
         return ep
@@ -220,9 +239,17 @@ def summarise(episodes: Sequence[Episode], tick_dt: float) -> dict[str, Any]:
     dep = [e for e in episodes if e.deposited]
     failed = [e for e in episodes if e.failures]
     kinds = {k: sum(p.kind == k for e in episodes for p in e.perturbed) for k in pt.KINDS}
+    silent = [e for e in episodes if not e.deposited and not ended_by_cod(e)]
     return {
         "deposit": rate(len(dep), n),
         "deposit_without_restart": rate(sum(e.restarts == 0 for e in dep), n),
+        "deposit_first_try": rate(sum(e.failures == 0 for e in dep), n),
+        "deposit_recovered_without_reset": rate(
+            sum(e.failures > 0 and e.restarts == 0 for e in dep), n),
+        "deposit_after_reset": rate(sum(e.restarts > 0 for e in dep), n),
+        "deposit_by_failures": {str(k): sum(e.failures == k for e in dep)
+                                for k in range(max((e.failures for e in dep), default=0) + 1)},
+        "silent": {"count": len(silent), "episodes": [e.index for e in silent]},
         "episode_time_s": {"mean": float(times.mean()), "sd": float(times.std(ddof=0)),
                            "mean_deposited": float(np.mean([e.ticks * tick_dt for e in dep]))
                            if dep else None},
@@ -237,6 +264,11 @@ def summarise(episodes: Sequence[Episode], tick_dt: float) -> dict[str, Any]:
         "transitions_mean": float(np.mean([e.transitions for e in episodes])),
         "wall_s": float(sum(e.wall_s for e in episodes)),
     }
+
+
+def ended_by_cod(e: Episode) -> bool:
+    """Whether episode ``e`` ended on a named CoD (its last attempt failed with a cause)."""
+    return bool(e.causes) and e.causes[-1] != "" and e.attempts[-1][6] != SUCCESS
 
 
 def failure_causes(episodes: Sequence[Episode]) -> dict[str, int]:
@@ -315,11 +347,13 @@ def write_results(out: Path, summary: dict[str, Any], episodes: Sequence[Episode
 def evaluate(path: str | Path, episodes: int = 50, perturb: str = "none", seed: int = 0,
              scripted: bool = False, out: str | Path | None = None,
              max_restarts: int = MAX_RESTARTS,
-             progress: Callable[[Episode], None] | None = None) -> tuple[Path, dict[str, Any]]:
-    """Evaluate a run (or a task's script); returns the result directory and the summary."""
+             progress: Callable[[Episode], None] | None = None,
+             reset: str | None = None) -> tuple[Path, dict[str, Any]]:
+    """Evaluate a run (or a task's script); returns the result directory and the summary.
+    ``reset``: what a failure puts back (``bullet.reset``; None: the task's)."""
     kinds = check_request(episodes, perturb)
     subject = load_subject(path, scripted)
-    spec = subject.spec
+    spec = with_reset(subject.spec, reset)
     done: list[Episode] = []
     c0 = time.process_time()
     for i, seeds in enumerate(episode_seeds(seed, episodes)):
@@ -328,7 +362,9 @@ def evaluate(path: str | Path, episodes: int = 50, perturb: str = "none", seed: 
             progress(done[-1])
     tick_dt = spec.bullet.substeps / spec.bullet.physics_hz
     summary = {"source": str(subject.source), "policy": subject.policy.label,
-               "perturb": perturb, "seed": int(seed), "episodes": int(episodes),
+               "perturb": perturb, "reset": spec.bullet.reset,
+               "sensed_deposit": spec.bullet.deposit_sensed,
+               "seed": int(seed), "episodes": int(episodes),
                "max_restarts": int(max_restarts), "max_transitions": MAX_TRANSITIONS,
                **summarise(done, tick_dt), "cpu_s": time.process_time() - c0}
     final = write_results(Path(out) if out is not None else subject.out, summary, done, spec,

@@ -8,9 +8,18 @@ The environment may move ground truth (the scene's bodies), the controllers may 
   sideways or away from the robot (never onto another body);
 * ``drop``: while approach deposit runs (transport), the block is pulled out of the fingers
   and put on the floor beside the robot;
-* ``noise``: camera pixel, depth and IR noise for the whole episode (``world.sensor_noise``).
+* ``noise``: camera pixel, depth and IR noise for the whole episode (``world.sensor_noise``);
+* ``container``: late in approach deposit (the base within ``CONTAINER_NEAR`` of it) the
+  container slides 25-35 cm;
+* ``slip``: while the block is carried its friction drops to ``SLIP_FRICTION`` for
+  ``SLIP_TICKS`` (too little to hold its weight at the fingers' force);
+* ``blackout``: the camera sees black for 2 s during approach target;
+* ``distractor``: a second block of the target's colour on its own pedestal, placed at the
+  episode's start 0.8-2 m from the robot, clear of other bodies;
+* ``floor``: while approach target runs, the block is knocked off its pedestal onto the
+  floor 12-25 cm away.
 
-``all`` applies the three together. Every action is logged as a :class:`Perturbed` record.
+``all`` applies them all together. Every action is logged as a :class:`Perturbed` record.
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ import numpy as np
 from dftseq.errors import UserError
 from dftseq.spec.model import TaskSpec
 
-KINDS = ("push", "drop", "noise")
+KINDS = ("push", "drop", "noise", "container", "slip", "blackout", "distractor", "floor")
 CHOICES = ("none", *KINDS, "all")
 PUSH_RANGE = (0.10, 0.20)  # m
 PUSH_DELAY = (6, 24)  # ticks into approach target (30 Hz) before the push
@@ -33,6 +42,18 @@ DROP_RADIUS = 0.55  # m from the base centre where the pulled-out block lands
 HELD_DISTANCE = 0.06  # m from the TCP within which the block counts as carried
 FLOOR = "floor"  # the support of a block without pedestal (scene.py)
 NOISE = {"pixel_std": 12.0, "depth_std": 0.01, "ir_std": 0.02}  # grey levels, m, m
+CONTAINER_NEAR = 0.9  # m from the base centre to the container when it may move
+CONTAINER_RANGE = (0.25, 0.35)  # m it slides
+CONTAINER_DELAY = (1, 10)  # ticks of approach deposit within CONTAINER_NEAR
+SLIP_FRICTION = 0.02  # lateral friction while slipping (1.0 normally)
+SLIP_TICKS = 30  # 1 s at 30 Hz
+SLIP_DELAY = (4, 16)
+BLACKOUT_TICKS = 60  # 2 s at 30 Hz
+BLACKOUT_DELAY = (3, 15)
+FLOOR_RANGE = (0.12, 0.25)  # m from the pedestal where the knocked block lands
+FLOOR_DELAY = (6, 24)
+DISTRACTOR_RANGE = (0.8, 2.0)  # m from the robot's start
+DISTRACTOR = "distractor"  # its body's name (its pedestal: distractor_pedestal)
 
 
 @dataclass(frozen=True)
@@ -175,6 +196,152 @@ class Drop(Once):
         return place - block[:2]
 
 
+class MoveContainer(Once):
+    """Late in approach deposit (the base near the container) slide it 25-35 cm."""
+
+    kind, during = "container", "approach_deposit"
+
+    def ready(self, world) -> bool:
+        _, here = container_of(world)
+        return bool(np.hypot(*(world.bot.pose()[:2] - here)) < CONTAINER_NEAR)
+
+    def act(self, world) -> np.ndarray | None:
+        name, here = container_of(world)
+        index = list(world.scene.containers).index(name)
+        robot = world.bot.pose()[:2]
+        lay = world.scene.layout
+        others = np.vstack([np.asarray(lay.blocks).reshape(-1, 2),
+                            np.asarray(lay.obstacles).reshape(-1, 2), robot[None]])
+        for _ in range(20):
+            angle = self.rng.uniform(-np.pi, np.pi)
+            d = self.rng.uniform(*CONTAINER_RANGE) * np.array([np.cos(angle), np.sin(angle)])
+            if np.min(np.linalg.norm(others - (here + d), axis=1)) > 2 * PUSH_CLEARANCE:
+                shift(world.scene.sim, name, d)
+                lay.containers[index] = here + d  # the goal check's ground truth
+                return d
+        return None
+
+
+def container_of(world) -> tuple[str, np.ndarray]:
+    """The active EB's container (name, floor position; ground truth)."""
+    name = world.binding.container
+    return name, world.scene.sim.base_position(name)[:2]
+
+
+class Slip(Once):
+    """While the block is carried, its friction drops to ``SLIP_FRICTION`` for
+    ``SLIP_TICKS``, then comes back."""
+
+    kind, during = "slip", "approach_deposit"
+
+    def __init__(self, *args, **kw) -> None:
+        super().__init__(*args, **kw)
+        self.left = 0  # ticks until the friction is restored
+        self.block = ""
+
+    def __call__(self, world) -> None:
+        if self.left > 0:
+            self.left -= 1
+            if self.left == 0:
+                set_friction(world.scene.sim, self.block, 1.0)
+            return
+        super().__call__(world)
+
+    def ready(self, world) -> bool:
+        block, support, _ = self.target(world)
+        return held(world, block, support)
+
+    def act(self, world) -> np.ndarray | None:
+        self.block = self.target(world)[0]
+        set_friction(world.scene.sim, self.block, SLIP_FRICTION)
+        self.left = SLIP_TICKS
+        return np.zeros(2)
+
+
+def set_friction(sim, name: str, friction: float) -> None:
+    """Lateral friction of body ``name`` (the scene's blocks have 1.0)."""
+    sim.client.changeDynamics(sim.uid(name), -1, lateralFriction=float(friction))
+
+
+class Blackout(Once):
+    """During approach target the camera sees black for ``BLACKOUT_TICKS``."""
+
+    kind, during = "blackout", "approach_target"
+
+    def __init__(self, *args, **kw) -> None:
+        super().__init__(*args, **kw)
+        self.left = 0
+
+    def __call__(self, world) -> None:
+        if self.left > 0:
+            self.left -= 1
+            if self.left == 0:
+                del world.bot.camera_image  # the robot's own method again
+            return
+        super().__call__(world)
+
+    def act(self, world) -> np.ndarray | None:
+        world.bot.camera_image = dark(world.bot.camera_image)
+        self.left = BLACKOUT_TICKS
+        return np.zeros(2)
+
+
+def dark(camera_image):
+    """``camera_image`` with every pixel black (the depth stays)."""
+
+    def black(cam):
+        frame, eye = camera_image(cam)
+        frame.rgb = np.zeros_like(frame.rgb)
+        return frame, eye
+    return black
+
+
+class KnockDown(Once):
+    """During approach target knock the block off its pedestal onto the floor nearby."""
+
+    kind, during = "floor", "approach_target"
+
+    def act(self, world) -> np.ndarray | None:
+        block, support, index = self.target(world)
+        if support == FLOOR:
+            return None  # already on the floor
+        sim = world.scene.sim
+        here = sim.base_position(block)
+        others = obstacles_xy(world, index)
+        for _ in range(20):
+            angle = self.rng.uniform(-np.pi, np.pi)
+            d = self.rng.uniform(*FLOOR_RANGE) * np.array([np.cos(angle), np.sin(angle)])
+            place = here[:2] + d
+            if not others.size or np.min(np.linalg.norm(others - place, axis=1)) \
+                    > PUSH_CLEARANCE:
+                sim.move_base(block, (place[0], place[1], world.scene.half + 0.002))
+                return d
+        return None
+
+
+def place_distractor(world, rng: np.random.Generator, log: list[Perturbed]) -> None:
+    """A second block of the target's colour on a pedestal of its own, 0.8-2 m from the
+    robot and clear of every other body (none if no free place is found)."""
+    from dftseq.bullet.scene import PEDESTAL, RGB
+
+    scene = world.scene
+    robot = world.bot.pose()[:2]
+    others = np.vstack([obstacles_xy(world), scene.layout.blocks[scene.target_index][None]])
+    colour = scene.blocks[scene.target].colour
+    for _ in range(50):
+        angle = rng.uniform(-np.pi, np.pi)
+        p = robot + rng.uniform(*DISTRACTOR_RANGE) * np.array([np.cos(angle), np.sin(angle)])
+        if np.min(np.linalg.norm(others - p, axis=1)) > 2 * PUSH_CLEARANCE:
+            ph, half = 0.10, scene.half
+            scene.sim.create_box(f"{DISTRACTOR}_pedestal", (0.06, 0.06, ph / 2),
+                                 (*p, ph / 2), PEDESTAL)
+            scene.sim.create_box(DISTRACTOR, (half,) * 3, (*p, ph + half),
+                                 (*RGB[colour], 1.0), mass=scene.cfg.block_mass,
+                                 friction=1.0)
+            log.append(Perturbed("distractor", int(world.ticks), *map(float, p - robot)))
+            return
+
+
 def held(world, block_name: str | None = None, support_name: str | None = None) -> bool:
     """Whether the block (default: the scene's target) is in the gripper (ground truth: near
     the TCP and off its support, lifted or carried away)."""
@@ -226,6 +393,13 @@ def attach(world, kinds: Sequence[str], rng: np.random.Generator,
         added.append(Push(rng, PUSH_DELAY, log, objects))
     if "drop" in kinds:
         added.append(Drop(rng, DROP_DELAY, log, objects))
+    later = {"container": (MoveContainer, CONTAINER_DELAY), "slip": (Slip, SLIP_DELAY),
+             "blackout": (Blackout, BLACKOUT_DELAY), "floor": (KnockDown, FLOOR_DELAY)}
+    for kind, (cls, delay) in later.items():
+        if kind in kinds:
+            added.append(cls(rng, delay, log, objects))
+    if "distractor" in kinds:
+        place_distractor(world, rng, log)
     world.observers.extend(added)
     return added
 

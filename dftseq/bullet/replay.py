@@ -25,7 +25,7 @@ import h5py
 import numpy as np
 
 from dftseq.behavior.fieldlog import OUTCOMES, TIMELINE_COLUMNS, FieldLog
-from dftseq.bullet import panels
+from dftseq.bullet import panels, resets
 from dftseq.bullet import perturb as pt
 from dftseq.bullet.attempt import outcome_of
 from dftseq.bullet.runner import load_values, trial_seeds
@@ -136,8 +136,7 @@ def run_greedy(world: BulletWorld, values: np.ndarray, task: Task,
                 for _ in range(8):  # a few more frames of the block in the container
                     world.idle_tick()
                 break
-            if task.resets_after(a, terminal):
-                world.reset()
+            resets.put_back(world, task.reset_after(a, terminal))
             state = s2
     finally:
         world.observers.remove(observe)  # only ours: a caller's observers stay attached

@@ -8,7 +8,8 @@ abstract world). When open gripper leaves the target inside the container the ep
 the scene is reset; the final reward is given if that deposit completed the rewarding sequence
 (``bullet.reward_requires_sequence``, default) - a deposit reached through detours over EBs
 whose CoS already held (e.g. approach target while the target is in the gripper) ends the
-episode unrewarded. After a failure the scene is reset too.
+episode unrewarded. After a failure ``bullet.reset`` says what is put back: the scene (default,
+the paper's), only the robot, or nothing (:mod:`dftseq.bullet.resets`).
 
 Random streams of global trial i (root seed r), as for the neural agent: learner
 ``SeedSequence(r, spawn_key=(i,))``, world layout and search direction ``(i, 1)``, node noise
@@ -24,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from dftseq.behavior.fieldlog import TIMELINE_COLUMNS, FieldLog
+from dftseq.bullet import resets
 from dftseq.bullet.attempt import outcome_of
 from dftseq.bullet.world import BulletWorld, TickObserver
 from dftseq.errors import UserError
@@ -122,8 +124,7 @@ class BulletRunner:
                 c[C_DISC_TR] = c[C_TRANSITIONS]
                 c[C_DISC_T] = world.ticks
         self._track(t)
-        if world.task.resets_after(a, terminal):
-            world.reset()
+        resets.put_back(world, world.task.reset_after(a, terminal))
         c[C_STATE] = self.n_behaviours if terminal else s2
         c[C_PROGRESS] = prog
         self._timeline.append((int(self.trial_ids[t]), int(c[C_TRANSITIONS]), s, b, start,

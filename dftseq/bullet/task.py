@@ -49,6 +49,7 @@ class Task:
         self.ends_on_failure = spec.failure.ends_episode
         self.requires_sequence = spec.bullet.reward_requires_sequence
         self.settle_ticks = int(spec.bullet.settle_ticks)  # idle ticks before the goal check
+        self.on_failure = spec.bullet.reset  # what a CoD puts back (resets.py)
         # bullet.deliver: (block, container) in the goal's order; empty: today's goal
         self.deliveries = tuple((d.block, d.into) for d in spec.bullet.deliver)
         sites = spec.bullet.resolved_scene()
@@ -94,6 +95,13 @@ class Task:
         return self.ends_on_failure and not a.success
 
     def resets_after(self, a: Attempt, terminal: bool) -> bool:
-        """Whether robot and scene are put back after this attempt: after a deposit (the
-        episode is over) and after every failure (the paper: the CoD resets the world)."""
-        return terminal or not a.success
+        """Whether anything is put back after this attempt (:meth:`reset_after`)."""
+        return self.reset_after(a, terminal) != "none"
+
+    def reset_after(self, a: Attempt, terminal: bool) -> str:
+        """What is put back after this attempt (:mod:`dftseq.bullet.resets`): the scene after
+        a deposit (the episode is over); after a failure ``bullet.reset`` - the scene (the
+        paper: the CoD resets the world), only the robot, or nothing."""
+        if terminal:
+            return "scene"
+        return self.on_failure if not a.success else "none"

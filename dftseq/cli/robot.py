@@ -75,12 +75,18 @@ def evaluate(
     episodes: Annotated[int, typer.Option(help="Episodes, each on a fresh random scene.")] = 50,
     perturb: Annotated[str, typer.Option(
         help="none, push (the block moves during approach), drop (the block is pulled out "
-        "during transport), noise (camera, depth and IR noise) or all.")] = "none",
+        "during transport), noise (camera, depth and IR noise), container (moved late, near "
+        "the deposit), slip (the block's friction drops mid-carry), blackout (camera dark "
+        "for 2 s), distractor (a second block of the target colour), floor (the block "
+        "knocked to the floor mid-approach) or all.")] = "none",
+    reset: Annotated[str | None, typer.Option(
+        help="What a failure puts back: scene (the paper's), robot or none \\[default: the "
+        "task's bullet.reset].")] = None,
     seed: Annotated[int, typer.Option(min=0, help="Root seed of the episodes' scenes.")] = 0,
     scripted: Annotated[bool, typer.Option(
         "--scripted", help="Run the task's sequence instead of a learned policy.")] = False,
     max_restarts: Annotated[int, typer.Option(
-        min=0, help="Restarts (failure, reset, start again) allowed per episode.")] = 3,
+        min=0, help="Failures allowed per episode before it ends (each one a restart).")] = 3,
     out_dir: Annotated[Path | None, typer.Option(
         "--out", help="Where the evaluate/ results go (default: RUN_DIR/evaluate, or "
         "./evaluate for a task file).")] = None,
@@ -92,7 +98,7 @@ def evaluate(
 
         with EpisodeProgress(episodes) as bar:
             path, summary = run_evaluation(run_dir, episodes, perturb, seed, scripted,
-                                           out_dir, max_restarts, progress=bar)
+                                           out_dir, max_restarts, progress=bar, reset=reset)
         out().print(evaluation_table(summary))
         print_note(f"wrote {path}")
         typer.echo(str(path))
@@ -139,14 +145,19 @@ def _rate(r: dict) -> str:
 
 def evaluation_table(s: dict) -> Table:
     """The figures of one evaluation (rates with Wilson 95 % intervals)."""
-    title = (f"evaluate {s['policy']} policy, perturb {s['perturb']}, {s['episodes']} "
-             f"episodes, seed {s['seed']}")
+    title = (f"evaluate {s['policy']} policy, perturb {s['perturb']}, reset "
+             f"{s.get('reset', 'scene')}, {s['episodes']} episodes, seed {s['seed']}")
     table = Table(title=title, show_header=False, title_justify="left")
     table.add_column("", style="bold")
     table.add_column("")
     n = s["max_restarts"]
     table.add_row(f"deposit within {n} restarts [95 % CI]", _rate(s["deposit"]))
     table.add_row("deposit without restart", _rate(s["deposit_without_restart"]))
+    if "deposit_first_try" in s:
+        table.add_row("  with no failure", _rate(s["deposit_first_try"]))
+        table.add_row("  after failures, no reset", _rate(s["deposit_recovered_without_reset"]))
+        table.add_row("  after a reset", _rate(s["deposit_after_reset"]))
+        table.add_row("silent failures (no deposit, no CoD)", str(s["silent"]["count"]))
     t = s["episode_time_s"]
     table.add_row("episode time (simulated, mean ± sd)", f"{t['mean']:.1f} ± {t['sd']:.1f} s")
     f = s["failures"]

@@ -7,7 +7,7 @@ named otherwise. The CoD timer is the task's ``failure.timeout`` (in behaviour t
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, StrictBool, model_validator
 
@@ -160,6 +160,16 @@ class BulletSection(StrictModel):
         "false: every deposit is rewarded.")
     settle_ticks: int = Field(5, ge=0, le=100, description="Ticks after open-gripper CoS before "
                               "the container check.")
+    reset: Literal["scene", "robot", "none"] = Field(
+        "scene", description="What is put back after a CoD: `scene` robot and every body (the "
+        "paper's), `robot` only the robot's pose and posture (fingers open), `none` nothing: "
+        "the next behaviour starts from the world as it is. After a deposit the scene is "
+        "always reset (a new episode).")
+    sensed_deposit: StrictBool | None = Field(
+        None, description="Open gripper's CoS needs the camera's evidence that the block "
+        "went into the container (after release the robot backs off and the target's colour "
+        "is not seen outside it), else a CoD 'block not seen in the container'. Default: on "
+        "unless `reset: scene`.")
     camera: Camera = Field(default_factory=Camera)
     perception: Perception = Field(default_factory=Perception)
     motion: Motion = Field(default_factory=Motion)
@@ -167,6 +177,12 @@ class BulletSection(StrictModel):
     init_values: str | None = Field(
         None, description="Start the learner from the values in this .npy file or run directory."
     )
+
+    @property
+    def deposit_sensed(self) -> bool:
+        """Whether open gripper's CoS waits for the sensed deposit (``sensed_deposit``; by
+        default on unless ``reset: scene``)."""
+        return self.reset != "scene" if self.sensed_deposit is None else self.sensed_deposit
 
     def resolved_scene(self) -> ResolvedScene:
         """Every body of the scene by name: ``scene`` where given, else today's ``blocks``

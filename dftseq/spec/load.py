@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import hashlib
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -159,6 +160,10 @@ def _explain(err: Any) -> tuple[tuple[str | int, ...], str, str | None]:
         message = f"expected a list (got {err.get('input')!r})"
     elif "input" in err:
         message = f"{message} (got {err['input']!r})"
+    if kind == "literal_error" and isinstance(err.get("input"), str):
+        choices = re.findall(r"'([^']*)'", str(err.get("ctx", {}).get("expected", "")))
+        close = difflib.get_close_matches(err["input"], choices, n=1)
+        hint = f"did you mean '{close[0]}'?" if close else None
     if kind == "string_pattern_mismatch":
         hint = "names are letters, digits and '_', and do not start with a digit"
     return loc, message, hint
