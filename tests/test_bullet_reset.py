@@ -363,3 +363,27 @@ def test_every_kind_is_counted_by_the_summary():
     eps = [replace(e, causes=["timer"], attempts=[(0,) * 9]) for e in eps]
     counts = summarise(eps, 1 / 30)["perturbations_applied"]
     assert counts == {k: 1 + (k == "slip") for k in pt.KINDS}
+
+
+# ------------------------------------------------------------------------ in physics
+def test_the_deposit_is_sensed_from_the_camera_image():
+    """Open gripper in front of the container: a block on the floor beside it is seen after
+    backing off (CoD 'block not seen in container'); inside, behind the walls, it is not."""
+    spec = with_reset(SPEC, "none")
+    world = bw.BulletWorld(spec, np.random.SeedSequence(5), np.random.SeedSequence(6))
+    try:
+        scene, sim = world.scene, world.scene.sim
+        k = scene.layout.container
+        base = k - np.array([0.42, 0.0])
+        opening = SPEC.behaviours.index("open_gripper")
+        for place, cause in (((0.0, 0.22), bh.NOT_DEPOSITED), ((0.0, 0.0), "")):
+            world.bot.reset((*base, 0.0), np.array(spec.bullet.motion.rest_arm))
+            sim.set_base_pose(scene.target, (k[0] + place[0], k[1] + place[1], scene.half))
+            sim.step(24)
+            world.sense(frame=True)
+            a = world.attempt(opening)
+            assert a.success == (cause == "") and a.cause == cause
+            assert world.pose[0] < base[0] - bh.DEPOSIT_BACK_OFF + 0.02  # it backed off
+        assert a.deposited  # ground truth agrees with the sensed deposit
+    finally:
+        world.close()

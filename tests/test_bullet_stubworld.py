@@ -169,7 +169,8 @@ def pworld(active: str = "approach_target", robot=(0.0, 0.0), block=(1.0, 0.0, 0
 
 def test_kinds_of_every_choice():
     assert pt.kinds_of("none") == ()
-    assert pt.kinds_of("all") == ("push", "drop", "noise")
+    assert pt.kinds_of("all") == ("push", "drop", "noise", "container", "slip", "blackout",
+                                  "distractor", "floor")
     assert pt.kinds_of("drop") == ("drop",)
     with pytest.raises(UserError, match="unknown perturbation"):
         pt.kinds_of("shove")
@@ -307,7 +308,8 @@ def test_noise_without_sensor_noise_is_one_clear_error(monkeypatch):
     assert err.value.hint == "perturb with push or drop"
     with pytest.raises(UserError) as err:
         pt.kinds_of("wind")
-    assert err.value.hint == "choose one of: none, push, drop, noise, all"
+    assert err.value.hint == ("choose one of: none, push, drop, noise, container, slip, "
+                              "blackout, distractor, floor, all")
 
 
 def test_observers_log_into_the_episode_log():

@@ -175,6 +175,9 @@ def train(
         "--init-from", metavar="RUN_DIR",
         help="youBot tasks: start from the final values of another run (e.g. one on the "
         "calibrated abstract task); shorthand for --set bullet.init_values=RUN_DIR.")] = None,
+    reset: Annotated[str | None, typer.Option(
+        "--reset", metavar="scene|robot|none", help="youBot tasks: what a failure puts back; "
+        "shorthand for --set bullet.reset=...")] = None,
     workers: Annotated[int | None, typer.Option(
         "--workers", metavar="N", help="Trials split over N worker processes (default: all "
         "cores for neural and physics runs; transition-level runs stay in this process "
@@ -207,9 +210,9 @@ def train(
                                               connect_timeout)
         if resume_dir is not None:
             if (task is not None or set_ or trials or seed is not None or transitions or name
-                    or init_from):
+                    or init_from or reset):
                 raise UserError("--resume continues a run exactly as recorded; it takes no "
-                                "TASK, --set, --trials, --seed, --transitions, --name or "
+                                "TASK, --set, --trials, --seed, --transitions, --name, --reset or "
                                 "--init-from")
             kind = _recorded_kind(resume_dir)
             with _runners(kind, workers, cluster) as factory, \
@@ -225,11 +228,17 @@ def train(
             typed = _shorthands(trials, seed, transitions)
             if init_from:
                 typed[f"bullet.init_values={init_from}"] = f"--init-from {init_from}"
+            if reset:
+                sets = [*sets, f"bullet.reset={reset}"]
+                typed[f"bullet.reset={reset}"] = f"--reset {reset}"
             with in_user_words(typed):
                 loaded = _load(task, _overrides(sets, trials, seed, transitions))
             if init_from and loaded.spec.world != "bullet":
                 raise UserError("--init-from applies to tasks with world: bullet",
                                 hint="abstract tasks always start from initial_value")
+            if reset and loaded.spec.world != "bullet":
+                raise UserError("--reset applies to tasks with world: bullet",
+                                hint="the abstract world's failure state is its reset")
             label = loaded.spec.learner.kind
             kind = (loaded.spec.agent, loaded.spec.world)
             with _runners(kind, workers, cluster) as factory, \
