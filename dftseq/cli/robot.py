@@ -42,8 +42,8 @@ def demo(
     gui: Annotated[bool, typer.Option(
         "--gui", help="Watch the replay in pybullet's window instead (needs a display).")] = False,
     perturb: Annotated[str, typer.Option(
-        help="Perturb the replay as `dftseq evaluate` does: none, push, drop, noise or "
-        "all.")] = "none",
+        help="Perturb the replay as `dftseq evaluate` does: none, push, drop, noise, "
+        "container, slip, blackout, distractor, floor or all.")] = "none",
 ) -> None:
     """Replay the run's learned policy in the youBot world: a multi-panel GIF (scene, robot
     camera with the perceptual peak, perceptual field, EB node outputs), MP4, timeline and
