@@ -42,3 +42,17 @@ def test_init_from_is_only_for_the_youbot_world(tmp_path: Path) -> None:
     )
     assert result.exit_code == 2 and "world: bullet" in result.output
     assert not (tmp_path / "runs").exists()
+
+
+def test_reset_is_for_the_youbot_world_and_a_bad_one_is_named_as_typed(tmp_path: Path) -> None:
+    runs = tmp_path / "runs"
+    result = CliRunner().invoke(app, ["train", str(ROOT / "tasks/pick_place.yaml"), "--reset",
+                                      "none", "--runs-dir", str(runs)])
+    assert result.exit_code == 2 and "--reset applies to tasks with world: bullet" in result.output
+    result = CliRunner().invoke(app, ["train", str(ROOT / "tasks/pick_place_bullet.yaml"),
+                                      "--reset", "nne", "--runs-dir", str(runs)])
+    assert result.exit_code == 2 and "--reset nne" in result.output
+    assert "did you mean 'none'?" in result.output and not runs.exists()
+    result = CliRunner().invoke(app, ["evaluate", str(ROOT / "tasks/pick_place_bullet.yaml"),
+                                      "--scripted", "--reset", "half", "--out", str(runs)])
+    assert result.exit_code == 2 and "--reset 'half'" in result.output and not runs.exists()
