@@ -62,7 +62,9 @@ class Camera(StrictModel):
     width: int = Field(80, ge=16, le=320, description="Image width in pixels = image columns.")
     height: int = Field(60, ge=12, le=240, description="Image height in pixels.")
     fov: float = Field(60.0, gt=10.0, lt=120.0, description="Vertical field of view, degrees.")
-    pitch: float = Field(-0.08, ge=-0.6, le=0.3, description="Camera pitch (negative = down).")
+    pitch: float = Field(-0.08, ge=-0.6, le=0.3, description="Camera pitch, rad (positive = "
+                         "down: the default looks 4.6 deg up, so the floor nearer than 0.53 m "
+                         "to the base centre is out of view).")
     min_saturation: float = Field(0.4, ge=0.0, le=1.0, description="Pixels below are colourless.")
     min_value: float = Field(0.3, ge=0.0, le=1.0, description="Darker pixels are ignored.")
     idle_every: int = Field(
