@@ -387,3 +387,18 @@ def test_the_deposit_is_sensed_from_the_camera_image():
         assert a.deposited  # ground truth agrees with the sensed deposit
     finally:
         world.close()
+
+
+def test_the_arm_plane_is_defined_with_link_2_upright():
+    """Joint 2 at its pi/2 limit (a posture a failure without reset can leave): the arm
+    plane's direction is the platform's, not 0/0 (a NaN that froze reach's CoS and CoD)."""
+    world = bw.BulletWorld(SPEC, np.random.SeedSequence(5), np.random.SeedSequence(6))
+    try:
+        world.bot.reset((0.0, 0.0, 0.3), np.array([0.4, np.pi / 2, 0.0, 0.0]))
+        _, u = world.bot.shoulder_frame()
+        assert np.all(np.isfinite(u)) and u[2] == 0.0
+        assert np.linalg.norm(u) == pytest.approx(1.0)
+        platform = world.bot.link_pose(world.bot.link["arm_link_1"])[1][:, 0]
+        assert float(u[:2] @ platform[:2]) == pytest.approx(np.linalg.norm(platform[:2]))
+    finally:
+        world.close()

@@ -147,7 +147,13 @@ class YouBot:
         pos, rot = self.link_pose(self.link["arm_link_2"])
         u = rot[:, 0].copy()
         u[2] = 0.0
-        return pos, u / np.linalg.norm(u)
+        norm = np.linalg.norm(u)
+        if norm < 1e-6:  # link 2 upright (joint 2 at its pi/2 limit; pybullet's ~1e-8 noise
+            # would pick any direction, or 0/0): the platform's direction
+            u = self.link_pose(self.link["arm_link_1"])[1][:, 0].copy()
+            u[2] = 0.0
+            norm = np.linalg.norm(u)
+        return pos, u / norm
 
     def grip_forces(self) -> np.ndarray:
         """Contact-normal force on each finger from anything but the robot itself."""
