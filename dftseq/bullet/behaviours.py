@@ -279,13 +279,17 @@ class Gripper:
 
     def __init__(self, close: bool) -> None:
         self.close = close
+        self.reopen = False  # closing: open shut fingers first (set by start)
+        self.sensed = False  # opening: check the deposit (set by start)
+        self.origin: np.ndarray | None = None  # odometry where the deposit check began
+        self.looked = 0  # ticks spent looking after backing off
 
     def start(self, w: Senses) -> None:
         shut = float(w.finger_q.min()) < FINGER_OPEN - OPEN_GAP
         self.reopen = self.close and w.cfg.reset != "scene" and shut and gripping(w) < 0.5
         self.sensed = not self.close and w.cfg.deposit_sensed
-        self.origin: np.ndarray | None = None  # odometry where the deposit check began
-        self.looked = 0  # ticks spent looking after backing off
+        self.origin = None
+        self.looked = 0
 
     def tick(self, w: Senses) -> Command:
         if self.close and self.reopen:
