@@ -7,7 +7,7 @@ named otherwise. The CoD timer is the task's ``failure.timeout`` (in behaviour t
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, StrictBool, model_validator
 
@@ -62,7 +62,9 @@ class Camera(StrictModel):
     width: int = Field(80, ge=16, le=320, description="Image width in pixels = image columns.")
     height: int = Field(60, ge=12, le=240, description="Image height in pixels.")
     fov: float = Field(60.0, gt=10.0, lt=120.0, description="Vertical field of view, degrees.")
-    pitch: float = Field(-0.08, ge=-0.6, le=0.3, description="Camera pitch (negative = down).")
+    pitch: float = Field(-0.08, ge=-0.6, le=0.3, description="Camera pitch, rad (positive = "
+                         "down: the default looks 4.6 deg up, so the floor nearer than 0.53 m "
+                         "to the base centre is out of view).")
     min_saturation: float = Field(0.4, ge=0.0, le=1.0, description="Pixels below are colourless.")
     min_value: float = Field(0.3, ge=0.0, le=1.0, description="Darker pixels are ignored.")
     idle_every: int = Field(
@@ -160,6 +162,16 @@ class BulletSection(StrictModel):
         "false: every deposit is rewarded.")
     settle_ticks: int = Field(5, ge=0, le=100, description="Ticks after open-gripper CoS before "
                               "the container check.")
+    reset: Literal["scene", "robot", "none"] = Field(
+        "scene", description="What is put back after a CoD: `scene` robot and every body (the "
+        "paper's), `robot` only the robot's pose and posture (fingers open), `none` nothing: "
+        "the next behaviour starts from the world as it is. After a deposit the scene is "
+        "always reset (a new episode).")
+    sensed_deposit: StrictBool | None = Field(
+        None, description="Open gripper's CoS needs the camera's evidence that the block "
+        "went into the container (after release the robot backs off and the target's colour "
+        "is not seen outside it), else a CoD 'block not seen in the container'. Default: on "
+        "unless `reset: scene`.")
     camera: Camera = Field(default_factory=Camera)
     perception: Perception = Field(default_factory=Perception)
     motion: Motion = Field(default_factory=Motion)
@@ -167,6 +179,12 @@ class BulletSection(StrictModel):
     init_values: str | None = Field(
         None, description="Start the learner from the values in this .npy file or run directory."
     )
+
+    @property
+    def deposit_sensed(self) -> bool:
+        """Whether open gripper's CoS waits for the sensed deposit (``sensed_deposit``; by
+        default on unless ``reset: scene``)."""
+        return self.reset != "scene" if self.sensed_deposit is None else self.sensed_deposit
 
     def resolved_scene(self) -> ResolvedScene:
         """Every body of the scene by name: ``scene`` where given, else today's ``blocks``
