@@ -10,6 +10,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from test_bullet_controllers import FakeSenses
+from test_bullet_stubworld import StubSim, fail, ok, pworld
 
 from dftseq.bullet import behaviours as bh
 from dftseq.bullet import perturb as pt
@@ -22,8 +24,6 @@ from dftseq.bullet.task import Task
 from dftseq.errors import SpecError, UserError
 from dftseq.spec import load_task
 from dftseq.spec.bullet_section import BulletSection
-from tests.test_bullet_controllers import FakeSenses
-from tests.test_bullet_stubworld import StubSim, fail, ok, pworld
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = ROOT / "tasks/pick_place_bullet.yaml"
