@@ -1,6 +1,7 @@
 """Speed of the pybullet youBot world; prints ONE JSON line.
 
-* ``rtf_*``: real-time factor (simulated s / wall s) of the full loop - physics at 240 Hz with
+* ``rtf_*``: real-time factor (simulated s / wall s) of the full loop - physics (480 Hz by
+  default, the task's ``bullet.physics_hz``) with
   every collision shape, the behaviour/DFT tick at 30 Hz (perceptual, container and heading
   fields + all EB nodes), RGB-D localisation, IR, joints, grip force, bumper - while the seven
   EBs execute the correct sequence. ``camera_every_tick`` renders the 80x60 camera and its hue
@@ -15,10 +16,14 @@
   run; ``loop_over_physics_default`` / ``loop_over_physics_camera`` = the full loop's RTF
   divided by it (CPU time). Absolute RTFs do not travel between machines, these ratios do.
   Targets (issue 19): >= 0.60 and >= 0.45.
+
+``--hz``, ``--substeps`` and ``--solver-iterations`` measure other physics settings (issue 19
+item 4: the rate chosen against the real-time factor), e.g. ``--hz 240 --substeps 8``.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import time
@@ -32,9 +37,9 @@ from dftseq.spec.model import TaskSpec
 SEQ = list(KNOWN)
 
 
-def episode(idle_every: int, seed: int) -> dict[str, float]:
+def episode(idle_every: int, seed: int, physics: dict[str, int]) -> dict[str, float]:
     spec = TaskSpec(name="bench", world="bullet", behaviours=SEQ, sequence=SEQ,
-                    bullet={"camera": {"idle_every": idle_every}})
+                    bullet={"camera": {"idle_every": idle_every}, **physics})
     _, ws, ns = trial_seeds(seed, 0)
     world = BulletWorld(spec, ws, ns)
     t0, c0, k0 = time.perf_counter(), time.process_time(), world.ticks
@@ -48,9 +53,9 @@ def episode(idle_every: int, seed: int) -> dict[str, float]:
     return {"wall": wall, "cpu": cpu, "sim": sim_s, "deposited": bool(ok and a.deposited)}
 
 
-def physics_only(seed: int, steps: int) -> dict[str, float]:
+def physics_only(seed: int, steps: int, physics: dict[str, int]) -> dict[str, float]:
     """``steps`` bare physics steps of the same scene (the robot standing, motors holding)."""
-    spec = TaskSpec(name="bench", world="bullet", behaviours=SEQ, sequence=SEQ)
+    spec = TaskSpec(name="bench", world="bullet", behaviours=SEQ, sequence=SEQ, bullet=physics)
     _, ws, ns = trial_seeds(seed, 0)
     world = BulletWorld(spec, ws, ns)
     t0, c0 = time.perf_counter(), time.process_time()
@@ -62,18 +67,30 @@ def physics_only(seed: int, steps: int) -> dict[str, float]:
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--hz", type=int, default=None, help="physics steps per second")
+    ap.add_argument("--substeps", type=int, default=None, help="physics steps per tick")
+    ap.add_argument("--solver-iterations", type=int, default=None)
+    args = ap.parse_args()
+    physics = {k: v for k, v in (("physics_hz", args.hz), ("substeps", args.substeps),
+                                 ("solver_iterations", args.solver_iterations))
+               if v is not None}
     seeds = range(3)
-    full = [episode(1, s) for s in seeds]
-    default = [episode(4, s) for s in seeds]
-    hz = TaskSpec(name="bench", world="bullet", behaviours=SEQ, sequence=SEQ).bullet.physics_hz
-    bare = [physics_only(s, int(round(r["sim"] * hz))) for s, r in zip(seeds, default, strict=True)]
+    full = [episode(1, s, physics) for s in seeds]
+    default = [episode(4, s, physics) for s in seeds]
+    cfg = TaskSpec(name="bench", world="bullet", behaviours=SEQ, sequence=SEQ,
+                   bullet=physics).bullet
+    hz = cfg.physics_hz
+    bare = [physics_only(s, int(round(r["sim"] * hz)), physics)
+            for s, r in zip(seeds, default, strict=True)]
 
     def rtf(runs: list[dict], key: str) -> float:
         return round(sum(r["sim"] for r in runs) / sum(r[key] for r in runs), 2)
 
     out = {
         "bench": "bullet",
-        "physics_hz": hz, "tick_hz": 30, "camera": "80x60 tiny renderer",
+        "physics_hz": hz, "tick_hz": round(hz / cfg.substeps, 3),
+        "solver_iterations": cfg.solver_iterations, "camera": "80x60 tiny renderer",
         "rtf_camera_every_tick_wall": rtf(full, "wall"),
         "rtf_camera_every_tick_cpu": rtf(full, "cpu"),
         "rtf_default_wall": rtf(default, "wall"),

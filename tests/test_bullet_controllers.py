@@ -39,7 +39,9 @@ class FakeSenses:
     cfg: BulletSection = field(default_factory=lambda: CFG)
     rng: Coin = field(default_factory=lambda: Coin(0.2))
     tick_dt: float = 8 / 240
+    gate: float = 1.0
     pose: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    base_speed: float = 0.0
     arm_q: np.ndarray = field(default_factory=lambda: np.zeros(4))
     finger_q: np.ndarray = field(default_factory=lambda: np.full(2, FINGER_OPEN))
     grip_forces: np.ndarray = field(default_factory=lambda: np.zeros(2))
@@ -54,8 +56,16 @@ class FakeSenses:
     ir_ranges: np.ndarray = field(default_factory=lambda: np.full(5, 10.0))
     ir_angles: np.ndarray = field(default_factory=lambda: np.linspace(-1.0, 1.0, 5))
 
+    memory_output: float = 0.0
+
     def heading_output(self) -> np.ndarray:
         return self.heading
+
+    def memory(self) -> float:
+        return self.memory_output
+
+    def goal_peak(self) -> float:
+        return min(1.0, float(self.profile.max()))
 
     def tcp_position(self) -> np.ndarray:
         return self.tcp.copy()
@@ -161,8 +171,11 @@ def test_approach_target_at_the_goal_has_cos_evidence_and_no_drive():
                    profile=np.array([0.0, 1.0]))
     c.start(w)
     cmd = c.tick(w)
+    # issue 19 item 4: the CoS evidence also needs the internal speed at rest (it is 0 here)
     assert cmd.cos == pytest.approx(sigmoid_below(0.0, M.approach_tolerance,
-                                                  0.2 * M.approach_tolerance))
+                                                  0.2 * M.approach_tolerance)
+                                    * sigmoid_below(0.0, bh.STOPPED_SPEED,
+                                                    0.2 * bh.STOPPED_SPEED))
     assert cmd.base == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
     assert cmd.failure == 0.0
 
@@ -174,12 +187,70 @@ def test_approach_target_far_goal_drives_forward_without_cos():
     c.start(w)
     cmd = c.tick(w)
     vx, vy, om = dyn.approach_command(w.pose, c.point, w.target_estimate[:2], M.v_max,
-                                      M.heading_gain, M.speed_distance)
+                                      M.heading_gain, bh.braking_distance(M.v_max,
+                                                                          M.speed_distance),
+                                      0.0)  # approach target: no dead zone
     a = w.tick_dt / bh.SPEED_TAU
-    assert cmd.base == pytest.approx((a * vx, a * vy, a * om))
+    # from rest the speed rises at the acceleration limit, along the wanted direction
+    step = bh.ACCELERATION * w.tick_dt
+    assert a * math.hypot(vx, vy) > step
+    k = step / math.hypot(vx, vy)
+    assert cmd.base == pytest.approx((k * vx, k * vy, a * om))
     assert cmd.base[0] > 0
     assert cmd.cos == pytest.approx(sigmoid_below(1.0, M.approach_tolerance,
-                                                  0.2 * M.approach_tolerance))
+                                                  0.2 * M.approach_tolerance)
+                                    * sigmoid_below(0.0, bh.STOPPED_SPEED,
+                                                    0.2 * bh.STOPPED_SPEED))
+
+
+@pytest.mark.parametrize("deposit", [False, True])
+def test_a_clamped_intention_keeps_the_internal_speed_at_rest(deposit):
+    """Issue 19 item 4: the gate acts on the speed dynamics' integration, so ticks with the
+    intention below threshold (gate 0) build up no speed behind the closed gate."""
+    c = bh.Approach(deposit=deposit)
+    goal = np.array([M.grasp_distance + 1.0, 0.3, 0.05])
+    w = FakeSenses(target_estimate=goal, container_estimate=goal, profile=np.array([1.0]),
+                   grip_forces=np.full(2, 10.0), gate=0.0)
+    c.start(w)
+    if deposit:
+        c.z0 -= 1.0  # as if already lifted: the base would be free to move
+    for _ in range(60):
+        cmd = c.tick(w)
+        assert cmd.base == (0.0, 0.0, 0.0)
+    np.testing.assert_array_equal(c.velocity, 0.0)
+    w.gate = 0.5  # half open: half the relaxation rate and half the acceleration limit
+    vx, vy, om = dyn.approach_command(w.pose, c.point, goal[:2], M.v_max, M.heading_gain,
+                                      bh.braking_distance(M.v_max, M.speed_distance),
+                                      c.dead_zone(M.approach_tolerance))
+    a = 0.5 * w.tick_dt / bh.SPEED_TAU
+    k = min(a, 0.5 * bh.ACCELERATION * w.tick_dt / math.hypot(vx, vy))
+    assert c.tick(w).base == pytest.approx((k * vx, k * vy, a * om))
+
+
+def test_the_speed_changes_at_most_gate_times_its_relaxation_rate_per_tick():
+    """Deceleration bounded: |dv| <= g dt/tau |v_desired - v| per tick and <= the
+    acceleration limit, so from 0.5 m/s at the goal the speed needs several ticks to stop,
+    and the CoS waits for the odometry to show the base at rest."""
+    c = bh.Approach(deposit=False)
+    w = FakeSenses(target_estimate=np.array([M.grasp_distance, 0.0, 0.05]),
+                   profile=np.array([1.0]))
+    c.start(w)
+    c.velocity[:] = (0.5, 0.0, 0.0)
+    a = w.tick_dt / bh.BRAKE_TAU
+    speeds, coses = [0.5], []
+    for _ in range(80):
+        w.base_speed = speeds[-1]  # odometry: the base follows its command
+        cmd = c.tick(w)
+        speeds.append(cmd.base[0])
+        coses.append(cmd.cos)
+    dv = -np.diff(speeds)
+    assert np.all(dv <= a * np.array(speeds[:-1]) + 1e-12)
+    assert dv.max() / w.tick_dt <= bh.ACCELERATION + 1e-9  # <= 2 m/s^2
+    assert np.all(dv >= 0.0)  # critically damped: no overshoot
+    assert coses[0] < 0.01  # at the goal but moving: no CoS evidence
+    assert coses[-1] > 0.9  # at rest: full evidence
+    first = int(np.argmax(np.array(coses) > 0.6))
+    assert speeds[first] < bh.STOPPED_SPEED
 
 
 def test_approach_turns_away_from_an_obstacle_on_the_left():
@@ -610,3 +681,24 @@ def test_horizontal_fov_by_hand():
     assert pc.horizontal_fov(90.0, 100, 100) == pytest.approx(math.pi / 2)
     assert pc.horizontal_fov(60.0, 200, 100) == pytest.approx(
         2 * math.atan(2 * math.tan(math.pi / 6)))
+
+
+def test_visual_search_fails_after_a_full_turn_without_a_target_peak():
+    """Issue 19 item 2: the odometry's turned angle without a perceptual peak is failure
+    evidence; it passes the loss node's 0.75 only past a full turn, and a peak restarts it."""
+    c = bh.VisualSearch()
+    w = FakeSenses(rng=Coin(0.2))
+    c.start(w)
+    evidence = []
+    for k in range(1, 400):
+        w.pose = np.array([0.0, 0.0, float(dyn.wrap(0.04 * k))])  # turning 0.04 rad per tick
+        w.profile = np.array([0.9 if k == 100 else 0.1])  # the target glimpsed once
+        cmd = c.tick(w)
+        evidence.append(cmd.failure)
+        assert cmd.cause == "no target in a full turn"
+    evidence = np.array(evidence)
+    turned = 0.04 * (np.arange(1, 400) - 100)  # since the glimpse at tick 100
+    assert evidence[:99].max() < 0.75  # 99 ticks = 3.96 rad: less than a turn
+    assert evidence[99] < 1e-6  # seen: restarted
+    assert np.all(evidence[100:][turned[100:] < bh.FULL_TURN] < 0.5)
+    assert np.all(evidence[100:][turned[100:] > bh.FULL_TURN + 0.1] > 0.75)

@@ -18,7 +18,14 @@ Everything lives in one two-phase :class:`~dftseq.dft.Simulator` (dt = one behav
 * ``deposit_percept`` (1-D over the image columns): pixels of the container's colour, so
   approach deposit finds the container as approach target finds the block;
 * one **loss node** per EB, driven by the EB's graded sensory failure evidence (object lost,
-  target lost, collision) together with its intention; it drives the CoD like the timer does.
+  target lost, collision) together with its intention; it drives the CoD like the timer does;
+* a **working memory** for each approach EB (issue 19 item 3): a node with self-excitation,
+  switched on by its percept's peak (the target field's, the container field's) gated by the
+  EB's intention, and self-sustained while intended when the percept is gone (reference
+  sequences-tests-clusters.md, "DFT working memory"). An **absence node** (slow, tau
+  :data:`ABSENCE_TAU`) integrates memory-without-percept and inhibits the memory once above
+  threshold, so the memory bridges a short loss of the percept and expires after about
+  :data:`MEMORY_SPAN_TICKS`.
 
 Motor gating: every motor command of the active EB is multiplied by :meth:`motor_gate`, the
 intention node's sigmoid output rectified at threshold, ``max(0, 2 f(u) - 1)``: exactly zero
@@ -55,6 +62,16 @@ HEADING_SAMPLES = 72  # heading field resolution: 5 degrees
 HEADING_INPUT = 5.0  # percept column output -> heading field
 LOSS_INPUT = 4.0  # failure evidence (0..1) -> loss node; intention adds +2, threshold needs both
 LOSS_TO_COD = 4.0
+# working memory of the approaches (node units, h = -5): on while intended and once seen
+MEMORY_OF = {"approach_target": PERCEPT, "approach_deposit": DEPOSIT_PERCEPT}
+MEMORY_SELF = 4.0  # self-excitation: -5 + 2 (intention) + 4 > 0 sustains; -5 + 4 < 0 does not
+MEMORY_INTENTION = 2.0
+MEMORY_INPUT = 4.0  # percept peak (0..1) -> memory: -5 + 2 + 4 > 0 switches it on
+ABSENCE_TAU = 25.0  # ticks: the absence node integrates slowly
+ABSENCE_INPUT = 7.0  # memory output -> absence; the percept's peak cancels it (x -7)
+ABSENCE_TO_MEMORY = -8.0  # an absence above threshold switches the memory off
+# the memory's span: the absence node crosses 0 after tau ln(7 / (7 - 5)) = 31 ticks (1.04 s)
+MEMORY_SPAN_TICKS = ABSENCE_TAU * float(np.log(ABSENCE_INPUT / (ABSENCE_INPUT - 5.0)))
 
 
 def heading_angles(n: int = HEADING_SAMPLES) -> np.ndarray:
@@ -125,6 +142,9 @@ class Architecture:
                       kernel=Kernel((Gauss(4.0, 1.5),), global_inhibition=-0.05))
         self.system = BehaviourSystem(sim, ebs, failure)
         self.searches = [w.name for w in self.wiring if w.kind == SEARCH]
+        self.memories = {w.name: MEMORY_OF[w.kind] for w in self.wiring if w.kind in MEMORY_OF}
+        for name in self.memories:
+            self._add_memory(name, params)
         for w in self.wiring:  # the container field is boosted more while intended
             if w.kind == DEPOSIT:
                 sim.connect(self.system.eb(w.name).intention, DEPOSIT_PERCEPT, 1.5)
@@ -137,6 +157,16 @@ class Architecture:
         self.index = {n: i for i, n in enumerate(self.behaviours)}
         self.active: int | None = None
         self.set_percept(np.zeros((hb, width)))
+
+    def _add_memory(self, name: str, params: EBParams) -> None:
+        """Working memory and absence node of approach EB ``name``."""
+        sim, sig = self.sim, params.node_sigmoid
+        mem, gone = f"{name}.memory", f"{name}.absence"
+        sim.add_node(mem, params.tau, params.h, sig, MEMORY_SELF)
+        sim.add_node(gone, ABSENCE_TAU, params.h, sig)
+        sim.connect(self.system.eb(name).intention, mem, MEMORY_INTENTION)
+        sim.connect(mem, gone, ABSENCE_INPUT)
+        sim.connect(gone, mem, ABSENCE_TO_MEMORY)
 
     # ----- control ------------------------------------------------------------------------
     def start(self, behaviour: str) -> None:
@@ -218,6 +248,11 @@ class Architecture:
         for i, eb in enumerate(self.system.ebs):
             self.sim.set_input(f"{eb.name}.loss",
                                LOSS_INPUT * failure_signal if i == b else 0.0)
+        for name, field_name in self.memories.items():
+            peak = self.percept_peak(field_name)
+            intended = float(self.sim.output(self.system.eb(name).intention))
+            self.sim.set_input(f"{name}.memory", MEMORY_INPUT * peak * intended)
+            self.sim.set_input(f"{name}.absence", -ABSENCE_INPUT * peak)
         if b is not None and self.kinds[b] != SEARCH:
             self.system.ebs[b].set_cos_signal(self.sim, cos_signal)
         self.system.step()
@@ -237,6 +272,17 @@ class Architecture:
         if self.active is None:
             return False
         return self.sim.activation(f"{self.behaviours[self.active]}.loss") > 0.0
+
+    def percept_peak(self, field_name: str) -> float:
+        """A perceptual field's peak output, capped at 1 (target or container in view)."""
+        out = self.column_profile() if field_name == PERCEPT else self.deposit_profile()
+        return min(1.0, float(out.max()))
+
+    def memory(self, behaviour: str) -> float:
+        """The output of approach EB ``behaviour``'s working memory (0 without one)."""
+        if behaviour not in self.memories:
+            return 0.0
+        return float(self.sim.output(f"{behaviour}.memory"))
 
     def column_profile(self) -> np.ndarray:
         """The percept's output maximised over hue: where the target is in the image."""

@@ -21,13 +21,15 @@ class Attempt:
     ticks: int  # behaviour ticks (= world time steps) it took
     deposited: bool = False  # the task's goal check after the release EB (ground truth)
     # what ended a failure: "precondition", "timer" or the sensory evidence whose loss node
-    # drove the CoD ("grip lost", "target lost", "empty grasp", "collision"); "" on success
+    # drove the CoD ("grip lost", "target lost", "target memory lost", "container memory
+    # lost", "no target in a full turn", "empty grasp", "collision"); "" on success
     cause: str = ""
     misplaced: bool = False  # bullet.deliver: a block lies where the goal's order does not want it
 
 
+# Attempt.cause values; the index is the code in evaluate's events.h5 (new causes go last)
 CAUSES = ("", "precondition", "timer", "grip lost", "target lost", "empty grasp", "collision",
-          "sensory")  # Attempt.cause values; the index is the code in evaluate's events.h5
+          "sensory", "target memory lost", "container memory lost", "no target in a full turn")
 
 
 def failure_cause(success: bool, precondition: bool, sensory: str) -> str:

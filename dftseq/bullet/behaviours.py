@@ -28,7 +28,18 @@ COLLISION_FORCE = 2.0  # N of bumper force that make the collision evidence ~0.7
 # m/s: the finger position command's rate; the motor moves the fingers at finger_speed and
 # presses with finger_force once the command is past the contact
 FINGER_COMMAND_RATE = 0.5
-SPEED_TAU = 0.25  # s: time constant of the base's speed dynamics
+FULL_TURN = 2.2 * np.pi  # rad: visual search has seen everything (a full turn and a margin)
+SPEED_TAU = 0.25  # s: time constant of the base's speed dynamics while speeding up
+# s: ... while slowing down: critically damped with the approach's gain (4 tau v_max = 0.15 m)
+BRAKE_TAU = 0.0625
+TURN_TAU = 0.25  # s: time constant of the turning rate's dynamics (a held block swings)
+ACCELERATION = 2.0  # m/s^2: the speed dynamics' translational rate limit (x the gate)
+# m/s: the approaches' CoS waits until the base's speed (odometry) has relaxed below this, so
+# the base is at rest when the go signal is withdrawn (no stop within one tick)
+STOPPED_SPEED = 0.05
+# x the approach tolerance: approach deposit's speed dead zone, so the base rests inside the
+# tolerance before it meets the container's wall (approach target: none, it stops at the goal)
+STOP_WITHIN = 0.8
 
 
 class Senses(Protocol):
@@ -37,7 +48,9 @@ class Senses(Protocol):
     cfg: BulletSection
     rng: np.random.Generator
     tick_dt: float
+    gate: float  # the active EB's motor gate this tick (its intention's output, not a sense)
     pose: np.ndarray  # odometry (x, y, yaw)
+    base_speed: float  # odometry: the base's translational speed over the last tick, m/s
     arm_q: np.ndarray  # joints 1-4
     finger_q: np.ndarray  # finger openings
     grip_forces: np.ndarray  # contact force on each finger pad
@@ -47,6 +60,10 @@ class Senses(Protocol):
     container_estimate: np.ndarray | None  # localised container (RGB-D), world frame
 
     def heading_output(self) -> np.ndarray: ...
+
+    def memory(self) -> float: ...  # the active approach's working memory output (0..1)
+
+    def goal_peak(self) -> float: ...  # its percept's peak output (target or container field)
 
     def tcp_position(self) -> np.ndarray: ...
 
@@ -108,12 +125,26 @@ def target_lost(w: Senses) -> float:
     return float(1.0 - min(1.0, w.profile.max()))
 
 
+def forgotten(w: Senses) -> float:
+    """Graded evidence that neither the percept (the target field for approach target, the
+    container field for approach deposit) nor the working memory holds the goal:
+    1 - max(percept peak, memory output). A short loss of the percept is bridged by the
+    memory; once the memory has expired the evidence is 1."""
+    return float(1.0 - max(w.goal_peak(), w.memory()))
+
+
 class VisualSearch:
     """Turning set by the heading intention field's output (an attractor at the perceived
-    target's bearing); while the field has no peak, turning in a pseudo-random direction."""
+    target's bearing); while the field has no peak, turning in a pseudo-random direction.
+
+    Failure evidence (issue 19 item 2): the base has turned a full circle (odometry yaw,
+    :data:`FULL_TURN`) without a target peak in the perceptual field: "no target in a full
+    turn". The turned angle restarts whenever the peak is there."""
 
     def start(self, w: Senses) -> None:
         self.direction = 1.0 if w.rng.random() < 0.5 else -1.0
+        self.yaw = float(w.pose[2])
+        self.turned = 0.0  # rad turned since the target peak was last seen
 
     def tick(self, w: Senses) -> Command:
         m = w.cfg.motion
@@ -123,7 +154,13 @@ class VisualSearch:
         seen = min(total, 1.0)
         omega = (m.heading_gain * float(np.sum(out * np.sin(ang))) / max(total, 1.0)
                  + (1.0 - seen) * self.direction * m.search_omega)
-        return Command(base=(0.0, 0.0, float(np.clip(omega, -m.omega_max, m.omega_max))))
+        yaw = float(w.pose[2])
+        step = abs(float(dyn.wrap(yaw - self.yaw)))
+        self.yaw = yaw
+        self.turned = 0.0 if float(w.profile.max()) > 0.5 else self.turned + step
+        failure = 1.0 - below(self.turned, FULL_TURN, 0.05)
+        return Command(base=(0.0, 0.0, float(np.clip(omega, -m.omega_max, m.omega_max))),
+                       failure=failure, cause="no target in a full turn")
 
 
 def arm_plane(w: Senses) -> tuple[float, float]:
@@ -150,6 +187,14 @@ def reach_rates(w: Senses, goal: np.ndarray) -> tuple[np.ndarray, float]:
     return rates, float(np.linalg.norm(goal - tcp))
 
 
+def braking_distance(v_max: float, speed_distance: float) -> float:
+    """The distance scale of the approach's speed, v_max tanh(err / d): at least 4 tau v_max
+    (tau = :data:`BRAKE_TAU`), so the slowing speed dynamics follow it critically damped -
+    gain v_max / d <= 1 / (4 tau) - and the base comes to rest at the goal without overshoot
+    (issue 19 item 4)."""
+    return max(speed_distance, 4.0 * BRAKE_TAU * v_max)
+
+
 class Approach:
     """Bring a body-fixed point onto a goal: heading attractor + speed dynamics + IR forcelets
     that fade where the IR sees the goal itself. Approach deposit first lifts the held block
@@ -162,6 +207,7 @@ class Approach:
     def start(self, w: Senses) -> None:
         self.direction = 1.0 if w.rng.random() < 0.5 else -1.0
         self.velocity = np.zeros(3)  # speed dynamics state: body (vx, vy, omega)
+        self.remembered = False  # the working memory has held the goal in this attempt
         if self.deposit:  # the carry posture: the grasp's reach, lifted
             self.point = dyn.world_to_body(w.pose, w.tcp_position())
             self.r0, self.z0 = arm_plane(w)
@@ -191,27 +237,60 @@ class Approach:
             return Command(base=self.relax(w, (0.0, 0.0, omega)), arm=arm, failure=failure,
                            cause=cause)
         vx, vy, omega = dyn.approach_command(w.pose, self.point, goal, m.v_max, m.heading_gain,
-                                             m.speed_distance)
+                                             braking_distance(m.v_max, m.speed_distance),
+                                             self.dead_zone(m.approach_tolerance))
         ranges, angles, origins = w.ir_scan()
         fade = dyn.goal_fade(ranges, angles, origins, dyn.world_to_body(w.pose, goal), radius)
         omega += dyn.ir_forcelets(ranges, angles, m.ir_range, m.ir_strength, m.ir_decay,
                                   m.ir_sigma, fade)
         omega = float(np.clip(omega, -m.omega_max, m.omega_max))
         err = float(np.linalg.norm(dyn.body_point_world(w.pose, self.point) - goal))
-        cos = lifted * below(err, m.approach_tolerance, 0.2 * m.approach_tolerance)
-        return Command(base=self.relax(w, (lifted * vx, lifted * vy, omega)), arm=arm, cos=cos,
-                       failure=failure, cause=cause)
+        base = self.relax(w, (lifted * vx, lifted * vy, omega))
+        cos = lifted * below(err, m.approach_tolerance, 0.2 * m.approach_tolerance) \
+            * below(w.base_speed, STOPPED_SPEED, 0.2 * STOPPED_SPEED)
+        return Command(base=base, arm=arm, cos=cos, failure=failure, cause=cause)
+
+    def dead_zone(self, tolerance: float) -> float:
+        """Approach deposit's speed dead zone (0 for approach target)."""
+        return STOP_WITHIN * tolerance if self.deposit else 0.0
 
     def relax(self, w: Senses, desired: tuple[float, float, float]) -> tuple[float, ...]:
-        """Speed dynamics: tau dv/dt = -(v - v_desired), so the base never jerks the arm."""
-        self.velocity += (np.asarray(desired) - self.velocity) * (w.tick_dt / SPEED_TAU)
+        """Gated speed dynamics: tau dv/dt = g (v_desired - v), g the motor gate (tau
+        :data:`SPEED_TAU` speeding up and :data:`BRAKE_TAU` slowing down for the translation,
+        whose rate is also limited to g :data:`ACCELERATION`; :data:`TURN_TAU` for turning).
+
+        The gate acts on the integration itself, so while the intention is below threshold
+        (g = 0) the internal speed stays where it is - at rest from :meth:`start` - and the
+        base does not jerk to a speed built up behind a closed gate."""
+        g = float(np.clip(w.gate, 0.0, 1.0))
+        want = np.asarray(desired, dtype=float)
+        brake = np.hypot(want[0], want[1]) < np.hypot(self.velocity[0], self.velocity[1])
+        tau = np.array([BRAKE_TAU if brake else SPEED_TAU] * 2 + [TURN_TAU])
+        dv = (want - self.velocity) * (g * w.tick_dt / tau)
+        limit = g * ACCELERATION * w.tick_dt
+        norm = float(np.hypot(dv[0], dv[1]))
+        if norm > limit:
+            dv[:2] *= limit / norm
+        self.velocity += dv
         return tuple(float(v) for v in self.velocity)
 
+    def speed(self) -> float:
+        """The internal translational speed (the speed dynamics' state), m/s."""
+        return float(np.hypot(self.velocity[0], self.velocity[1]))
+
     def failure(self, w: Senses) -> tuple[float, str]:
-        """Approach deposit: the block slipped out of the fingers; approach target: the
-        target left the perceptual field; both: a collision."""
+        """Approach deposit: the block slipped out of the fingers, or the container, once
+        its working memory held it, is neither seen nor remembered ("container memory
+        lost"); approach target: the target is not in the perceptual field ("target lost")
+        or, once the working memory held it, neither seen nor remembered any more ("target
+        memory lost"); both: a collision."""
+        self.remembered = self.remembered or w.memory() > 0.5
         if self.deposit:
-            return strongest(grip_lost=1.0 - gripping(w), collision=collision(w))
+            lost = forgotten(w) if self.remembered else 0.0
+            return strongest(grip_lost=1.0 - gripping(w), container_memory_lost=lost,
+                             collision=collision(w))
+        if self.remembered:
+            return strongest(target_memory_lost=forgotten(w), collision=collision(w))
         return strongest(target_lost=target_lost(w), collision=collision(w))
 
 

@@ -60,12 +60,14 @@ def goal_fade(ranges: np.ndarray, angles: np.ndarray, origins: np.ndarray, goal:
 
 
 def approach_command(pose: np.ndarray, point: np.ndarray, goal: np.ndarray, v_max: float,
-                     heading_gain: float, speed_distance: float) -> tuple[float, float, float]:
+                     heading_gain: float, speed_distance: float,
+                     dead_zone: float = 0.0) -> tuple[float, float, float]:
     """Body-frame (vx, vy, omega) that brings body-fixed ``point`` onto world ``goal`` (x, y).
 
     The base turns so the direction of ``point`` faces the goal (heading attractor) and moves
     along that direction with speed v_max tanh(distance error / speed_distance), scaled down
-    while the heading error is large.
+    while the heading error is large. Within ``dead_zone`` of the goal distance the speed is 0
+    (the error is shrunk by it), so the base comes to rest inside a CoS tolerance.
     """
     c = pose[:2]
     d = goal - c
@@ -73,6 +75,7 @@ def approach_command(pose: np.ndarray, point: np.ndarray, goal: np.ndarray, v_ma
     delta = float(wrap(np.arctan2(d[1], d[0]) - pose[2] - alpha))
     omega = heading_attractor(delta, heading_gain)
     err = float(np.hypot(*d) - np.hypot(*point))
+    err = float(np.sign(err) * max(abs(err) - dead_zone, 0.0))
     v = v_max * np.tanh(err / speed_distance) * max(np.cos(delta), 0.0) ** 2
     return float(v * np.cos(alpha)), float(v * np.sin(alpha)), omega
 

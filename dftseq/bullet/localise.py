@@ -75,3 +75,68 @@ def locate(frame: RGBD, mask: np.ndarray, columns: np.ndarray, eye: np.ndarray,
     if behind and norm > 1e-6:
         p[:2] += behind * ray / norm
     return p
+
+
+def in_view(frame: RGBD, point: np.ndarray) -> bool:
+    """Whether world ``point`` projects into the image (in front of the near plane)."""
+    x = frame.proj @ frame.view @ np.append(point, 1.0)
+    if x[3] <= 0:
+        return False
+    ndc = x[:3] / x[3]
+    return bool(np.all(np.abs(ndc) <= 1.0))
+
+
+def near_edges(centre: np.ndarray, eye: np.ndarray, half_outer: float,
+               height: float) -> list[np.ndarray]:
+    """The points of an axis-aligned box's near walls' top edges nearest to ``eye`` (one per
+    axis on which the eye is outside the box)."""
+    out = []
+    for a in range(2):
+        d = eye[a] - centre[a]
+        if abs(d) <= half_outer:
+            continue
+        p = np.array([0.0, 0.0, height])
+        p[a] = centre[a] + np.sign(d) * half_outer
+        b = 1 - a
+        p[b] = np.clip(eye[b], centre[b] - half_outer, centre[b] + half_outer)
+        out.append(p)
+    return out
+
+
+def locate_box(frame: RGBD, mask: np.ndarray, columns: np.ndarray, eye: np.ndarray,
+               half_outer: float, height: float, prior: np.ndarray | None = None,
+               depth: np.ndarray | None = None, quantile: float = 0.02,
+               min_pixels: int = 2) -> np.ndarray | None:
+    """World (x, y, z) of the centre of an axis-aligned open box (outer half-width
+    ``half_outer``, walls ``height`` high) whose pixels are ``mask`` in ``columns``, at every
+    range its near walls are in view.
+
+    Per world axis, from the back-projected pixels' extent [lo, hi] (``quantile`` and
+    1 - ``quantile``): the eye outside that slab sees the box's near outer face there (from
+    afar), or that wall's top edge (close up, looking over it at the far wall's inside), so
+    the centre is ``half_outer`` beyond the near extent; the eye inside the slab sees both
+    side walls, so the centre is the middle of the extent. z is the pixels' median height.
+    None if fewer than ``min_pixels`` pixels qualify, or if the near top edge of the box
+    found - or of the ``prior`` estimate - is outside the image: then the nearest pixels
+    seen are inside the box (the near wall is under the camera).
+    """
+    sel = np.zeros_like(mask)
+    sel[:, columns] = mask[:, columns]
+    sel &= frame.depth < 1.0
+    rows, cols = np.nonzero(sel)
+    if rows.size < min_pixels:
+        return None
+    pts = backproject(frame, rows, cols, depth)
+    centre = np.median(pts, axis=0)
+    for a in range(2):
+        lo, hi = np.quantile(pts[:, a], (quantile, 1.0 - quantile))
+        if eye[a] < lo:
+            centre[a] = lo + half_outer
+        elif eye[a] > hi:
+            centre[a] = hi - half_outer
+        else:
+            centre[a] = 0.5 * (lo + hi)
+    for c in (centre,) if prior is None else (centre, prior):
+        if not all(in_view(frame, p) for p in near_edges(c, eye, half_outer, height)):
+            return None
+    return centre

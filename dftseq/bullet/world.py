@@ -4,7 +4,7 @@ The world composes the parts panda-gym separates: the simulator (:class:`~dftseq
 the robot (:class:`~dftseq.bullet.robot.YouBot`: joints, motors, sensors), the scene
 (:class:`~dftseq.bullet.scene.Scene`: named bodies built from the spec) and the task
 (:class:`~dftseq.bullet.task.Task`: the goal check, rewards, resets), plus the EB architecture
-and controllers. One behaviour tick = ``substeps`` physics steps (240 Hz / 8 = 30 Hz by
+and controllers. One behaviour tick = ``substeps`` physics steps (480 Hz / 16 = 30 Hz by
 default): the camera is rendered, the perceptual field gets its input, the active EB's
 controller sets the motors, the architecture makes one Euler step, then the physics advances.
 :meth:`BulletWorld.attempt` runs one EB until its CoS or CoD node is above threshold - the
@@ -19,10 +19,16 @@ from collections.abc import Callable
 import numpy as np
 
 from dftseq.bullet import sensors
-from dftseq.bullet.architecture import MAX_RELAX_TICKS, Architecture, EBWiring
+from dftseq.bullet.architecture import (
+    DEPOSIT_PERCEPT,
+    MAX_RELAX_TICKS,
+    PERCEPT,
+    Architecture,
+    EBWiring,
+)
 from dftseq.bullet.attempt import Attempt, failure_cause
 from dftseq.bullet.behaviours import Command, controller, controllers
-from dftseq.bullet.localise import locate
+from dftseq.bullet.localise import locate, locate_box
 from dftseq.bullet.perception import (
     colour_input,
     colour_mask,
@@ -43,7 +49,9 @@ KNOWN = tuple(controllers())  # the behaviours this world has controllers for, i
 SETTLE_STEPS = 24  # physics steps after a reset before the first tick
 VISION = {"visual_search", "approach_target"}  # EBs driven by the perceptual field
 DEPOSIT = "approach_deposit"  # driven by the container field
-CONTAINER_MIN_RANGE = 0.55  # m from the camera: nearer, the container is not re-localised
+# m: approach deposit renders every tick until the container is localised nearer than this
+# (then every ``camera.idle_every`` ticks; it is re-localised in every frame)
+CONTAINER_NEAR = 0.85
 
 
 TickObserver = Callable[["BulletWorld"], None]
@@ -102,6 +110,8 @@ class BulletWorld:
         self.ticks = 0  # world time steps since creation
         self.observers: list[TickObserver] = []
         self.rgb: np.ndarray | None = None
+        self.pose = np.zeros(3)  # odometry, read at every sense()
+        self._settled = True
         self.reset()
 
     # ----- episode ------------------------------------------------------------------------
@@ -113,6 +123,8 @@ class BulletWorld:
         self.sim.step(SETTLE_STEPS)
         self.estimates: dict[str, np.ndarray] = {}  # localised objects (world frame), by name
         self.command = Command()
+        self.gate = 0.0
+        self._settled = True  # the first odometry reading after a reset gives no speed
         self.sense(frame=True)
 
     def close(self) -> None:
@@ -184,6 +196,7 @@ class BulletWorld:
             if n > 3 * self.timeout + 100:  # the CoD timer guarantees an end; guard anyway
                 raise RuntimeError(f"{name}: neither CoS nor CoD after {n} ticks")
             self.sense()
+            self.gate = self.arch.motor_gate()
             cmd = ctrl.tick(self)
             self.actuate(cmd)
             event = self.arch.step(cmd.cos, cmd.failure)
@@ -244,10 +257,14 @@ class BulletWorld:
 
         The camera renders every tick while a vision EB is active (or if ``frame``), else every
         ``camera.idle_every`` ticks; depth is converted only while localising (the vision EBs:
-        the target; they and approach deposit: the container, when in view). Estimates are
-        kept in the world frame (odometry) until the next reset."""
+        the target; they and approach deposit: the container, in every frame it is in view).
+        Estimates are kept in the world frame (odometry) until the next reset."""
         cfg = self.cfg
+        last = None if self._settled else self.pose
         self.pose, self.arm_q, self.finger_q = self.bot.joint_positions()
+        self.base_speed = 0.0 if last is None else \
+            float(np.hypot(*(self.pose[:2] - last[:2]))) / self.tick_dt
+        self._settled = False
         self.grip_forces = self.bot.grip_forces()
         self.bumper = self.bot.bumper()
         active = self.active_kind
@@ -272,11 +289,11 @@ class BulletWorld:
             self._localise_container()
 
     def _seeking_container(self) -> bool:
-        """Approach deposit needs frames until the container is localised from afar."""
+        """Approach deposit needs a frame every tick until the container is localised near."""
         if self.active_kind != DEPOSIT:
             return False
         est = self.container_estimate
-        return est is None or np.hypot(*(est[:2] - self.pose[:2])) > CONTAINER_MIN_RANGE + 0.3
+        return est is None or np.hypot(*(est[:2] - self.pose[:2])) > CONTAINER_NEAR
 
     def _localise(self, profile: np.ndarray, hue: float, behind: float) -> np.ndarray | None:
         """World point of the object of colour ``hue`` in the columns of ``profile``'s peak."""
@@ -296,16 +313,34 @@ class BulletWorld:
             self.target_estimate = p
 
     def _localise_container(self) -> None:
-        """The container's centre from its near wall; only from afar, where the whole box is
-        in view (close up the wall fills the image), so the estimate is kept in memory."""
+        """The container's centre from its nearest visible part (the near wall), at every
+        range it is visible at (issue 19 item 2: re-localised up to the deposit, so a moved
+        container is followed)."""
+        cols = np.nonzero(self.arch.deposit_profile() > 0.5)[0]
+        if cols.size == 0:
+            return
         k = self.scene.sites.container(self.binding.container)
-        p = self._localise(self.arch.deposit_profile(), self.container_hue,
-                           k.inner / 2 + k.wall / 2)
-        if p is not None and np.hypot(*(p[:2] - self.eye[:2])) > CONTAINER_MIN_RANGE:
+        cam = self.cfg.camera
+        mask = colour_mask(self.rgb, self.container_hue, self.cfg.perception.hue_bins,
+                           cam.min_saturation, cam.min_value, columns=cols)
+        depth = self.bot.metric_depth(self.frame) if self.bot.noise.depth_std > 0 else None
+        p = locate_box(self.frame, mask, cols, self.eye, k.inner / 2 + k.wall, k.wall_height,
+                       self.container_estimate, depth)
+        if p is not None:
             self.container_estimate = p
 
     def heading_output(self) -> np.ndarray:
         return self.arch.heading_output()
+
+    def memory(self) -> float:
+        """The active approach EB's working memory output (0 for the other EBs)."""
+        active = self.active
+        return 0.0 if active is None else self.arch.memory(active)
+
+    def goal_peak(self) -> float:
+        """The active approach's percept peak: the container field's for approach deposit,
+        else the target field's (0..1)."""
+        return self.arch.percept_peak(DEPOSIT_PERCEPT if self.active_kind == DEPOSIT else PERCEPT)
 
     def tcp_position(self) -> np.ndarray:
         return self.bot.tcp_position()
