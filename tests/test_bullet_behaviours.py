@@ -84,8 +84,16 @@ def test_grasp_carry_and_release_chain(world):
     a = attempt(world, "close_gripper")
     assert a.success
     assert world.bot.grip_forces().min() > world.cfg.motion.grip_threshold
+    positions = []  # base position after every tick (ground truth, read by the test only)
+    world.observers.append(lambda w: positions.append(w.bot.pose()[:2].copy()))
     a = attempt(world, "approach_deposit")
+    world.observers.clear()
     assert a.success
+    # issue 19 item 4: the base slows down smoothly and is at rest at the CoS (main stopped
+    # within a tick: 7.7 m/s^2 in this staged carry at bd89039; 1.0 m/s^2 here)
+    v = np.hypot(*np.diff(np.array(positions), axis=0).T) / world.tick_dt
+    assert v.max() > 0.4  # it did drive
+    assert np.max(-np.diff(v)) / world.tick_dt < 2.5  # m/s^2
     tcp = world.bot.tcp_position()[:2]
     assert np.linalg.norm(tcp - world.scene.layout.container) < 0.05
     held = world.scene.target_position()
@@ -98,3 +106,34 @@ def test_grasp_carry_and_release_chain(world):
 def test_open_gripper_is_satisfied_at_the_limits(world):
     a = attempt(world, "open_gripper")
     assert a.success and a.ticks < 40
+
+
+def blackout(world: BulletWorld, monkeypatch, start: int, ticks: int) -> None:
+    """The camera sees black from ``start`` ticks from now, for ``ticks`` ticks."""
+    camera_image, t0 = world.bot.camera_image, world.ticks
+
+    def dark(cam):
+        frame, eye = camera_image(cam)
+        if start <= world.ticks - t0 < start + ticks:
+            frame.rgb = np.zeros_like(frame.rgb)
+        return frame, eye
+    monkeypatch.setattr(world.bot, "camera_image", dark)
+
+
+@pytest.mark.parametrize("dark,success", [(12, True), (10_000, False)])
+def test_approach_target_remembers_the_target_through_a_0_4_s_blackout(world, monkeypatch,
+                                                                       dark, success):
+    """Issue 19 item 3, in physics: 0.4 s of black camera 10 ticks into the approach is
+    bridged by the working memory; a camera that stays black ends the approach with a
+    "target memory lost" CoD (not the timer)."""
+    staging.face_target(world)
+    staging.remember_target(world)
+    blackout(world, monkeypatch, 10, dark)
+    a = attempt(world, "approach_target")
+    assert a.success is success
+    if success:
+        tgt = world.scene.target_position()[:2]
+        dist = np.hypot(*(tgt - world.bot.pose()[:2]))
+        assert abs(dist - world.cfg.motion.grasp_distance) < 0.04
+    else:
+        assert a.cause == "target memory lost" and a.ticks < 100

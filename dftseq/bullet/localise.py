@@ -117,8 +117,8 @@ def locate_box(frame: RGBD, mask: np.ndarray, columns: np.ndarray, eye: np.ndarr
     the centre is ``half_outer`` beyond the near extent; the eye inside the slab sees both
     side walls, so the centre is the middle of the extent. z is the pixels' median height.
     None if fewer than ``min_pixels`` pixels qualify, or if the near top edge of the box
-    found - or of the ``prior`` estimate - is outside the image: then the nearest pixels
-    seen are inside the box (the near wall is under the camera).
+    found - or of the ``prior`` estimate - is outside the image, or the eye is above the box:
+    then the nearest pixels seen are inside the box (the near wall is under the camera).
     """
     sel = np.zeros_like(mask)
     sel[:, columns] = mask[:, columns]
@@ -137,6 +137,7 @@ def locate_box(frame: RGBD, mask: np.ndarray, columns: np.ndarray, eye: np.ndarr
         else:
             centre[a] = 0.5 * (lo + hi)
     for c in (centre,) if prior is None else (centre, prior):
-        if not all(in_view(frame, p) for p in near_edges(c, eye, half_outer, height)):
+        edges = near_edges(c, eye, half_outer, height)
+        if not edges or not all(in_view(frame, p) for p in edges):
             return None
     return centre
