@@ -40,6 +40,10 @@ STOPPED_SPEED = 0.05
 # x the approach tolerance: approach deposit's speed dead zone, so the base rests inside the
 # tolerance before it meets the container's wall (approach target: none, it stops at the goal)
 STOP_WITHIN = 0.8
+# m: approach deposit holds the block this much short of the container's centre (on the line
+# from the base): the base front then clears the near wall by 5.5 cm instead of 1.5 cm (an
+# oblique approach hit the wall with a base corner), and the block still drops >= 5 cm inside
+DEPOSIT_SHORT = 0.04
 
 
 class Senses(Protocol):
@@ -218,7 +222,11 @@ class Approach:
         if self.deposit:
             k = w.cfg.container
             est = w.container_estimate
-            return (None if est is None else est[:2]), 1.2 * (k.inner / 2 + k.wall)
+            radius = 1.2 * (k.inner / 2 + k.wall)
+            if est is None:
+                return None, radius
+            d = est[:2] - w.pose[:2]
+            return est[:2] - DEPOSIT_SHORT * d / max(float(np.hypot(*d)), 1e-9), radius
         est = w.target_estimate
         return (None if est is None else est[:2]), PEDESTAL_RADIUS
 
