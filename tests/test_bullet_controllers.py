@@ -303,10 +303,11 @@ def test_approach_deposit_searches_for_the_container_and_loses_a_one_sided_grip(
 
 
 def test_approach_deposit_goal_radius_is_the_container_with_margin():
+    """The goal is DEPOSIT_SHORT short of the container's centre on the line from the base."""
     w = FakeSenses(container_estimate=np.array([1.0, 2.0, 0.5]))
     c = bh.Approach(deposit=True)
     goal, radius = c.goal(w)
-    np.testing.assert_array_equal(goal, [1.0, 2.0])
+    np.testing.assert_allclose(goal, np.array([1.0, 2.0]) * (1 - bh.DEPOSIT_SHORT / 5 ** 0.5))
     assert radius == pytest.approx(1.2 * (CFG.container.inner / 2 + CFG.container.wall))
     goal, radius = bh.Approach(deposit=False).goal(FakeSenses())
     assert goal is None and radius == bh.PEDESTAL_RADIUS

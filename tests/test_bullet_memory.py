@@ -175,3 +175,58 @@ def test_the_memory_is_only_consulted_once_it_has_held_the_target():
         if arch.step(cmd.cos, cmd.failure) is not None:
             break
     assert cmd.cause == "target lost" and arch.loss_active()
+
+
+def container_in_view() -> np.ndarray:
+    """Colour input of the container in the middle columns (the container field's input)."""
+    p = CFG.perception
+    counts = np.zeros(CFG.camera.width)
+    counts[30:50] = 12.0
+    return colour_input(counts, p.input_gain, p.saturation_count)
+
+
+@dataclass
+class CarrySenses(Senses):
+    """Approach deposit's senses: both fingers press, the container field is its percept."""
+
+    grip_forces: np.ndarray = field(default_factory=lambda: np.full(2, 10.0))
+    container_estimate: np.ndarray | None = field(
+        default_factory=lambda: np.array([3.0, 0.0, 0.1]))
+
+    def memory(self) -> float:
+        return self.arch.memory("approach_deposit")
+
+    def goal_peak(self) -> float:
+        return self.arch.percept_peak("deposit_percept")
+
+
+def carry(blackout: range, ticks: int = 150) -> tuple[list[float], int | None, str]:
+    """Approach deposit on fake senses; the container is out of sight during ``blackout``."""
+    arch = architecture()
+    w = CarrySenses(arch)
+    ctrl = bh.Approach(deposit=True)
+    arch.start("approach_deposit")
+    ctrl.start(w)
+    seen, dark = container_in_view(), np.zeros(CFG.camera.width)
+    memory = []
+    for t in range(ticks):
+        arch.set_deposit_percept(dark if t in blackout else seen)
+        w.gate = arch.motor_gate()
+        cmd = ctrl.tick(w)
+        event = arch.step(cmd.cos, cmd.failure)
+        memory.append(arch.memory("approach_deposit"))
+        if event is not None:
+            assert not event.success
+            return memory, t, cmd.cause
+    return memory, None, ""
+
+
+def test_the_container_memory_bridges_0_4_s_and_expires_after_a_long_loss():
+    """The container field's resting boost keeps it below threshold without the container's
+    colour, so a lost container is a lost percept; its memory bridges 12 ticks, and a loss
+    that lasts ends approach deposit on "container memory lost", after the memory's span."""
+    memory, cod, _ = carry(range(40, 52))
+    assert cod is None and min(memory[40:]) > 0.95
+    memory, cod, cause = carry(range(40, 10_000))
+    assert cod is not None and cause == "container memory lost" and cause in CAUSES
+    assert MEMORY_SPAN_TICKS * TICK <= (cod - 40) * TICK < 2.0

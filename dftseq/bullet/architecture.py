@@ -156,6 +156,7 @@ class Architecture:
                 add_precondition(sim, self.system.eb(w.name), self.system.eb(needed), failure)
         self.index = {n: i for i, n in enumerate(self.behaviours)}
         self.active: int | None = None
+        self.container_seen = 0.0
         self.set_percept(np.zeros((hb, width)))
 
     def _add_memory(self, name: str, params: EBParams) -> None:
@@ -189,6 +190,7 @@ class Architecture:
         """All nodes and fields to rest (scene reset): no memory of the target."""
         self.system.select(None)
         self.sim.reset()  # clears stimuli too: restore the CoS-memory biases
+        self.container_seen = 0.0
         for eb in self.system.ebs:
             eb.timer = 0.0
             if eb.memory is not None:
@@ -212,6 +214,7 @@ class Architecture:
         """Input of the container field: the container colour's saturating column counts on
         a resting boost (so the container is noticed whenever it is in view)."""
         self.sim.set_input(DEPOSIT_PERCEPT, colour_input + DEPOSIT_BOOST)
+        self.container_seen = min(1.0, float(colour_input.max()) / self.cfg.input_gain)
 
     def set_heading_input(self, bearings: np.ndarray) -> None:
         """Project the percept's column output onto the heading field (column -> bearing)."""
@@ -274,9 +277,13 @@ class Architecture:
         return self.sim.activation(f"{self.behaviours[self.active]}.loss") > 0.0
 
     def percept_peak(self, field_name: str) -> float:
-        """A perceptual field's peak output, capped at 1 (target or container in view)."""
-        out = self.column_profile() if field_name == PERCEPT else self.deposit_profile()
-        return min(1.0, float(out.max()))
+        """Whether the goal is in view (0..1): the target field's peak output, capped at 1;
+        for the container field, its colour input's peak / ``input_gain`` - that field
+        sustains its peak while approach deposit boosts it, so its output says where the
+        container was seen last, not that it is in view."""
+        if field_name == PERCEPT:
+            return min(1.0, float(self.column_profile().max()))
+        return self.container_seen
 
     def memory(self, behaviour: str) -> float:
         """The output of approach EB ``behaviour``'s working memory (0 without one)."""
