@@ -126,7 +126,8 @@ def test_pulling_the_block_from_the_fingers_mid_transport_fires_the_cod_within_1
 def test_failures_name_their_cause_timer_empty_grasp_or_precondition(world):
     world.sim.set_base_pose(world.scene.target, (40.0, 40.0, 0.02))  # nowhere to be seen
     a = world.attempt(SEQ.index("visual_search"))
-    assert not a.success and a.cause == "timer" and a.ticks >= world.timeout
+    # issue 19 item 2: a full turn without the target ends the search before its timer
+    assert not a.success and a.cause == "no target in a full turn" and a.ticks < world.timeout
     world.reset()
     a = world.attempt(SEQ.index("close_gripper"))  # nothing between the fingers
     assert not a.success and a.cause == "empty grasp" and a.ticks < world.timeout

@@ -75,8 +75,11 @@ def test_timer_cod_reaches_failure_state_and_resets(runner):
     w.sim.set_base_pose(w.scene.target, (40.0, 40.0, 0.02))  # nowhere to be seen
     runner.advance(1)
     row = runner._timeline[-1]
-    assert row[-1] == 1  # timer outcome
-    assert row[5] - row[4] >= runner.spec.failure.timeout
+    assert row[-1] == 1  # timer outcome (the abstract code of every non-precondition failure)
+    # issue 19 item 2: the search's sensory CoD after a full turn without the target, which
+    # takes at least FULL_TURN / omega_max
+    from dftseq.bullet.behaviours import FULL_TURN
+    assert row[5] - row[4] >= FULL_TURN / (w.cfg.motion.omega_max * w.tick_dt)
     assert runner.counters[0, 0] == F
     assert_reset(runner)
 

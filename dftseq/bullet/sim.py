@@ -147,6 +147,13 @@ class Sim:
         hits = self.client.rayTestBatch(starts.tolist(), ends.tolist())
         return [(h[0], h[2]) for h in hits]
 
+    def friction_anchor(self, uid: int, links: Sequence[int]) -> None:
+        """Bullet's friction anchor on ``links`` of body ``uid``: a contact keeps its friction
+        point instead of letting it drift, so a block pressed between the finger pads does not
+        creep out of them while the base turns (issue 19 item 4, measured in docs/bullet.md)."""
+        for link in links:
+            self.client.changeDynamics(uid, int(link), frictionAnchor=1)
+
     def contact_normal_sum(self, body_a: int, link_a: int | None, exclude: int,
                            skip_links: Sequence[int] = ()) -> float:
         """Sum of contact-normal forces on ``link_a`` (None: every link but ``skip_links``) of
