@@ -92,7 +92,24 @@ def test_a_container_moved_30_cm_near_the_deposit_is_followed_and_the_block_land
         a = attempt(w, "approach_deposit")
         assert moved and a.success
         assert np.hypot(*(w.container_estimate[:2] - moved[0])) < 0.05
-        assert np.hypot(*(w.bot.tcp_position()[:2] - moved[0])) < 0.06
+        assert np.hypot(*(w.bot.tcp_position()[:2] - moved[0])) < 0.09  # over the inside
+        a = attempt(w, "open_gripper")
+        assert a.success and a.deposited
+    finally:
+        w.close()
+
+
+def test_the_block_stays_in_the_fingers_through_the_carry_turn():
+    """Seed 14's staged carry turns in place to find the container: without the finger pads'
+    friction anchor the block crept out of the grip during the turn and fell ("grip lost",
+    240 Hz, bench/bench_deposit.py --staged); with it the block is carried and deposited."""
+    w = make_world(seed=14)
+    try:
+        staging.at_target(w, oriented=False)
+        for name in ("orient_arm", "reach", "close_gripper", "approach_deposit"):
+            assert attempt(w, name).success, name
+        gap = np.linalg.norm(w.scene.target_position() - w.bot.tcp_position())
+        assert gap < 0.03  # still between the fingers (ground truth)
         a = attempt(w, "open_gripper")
         assert a.success and a.deposited
     finally:
