@@ -148,9 +148,11 @@ class Sim:
         return [(h[0], h[2]) for h in hits]
 
     def friction_anchor(self, uid: int, links: Sequence[int]) -> None:
-        """Bullet's friction anchor on ``links`` of body ``uid``: a contact keeps its friction
-        point instead of letting it drift, so a block pressed between the finger pads does not
-        creep out of them while the base turns (issue 19 item 4, measured in docs/bullet.md)."""
+        """Bullet's friction anchor on ``links`` of body ``uid`` (-1: the base): a contact
+        keeps its friction point instead of letting it drift, so a block pressed between the
+        finger pads does not creep out of them while the base turns (issue 19 item 4,
+        measured in docs/bullet.md; on the blocks - on the pads a released block could stay
+        stuck to one of them)."""
         for link in links:
             self.client.changeDynamics(uid, int(link), frictionAnchor=1)
 

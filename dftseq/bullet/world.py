@@ -98,7 +98,8 @@ class BulletWorld:
         self.scene = Scene(self.sim, cfg)
         self.bot = YouBot(self.sim, noise_stream(world_seed), cfg.robot_urdf,
                           cfg.motion.finger_force, cfg.motion.finger_speed)
-        self.sim.friction_anchor(self.bot.uid, self.bot.fingers)  # the grip holds in a turn
+        for block in self.scene.blocks:  # the grip holds in a turn (sim.friction_anchor)
+            self.sim.friction_anchor(self.sim.uid(block), [-1])
         self.task = Task(spec)
         cam = cfg.camera
         self.hfov = horizontal_fov(cam.fov, cam.width, cam.height)
