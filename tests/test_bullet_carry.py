@@ -100,9 +100,9 @@ def test_a_container_moved_30_cm_near_the_deposit_is_followed_and_the_block_land
 
 
 def test_the_block_stays_in_the_fingers_through_the_carry_turn():
-    """Seed 14's staged carry turns in place to find the container: without the finger pads'
-    friction anchor the block crept out of the grip during the turn and fell ("grip lost",
-    240 Hz, bench/bench_deposit.py --staged); with it the block is carried and deposited."""
+    """Seed 14's staged carry turns in place to find the container: without the block's
+    friction anchor it crept out of the grip during the turn and fell ("grip lost", 240 Hz,
+    bench/bench_deposit.py --staged); with it the block is carried and deposited."""
     w = make_world(seed=14)
     try:
         staging.at_target(w, oriented=False)
