@@ -1,6 +1,6 @@
 """Speed of the pybullet youBot world; prints ONE JSON line.
 
-* ``rtf_*``: real-time factor (simulated s / wall s) of the full loop - physics (480 Hz by
+* ``rtf_*``: real-time factor (simulated s / wall s) of the full loop - physics (240 Hz by
   default, the task's ``bullet.physics_hz``) with
   every collision shape, the behaviour/DFT tick at 30 Hz (perceptual, container and heading
   fields + all EB nodes), RGB-D localisation, IR, joints, grip force, bumper - while the seven

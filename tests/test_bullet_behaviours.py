@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dftseq.bullet import behaviours as bh
 from dftseq.bullet import dynamics as dyn
 from dftseq.bullet import staging
 from dftseq.bullet.runner import trial_seeds
@@ -95,7 +96,8 @@ def test_grasp_carry_and_release_chain(world):
     assert v.max() > 0.4  # it did drive
     assert np.max(-np.diff(v)) / world.tick_dt < 2.5  # m/s^2
     tcp = world.bot.tcp_position()[:2]
-    assert np.linalg.norm(tcp - world.scene.layout.container) < 0.05
+    # the goal is DEPOSIT_SHORT short of the container's centre (issue 19: base clearance)
+    assert np.linalg.norm(tcp - world.scene.layout.container) < bh.DEPOSIT_SHORT + 0.03
     held = world.scene.target_position()
     assert np.linalg.norm(held[:2] - tcp) < 0.02  # the block came along
     a = attempt(world, "open_gripper")

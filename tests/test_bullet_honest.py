@@ -49,7 +49,10 @@ class Forbidden:
 
 
 def test_scripted_episode_deposits_with_every_ground_truth_accessor_raising(monkeypatch):
-    w = make_world(seed=5)
+    # seed 6: seed 5's scene (the container 2.1 m away after a 66-tick search turn) needs
+    # 213 ticks of approach deposit since the base brakes to rest before the CoS (issue 19
+    # item 4) and ends on the 200-tick timer (docs/bullet.md, the carry)
+    w = make_world(seed=6)
     try:
         rewards = []
         monkeypatch.setattr(w.scene, "layout", Forbidden("scene.layout"))

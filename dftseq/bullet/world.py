@@ -4,7 +4,7 @@ The world composes the parts panda-gym separates: the simulator (:class:`~dftseq
 the robot (:class:`~dftseq.bullet.robot.YouBot`: joints, motors, sensors), the scene
 (:class:`~dftseq.bullet.scene.Scene`: named bodies built from the spec) and the task
 (:class:`~dftseq.bullet.task.Task`: the goal check, rewards, resets), plus the EB architecture
-and controllers. One behaviour tick = ``substeps`` physics steps (480 Hz / 16 = 30 Hz by
+and controllers. One behaviour tick = ``substeps`` physics steps (240 Hz / 8 = 30 Hz by
 default): the camera is rendered, the perceptual field gets its input, the active EB's
 controller sets the motors, the architecture makes one Euler step, then the physics advances.
 :meth:`BulletWorld.attempt` runs one EB until its CoS or CoD node is above threshold - the
