@@ -122,7 +122,9 @@ def test_summary_counts_failures_recoveries_and_restarts() -> None:
     assert s["restarts"] == {"total": 5, "mean": pytest.approx(5 / 3), "max": 3}
     assert s["episode_time_s"]["mean"] == pytest.approx(90.0)
     assert s["episode_time_s"]["mean_deposited"] == pytest.approx(60.0)
-    assert s["perturbations_applied"] == {"push": 1, "drop": 1, "noise": 0}
+    assert s["perturbations_applied"] == {"push": 1, "drop": 1, "noise": 0, "container": 0,
+                                          "slip": 0, "blackout": 0, "distractor": 0,
+                                          "floor": 0}
 
 
 def test_scripted_policy_follows_progress_and_restarts_after_failure() -> None:
