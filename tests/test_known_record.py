@@ -1,0 +1,631 @@
+"""Known answers for the record package (issue 21, item 5: the mutmut survivors of
+``dftseq.record``): atomic writes, the space check, the result summary by hand, run
+directory names, resume points, manifests and their checks, provenance."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+from datetime import datetime, timedelta, timezone
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dftseq.errors import UserError
+from dftseq.record import atomic, resume, rundir, space
+from dftseq.record import manifest as M
+from dftseq.record import result as R
+from dftseq.record import schema as S
+
+# ---------------------------------------------------------------------------- atomic
+
+
+def test_atomic_writes_replace_and_leave_no_temporary(tmp_path):
+    p = tmp_path / "f.json"
+    atomic.write_json_atomic(p, {"b": 1, "a": [1, 2]})
+    assert p.read_text() == '{\n  "b": 1,\n  "a": [\n    1,\n    2\n  ]\n}\n'
+    atomic.write_text_atomic(p, "é\n")
+    assert p.read_bytes() == "é\n".encode()
+    atomic.write_bytes_atomic(p, b"x", fsync=True)
+    assert p.read_bytes() == b"x"
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["f.json"]
+    with pytest.raises(ValueError):
+        atomic.write_json_atomic(p, {"x": float("nan")})
+    assert p.read_bytes() == b"x" and sorted(x.name for x in tmp_path.iterdir()) == ["f.json"]
+
+
+def test_atomic_write_names_its_temporary_beside_the_target(tmp_path, monkeypatch):
+    seen = []
+    real = os.replace
+
+    def replace(src, dst):
+        seen.append((Path(src), Path(dst)))
+        assert Path(src).read_bytes() == b"data"
+        real(src, dst)
+
+    monkeypatch.setattr(atomic.os, "replace", replace)
+    atomic.write_bytes_atomic(tmp_path / "t.bin", b"data")
+    (src, dst), = seen
+    assert dst == tmp_path / "t.bin" and src.parent == tmp_path
+    assert src.name.startswith(".t.bin.") and src.name.endswith(".tmp")
+    assert len(src.name) == len(".t.bin.") + 8 + len(".tmp")
+
+
+def test_a_failed_atomic_write_removes_its_temporary(tmp_path, monkeypatch):
+    def fail(src, dst):
+        raise OSError(errno.EIO, "io")
+
+    monkeypatch.setattr(atomic.os, "replace", fail)
+    with pytest.raises(OSError):
+        atomic.write_bytes_atomic(tmp_path / "t", b"d")
+    assert list(tmp_path.iterdir()) == []
+    atomic._remove_quietly(tmp_path / "missing")  # no error
+
+
+def test_fsync_is_called_only_when_asked(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(atomic.os, "fsync", lambda fd: calls.append(fd))
+    atomic.write_bytes_atomic(tmp_path / "a", b"1")
+    assert calls == []
+    atomic.write_bytes_atomic(tmp_path / "a", b"1", fsync=True)
+    assert len(calls) == 1
+
+
+# ----------------------------------------------------------------------------- space
+
+
+def test_free_bytes_is_statvfs(tmp_path):
+    st = os.statvfs(tmp_path)
+    assert space.free_bytes(tmp_path) == st.f_bavail * st.f_frsize
+    assert space.free_bytes(tmp_path / "missing") is None
+
+
+def test_ensure_space_refuses_with_the_figures(tmp_path, monkeypatch):
+    p = tmp_path / "data.h5"
+    monkeypatch.setattr(space, "free_bytes", lambda d: 100_000 + space.MARGIN_BYTES)
+    space.ensure_space(p, 100_000)  # fits exactly
+    with pytest.raises(OSError) as info:
+        space.ensure_space(p, 100_001)
+    e = info.value
+    assert e.errno == errno.ENOSPC and e.filename == str(p)
+    assert e.strerror == (f"{os.strerror(errno.ENOSPC)} ({100_000 + space.MARGIN_BYTES:,} "
+                          f"bytes free, the run needs about {100_001 + space.MARGIN_BYTES:,} "
+                          "more)")
+    monkeypatch.setattr(space, "free_bytes", lambda d: None)
+    space.ensure_space(p, 10**18)  # unknown: not refused
+
+
+def test_ensure_space_under_a_file_size_limit(tmp_path, monkeypatch):
+    import resource
+
+    p = tmp_path / "data.h5"
+    p.write_bytes(b"x" * 1000)
+    monkeypatch.setattr(space, "free_bytes", lambda d: None)
+    limit = 1000 + 500 + space.MARGIN_BYTES
+    monkeypatch.setattr(resource, "getrlimit", lambda which: (limit, resource.RLIM_INFINITY))
+    space.ensure_space(p, 500)
+    with pytest.raises(OSError) as info:
+        space.ensure_space(p, 501)
+    assert info.value.errno == errno.EFBIG and info.value.filename == str(p)
+    assert info.value.strerror == (f"{os.strerror(errno.EFBIG)} (the file-size limit is "
+                                   f"{limit:,} bytes)")
+    space.ensure_space(tmp_path / "new.h5", 1500)  # a missing file has size 0
+    monkeypatch.setattr(resource, "getrlimit",
+                        lambda which: (resource.RLIM_INFINITY, resource.RLIM_INFINITY))
+    space.ensure_space(p, 10**18)
+
+
+# ---------------------------------------------------------------------------- schema
+
+
+def test_chunk_rows_and_names():
+    assert S.chunk_rows(1024, 10**6) == S.MAX_CHUNK_BYTES // 1024 == 256
+    assert S.chunk_rows(1024, 7) == 7
+    assert S.chunk_rows(0, 5) == 5 and S.chunk_rows(-3, 5) == 5
+    assert S.chunk_rows(10**9, 5) == 1
+    assert S.chunk_rows(8, 0) == 1
+    assert S.CURVES[0].long_name == "policy correctness"
+
+
+# ---------------------------------------------------------------------------- result
+
+
+def test_result_summary_by_hand():
+    s = R.result_summary(np.array([1.0, 0.5, 1.0, 0.25]), np.array([10, -1, 30, 20]),
+                         np.array([-1, 40, -1, -1]), 500, 6)
+    assert s == {
+        "trials": 4, "transitions_done": 500, "checkpoints": 6,
+        "final_policy_correctness_mean": 0.6875, "final_policy_correctness_perfect_rate": 0.5,
+        "discovery_rate": 0.75, "discovery_transition_median": 20.0,
+        "discovery_transition_iqr": [15.0, 25.0],
+        "convergence_rate": 0.25, "convergence_transition_median": 40.0,
+        "convergence_transition_iqr": [40.0, 40.0]}
+    with_learned = R.result_summary(np.array([1.0, 1.0]), np.array([0, 4]), np.array([0, 8]),
+                                    9, 2, learned=np.array([-1, 6]))
+    assert with_learned["learned_rate"] == 0.5
+    assert with_learned["learned_transition_median"] == 6.0
+    assert with_learned["learned_transition_iqr"] == [6.0, 6.0]
+    assert with_learned["discovery_rate"] == 1.0  # a discovery at transition 0 counts
+    assert with_learned["convergence_transition_iqr"] == [2.0, 6.0]
+
+
+def test_result_summary_of_nothing():
+    e = np.zeros(0, dtype=np.int64)
+    s = R.result_summary(np.zeros(0), e, e, 0, 0, learned=e)
+    assert s["trials"] == 0 and s["discovery_rate"] == 0.0 and s["convergence_rate"] == 0.0
+    assert s["final_policy_correctness_mean"] is None
+    assert s["final_policy_correctness_perfect_rate"] is None
+    assert s["discovery_transition_median"] is None and s["discovery_transition_iqr"] is None
+    assert s["learned_rate"] == 0.0 and s["learned_transition_iqr"] is None
+
+
+def test_result_uses_the_recorded_float32_precision():
+    pc = np.array([1 - 1e-9])  # 1.0 in float32
+    assert R.recorded_precision(pc).dtype == np.float64
+    assert R.recorded_precision(pc)[0] == 1.0
+    s = R.result_summary(pc, np.array([1]), np.array([1]), 1, 1)
+    assert s["final_policy_correctness_perfect_rate"] == 1.0
+    assert R.recorded_precision(np.array([0.1]))[0] == float(np.float32(0.1))
+
+
+def test_convergence_and_its_tracker_by_hand():
+    x = np.array([10, 20, 30, 40])
+    curve = np.array([[1.0, 0.5, 1.0, 1.0],
+                      [1.0, 1.0, 1.0, 1.0],
+                      [0.0, 0.0, 0.0, 0.5],
+                      [1.0, 1.0, 1.0, 0.9]])
+    np.testing.assert_array_equal(R.convergence(curve, x), [30, 10, -1, -1])
+    assert R.convergence(np.zeros((3, 0)), np.zeros(0)).tolist() == [-1, -1, -1]
+    assert R.convergence(np.zeros((3, 0)), np.zeros(0)).dtype == np.int64
+    tr = R.ConvergenceTracker(np.full(4, -1))
+    got = [tr.update(curve[:, k], int(x[k])).tolist() for k in range(4)]
+    assert got == [[10, 10, -1, 10], [-1, 10, -1, 10], [30, 10, -1, 10], [30, 10, -1, -1]]
+    assert tr.since.dtype == np.int64
+    out = tr.update(np.ones(4), 50)
+    out[0] = 99  # a copy: the tracker's state is its own
+    assert tr.since.tolist() == [30, 10, 50, 50]
+    tr2 = R.ConvergenceTracker.from_curve(curve[:, :2], x[:2])
+    assert tr2.since.tolist() == [-1, 10, -1, 10]
+
+
+# ---------------------------------------------------------------------------- rundir
+
+
+def test_safe_component_and_utc_stamp():
+    assert rundir.safe_component("a b/c:d") == "a-b-c-d"
+    assert rundir.safe_component("..x_y=1+2.-") == "x_y=1+2"
+    assert rundir.safe_component("///") == "run" and rundir.safe_component("") == "run"
+    t = datetime(2026, 1, 2, 3, 4, 5, tzinfo=timezone(timedelta(hours=2)))
+    assert rundir.utc_stamp(t) == "20260102-010405"
+    assert len(rundir.utc_stamp()) == 15
+
+
+def test_run_dir_names_and_staging(tmp_path):
+    t = datetime(2026, 1, 2, 3, 4, 5, tzinfo=timezone.utc)
+    d = rundir.create_run_dir(tmp_path / "runs", "my task", "t/lambda", t)
+    assert d.parent == tmp_path / "runs" and d.is_dir() and not any(d.iterdir())
+    stem, suffix = d.name.rsplit("_", 1)
+    assert stem == "20260102-030405_my-task_t-lambda" and len(suffix) == 6
+    int(suffix, 16)
+    staging, final = rundir.stage_run_dir(tmp_path / "runs", "x", "y", t)
+    assert staging.name.startswith(".20260102-030405_x_y_")
+    assert staging.name.endswith(".staging") and final.name == staging.name[1:-8]
+    assert final.parent == staging.parent and not final.exists()
+    assert rundir.publish_run_dir(staging, final) == final and final.is_dir()
+    other, _ = rundir.stage_run_dir(tmp_path / "runs", "x", "y", t)
+    with pytest.raises(FileExistsError, match="exists"):
+        rundir.publish_run_dir(other, final)
+    rundir.discard_staging(other)
+    assert not other.exists()
+    rundir.discard_staging(other)  # gone already: no error
+
+
+def test_claim_errors(tmp_path, monkeypatch):
+    (tmp_path / "file").write_text("")
+    with pytest.raises(UserError) as info:
+        rundir.create_run_dir(tmp_path / "file", "n", "l")
+    assert info.value.message == f"runs directory {tmp_path / 'file'} is not a directory"
+    with pytest.raises(UserError) as info:
+        rundir.create_run_dir(tmp_path / "file" / "sub", "n", "l")
+    assert info.value.message == f"runs directory {tmp_path / 'file' / 'sub'} is not a directory"
+    tries = []
+
+    def taken(path, *a):
+        tries.append(path)
+        raise FileExistsError(path)
+
+    monkeypatch.setattr(rundir.os, "mkdir", taken)
+    with pytest.raises(RuntimeError) as info:
+        rundir.create_run_dir(tmp_path, "n", "l")
+    assert str(info.value) == f"could not create a unique run directory under {tmp_path}"
+    tries = [t for t in tries if Path(t) != tmp_path]  # Path.mkdir of the runs directory
+    assert len(tries) == 64 and len(set(tries)) > 1
+
+    def denied(path, *a):
+        raise PermissionError(errno.EACCES, "Permission denied")
+
+    monkeypatch.setattr(rundir.os, "mkdir", denied)
+    with pytest.raises(UserError) as info:
+        rundir.create_run_dir(tmp_path, "n", "l")
+    assert info.value.message.startswith(f"cannot create run directory {tmp_path}/")
+    assert info.value.message.endswith(": Permission denied")
+
+
+def test_runs_dir_that_cannot_be_made(tmp_path, monkeypatch):
+    real = Path.mkdir
+
+    def denied(self, *a, **k):
+        if self == tmp_path / "r":
+            raise PermissionError(errno.EACCES, "Permission denied")
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(Path, "mkdir", denied)
+    with pytest.raises(UserError) as info:
+        rundir.create_run_dir(tmp_path / "r", "n", "l")
+    assert info.value.message == f"cannot create runs directory {tmp_path / 'r'}: Permission denied"
+
+
+def test_remove_stale_staging(tmp_path):
+    from dftseq.record.lock import RunLock
+
+    assert rundir.remove_stale_staging(tmp_path / "missing") == []
+    time_ago = 1000.0
+    a = tmp_path / ".a.staging"
+    b = tmp_path / ".b.staging"
+    c = tmp_path / ".c.staging"
+    f = tmp_path / ".f.staging"
+    for d in (a, b, c):
+        d.mkdir()
+    f.write_text("")
+    now = __import__("time").time()
+    for p in (a, c, f):
+        os.utime(p, (now - time_ago, now - time_ago))
+    os.utime(b, (now - 10, now - 10))
+    with RunLock(c):
+        os.utime(c, (now - time_ago, now - time_ago))
+        removed = rundir.remove_stale_staging(tmp_path, max_age_s=500)
+    assert removed == [a]
+    assert not a.exists() and b.exists() and c.exists() and f.exists()
+    assert sorted(rundir.remove_stale_staging(tmp_path, max_age_s=5)) == [b, c]  # c unlocked
+    assert f.exists()  # not a directory
+
+
+# ---------------------------------------------------------------------------- resume
+
+
+def test_resume_round_trip_and_errors(tmp_path):
+    state = {"q": np.arange(6.0).reshape(2, 3), "rng": np.array([1, 2], dtype=np.uint64)}
+    resume.save_resume(tmp_path, state, {"n_checkpoints": 3, "events": 7}, run_id="r1")
+    p = resume.load_resume(tmp_path)
+    assert p.run_id == "r1" and p.lengths == {"n_checkpoints": 3, "events": 7}
+    assert set(p.runner_state) == {"q", "rng"}
+    np.testing.assert_array_equal(p.runner_state["q"], state["q"])
+    assert p.runner_state["rng"].dtype == np.uint64
+    assert all(type(v) is int for v in p.lengths.values())
+    resume.save_resume(tmp_path, {}, {"n_checkpoints": 0})
+    assert resume.load_resume(tmp_path).run_id is None
+    with np.load(tmp_path / resume.FILENAME) as npz:
+        assert npz.files == ["length/n_checkpoints"]
+    resume.save_resume(tmp_path, {"a": np.zeros(1)}, {"other": 1})
+    with pytest.raises(UserError) as info:
+        resume.load_resume(tmp_path)
+    assert info.value.message == (f"{tmp_path / resume.FILENAME}: damaged resume state "
+                                  "(no checkpoint count)")
+    (tmp_path / resume.FILENAME).write_bytes(b"not a zip")
+    with pytest.raises(UserError, match="unreadable resume state"):
+        resume.load_resume(tmp_path)
+    (tmp_path / resume.FILENAME).unlink()
+    with pytest.raises(UserError) as info:
+        resume.load_resume(tmp_path)
+    assert info.value.message == (f"{tmp_path}: cannot resume, no resume.npz (the run stopped "
+                                  "before its first checkpoint)")
+    assert info.value.hint == "start it again with `dftseq train`"
+
+
+def test_a_damaged_length_is_a_user_error(tmp_path):
+    np.savez(tmp_path / resume.FILENAME, **{"length/n_checkpoints": np.array([1, 2])})
+    with pytest.raises(UserError, match="damaged resume state"):
+        resume.load_resume(tmp_path)
+
+
+# -------------------------------------------------------------------------- manifest
+
+
+def test_utc_now_and_parse_utc():
+    now = M.utc_now()
+    assert now.endswith("Z") and len(now) == len("2026-01-31T12:00:00.123Z")
+    back = M.parse_utc(now)
+    assert abs((datetime.now(timezone.utc) - back).total_seconds()) < 60
+    assert M.parse_utc("2026-01-31T12:00:00Z") == datetime(2026, 1, 31, 12, tzinfo=timezone.utc)
+    assert M.parse_utc("2026-01-31T12:00:00.5Z").microsecond == 500000
+    assert M.parse_utc("2026-01-31T12:00:00.123456Z").microsecond == 123456
+    for bad in ("2026-01-31T12:00:00", "2026-01-31 12:00:00Z", "x2026-01-31T12:00:00Z",
+                "2026-01-31T12:00:00.1234567Z", 5, None, "2026-13-01T00:00:00Z"):
+        with pytest.raises(ValueError):
+            M.parse_utc(bad)
+    with pytest.raises(ValueError) as info:
+        M.parse_utc("x")
+    assert str(info.value) == "not a UTC time like 2026-01-31T12:00:00Z: 'x'"
+
+
+def test_manifest_update_heartbeat_and_finish(tmp_path, monkeypatch):
+    m = M.Manifest(tmp_path / M.FILENAME, {"schema": M.SCHEMA,
+                                           "started_utc": "2026-01-01T00:00:00Z"})
+    m.update(status="running", n=1)
+    assert json.loads(m.path.read_text()) == {"schema": M.SCHEMA, "n": 1, "status": "running",
+                                              "started_utc": "2026-01-01T00:00:00Z"}
+    clock = [1000.0]
+    monkeypatch.setattr(M.time, "monotonic", lambda: clock[0])
+    m.heartbeat(step=1)
+    first = m.data["heartbeat_utc"]
+    assert m.data["step"] == 1
+    clock[0] += M.HEARTBEAT_EVERY_S - 0.01
+    m.heartbeat(step=2)
+    assert m.data["step"] == 1  # too soon
+    m.heartbeat(force=True, step=3)
+    assert m.data["step"] == 3
+    clock[0] += M.HEARTBEAT_EVERY_S
+    m.heartbeat(step=4)
+    assert m.data["step"] == 4 and json.loads(m.path.read_text())["step"] == 4
+    assert M.parse_utc(m.data["heartbeat_utc"]) >= M.parse_utc(first)
+    m.finish("completed", error=None, result={"x": 1})
+    d = json.loads(m.path.read_text())
+    assert d["status"] == "completed" and d["stopped_utc"] == d["heartbeat_utc"]
+    assert d["error"] is None and d["result"] == {"x": 1}
+    expect = (M.parse_utc(d["stopped_utc"]) - M.parse_utc("2026-01-01T00:00:00Z"))
+    assert d["duration_s"] == expect.total_seconds()
+
+
+def test_manifest_beating_refreshes_from_a_thread(tmp_path):
+    import threading
+
+    m = M.Manifest(tmp_path / M.FILENAME, {"schema": M.SCHEMA})
+    beats = threading.Event()
+    real = m.heartbeat
+
+    def heartbeat(force=False, **fields):
+        assert force is True
+        real(force=force, **fields)
+        beats.set()
+
+    m.heartbeat = heartbeat
+    names = []
+    with m.beating(every_s=0.01):
+        names = [t.name for t in threading.enumerate()]
+        assert beats.wait(30)
+    assert "dftseq-heartbeat" in names
+    assert "dftseq-heartbeat" not in [t.name for t in threading.enumerate()]
+    assert "heartbeat_utc" in json.loads(m.path.read_text())
+
+
+def _good_manifest(**kw) -> dict:
+    d = {"schema": M.SCHEMA, "run_id": "r", "status": "completed",
+         "started_utc": "2026-01-01T00:00:00Z", "host": {"hostname": "h", "pid": 3},
+         "n_trials": 2, "duration_s": 1.5, "command": ["dftseq"], "resumes": []}
+    d.update(kw)
+    return d
+
+
+@pytest.mark.parametrize("change, problem", [
+    ({"host": []}, "host: expected a mapping, got []"),
+    ({"command": ["a", 1]}, 'command: expected a list of strings, got ["a", 1]'),
+    ({"overrides": "a=1"}, 'overrides: expected a list of strings, got "a=1"'),
+    ({"resumes": {}}, "resumes: expected a list, got {}"),
+    ({"status": 1}, "status: expected a string, got 1"),
+    ({"cwd": ["x"]}, 'cwd: expected a string, got ["x"]'),
+    ({"n_trials": -1}, "n_trials: expected an integer in [0, 2^63), got -1"),
+    ({"n_trials": 2**63}, f"n_trials: expected an integer in [0, 2^63), got {2**63}"),
+    ({"n_trials": True}, "n_trials: expected an integer in [0, 2^63), got true"),
+    ({"transitions": 1.0}, "transitions: expected an integer in [0, 2^63), got 1.0"),
+    ({"duration_s": "1"}, 'duration_s: expected a number, got "1"'),
+    ({"duration_s": False}, "duration_s: expected a number, got false"),
+    ({"stopped_utc": 3}, "stopped_utc: expected a string, got 3"),
+    ({"host": {"pid": "3"}}, 'host.pid: expected an integer in [0, 2^63), got "3"'),
+    ({"host": {"hostname": 1}}, "host.hostname: expected a string, got 1"),
+    ({"seed": {"root": -2}}, "seed.root: expected an integer in [0, 2^63), got -2"),
+    ({"error": {"message": None, "type": 5}}, "error.type: expected a string, got 5"),
+    ({"heartbeat_utc": "yesterday"},
+     "heartbeat_utc: expected a UTC time like 2026-01-31T12:00:00Z, got 'yesterday'"),
+    ({"task": "x" * 100}, None),
+    ({"run_id": ["y" * 100]}, "run_id: expected a string, got " + json.dumps(["y" * 100])[:60]),
+])
+def test_manifest_problem_names_the_field(change, problem):
+    assert M.manifest_problem(_good_manifest(**change)) == problem
+
+
+def test_manifest_problem_accepts_the_boundaries():
+    assert M.manifest_problem(_good_manifest()) is None
+    assert M.manifest_problem(_good_manifest(n_trials=0, transitions=2**63 - 1,
+                                             duration_s=0)) is None
+    assert M.manifest_problem({"schema": M.SCHEMA}) is None
+    assert M.manifest_problem(_good_manifest(host={"hostname": None, "pid": None})) is None
+
+
+def test_load_manifest_file_refusals(tmp_path):
+    p = tmp_path / M.FILENAME
+    for text, message in [
+        ("[1]", f"{p}: not a dftseq run manifest (schema None)"),
+        ('{"schema": "other/1"}', f"{p}: not a dftseq run manifest (schema 'other/1')"),
+        ('{"schema": ""}', f"{p}: not a dftseq run manifest (schema '')"),
+    ]:
+        p.write_text(text)
+        with pytest.raises(UserError) as info:
+            M.load_manifest_file(p)
+        assert info.value.message == message
+    p.write_text(json.dumps(_good_manifest(status=3)))
+    with pytest.raises(UserError) as info:
+        M.load_manifest_file(p)
+    assert info.value.message == f"{p}: damaged manifest: status: expected a string, got 3"
+    assert info.value.hint == ("the run's data.h5 is not affected; restore manifest.json "
+                               "from a copy, or rerun")
+    p.write_text("{")
+    with pytest.raises(UserError) as info:
+        M.load_manifest_file(p)
+    assert info.value.message.startswith(f"{p}: unreadable manifest (")
+    p.write_bytes(b'{"schema": "\xff"}')
+    with pytest.raises(UserError, match="unreadable manifest"):
+        M.load_manifest_file(p)
+    p.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(UserError) as info:
+        M.load_manifest_file(p)
+    assert info.value.message == f"{p}: unreadable manifest: nested too deeply"
+    p.write_text(json.dumps({"schema": "dftseq.run/2"}))
+    assert M.load_manifest_file(p) == {"schema": "dftseq.run/2"}
+
+
+def test_a_huge_manifest_is_not_read(tmp_path, monkeypatch):
+    p = tmp_path / M.FILENAME
+    p.write_text(json.dumps(_good_manifest()))
+    monkeypatch.setattr(M, "MAX_BYTES", p.stat().st_size)
+    assert M.load_manifest_file(p)["run_id"] == "r"
+    monkeypatch.setattr(M, "MAX_BYTES", p.stat().st_size - 1)
+    with pytest.raises(UserError) as info:
+        M.load_manifest_file(p)
+    size = p.stat().st_size
+    assert info.value.message == (f"{p}: unreadable manifest: {size:,} bytes (a manifest is a "
+                                  f"few KB; at most {size - 1:,} are read)")
+
+
+def test_an_unreadable_manifest_says_permission(tmp_path, monkeypatch):
+    p = tmp_path / M.FILENAME
+    p.write_text("{}")
+
+    def denied(self, *a, **k):
+        raise PermissionError(errno.EACCES, "denied")
+
+    monkeypatch.setattr(Path, "read_text", denied)
+    with pytest.raises(UserError) as info:
+        M.load_manifest_file(p)
+    assert info.value.message == f"{p}: permission denied (cannot read it)"
+    assert info.value.hint == "give yourself read permission (chmod u+r)"
+
+
+def test_read_manifest_directory_checks(tmp_path):
+    with pytest.raises(UserError) as info:
+        M.read_manifest(tmp_path / "missing")
+    assert info.value.message == f"{tmp_path / 'missing'}: no such directory"
+    (tmp_path / "f").write_text("")
+    with pytest.raises(UserError) as info:
+        M.read_manifest(tmp_path / "f")
+    assert info.value.message == f"{tmp_path / 'f'}: not a directory"
+    with pytest.raises(UserError) as info:
+        M.read_manifest(tmp_path)
+    assert info.value.message == f"{tmp_path}: not a dftseq run directory (no manifest.json)"
+    assert info.value.hint == ("run directories are made by `dftseq train`; `dftseq ls` "
+                               "lists them")
+    (tmp_path / M.FILENAME).write_text(json.dumps(_good_manifest()))
+    assert M.read_manifest(str(tmp_path))["run_id"] == "r"
+    m = M.load_manifest(tmp_path)
+    assert m.path == tmp_path / M.FILENAME and m.data["run_id"] == "r"
+
+
+def test_effective_status(monkeypatch):
+    import socket
+
+    here = socket.gethostname()
+    now = datetime(2026, 1, 1, 0, 10, tzinfo=timezone.utc)
+    beat = "2026-01-01T00:09:00Z"  # 60 s before now
+    run = {"status": "running", "heartbeat_utc": beat}
+    assert M.effective_status({"status": "completed"}) == "completed"
+    assert M.effective_status({}) == "?"
+    assert M.effective_status(run, now) == "running"  # exactly STALE_AFTER_S old
+    assert M.effective_status(run, now + timedelta(seconds=0.001)) == "dead"
+    assert M.effective_status({"status": "running"}, now) == "dead"  # never beat
+    assert M.effective_status({"status": "running", "started_utc": beat}, now) == "running"
+    alive = {**run, "host": {"hostname": here, "pid": os.getpid()}}
+    assert M.effective_status(alive, now) == "running"
+    monkeypatch.setattr(M, "_pid_alive", lambda pid: False)
+    assert M.effective_status(alive, now) == "dead"
+    elsewhere = {**run, "host": {"hostname": "elsewhere.invalid", "pid": os.getpid()}}
+    assert M.effective_status(elsewhere, now) == "running"
+    assert M.effective_status({**run, "host": {"hostname": here, "pid": "1"}}, now) == "running"
+    assert M.effective_status({**run, "host": None}, now) == "running"
+    assert M.effective_status(alive) == "dead"  # its heartbeat is long past
+
+
+def test_pid_alive(monkeypatch):
+    import subprocess
+    import sys
+
+    assert M._pid_alive(os.getpid())
+    p = subprocess.Popen([sys.executable, "-c", "pass"])
+    p.wait()
+    assert not M._pid_alive(p.pid)
+    z = subprocess.Popen([sys.executable, "-c", "pass"])
+    import time
+
+    deadline = time.monotonic() + 60
+    while Path(f"/proc/{z.pid}/stat").read_text().rsplit(")", 1)[-1].split()[0] != "Z":
+        assert time.monotonic() < deadline
+        time.sleep(0.01)
+    assert not M._pid_alive(z.pid)  # a zombie
+    z.wait()
+
+    def denied(pid, sig):
+        raise PermissionError
+
+    monkeypatch.setattr(M.os, "kill", denied)
+    assert M._pid_alive(12345)
+
+
+# ------------------------------------------------------------------------ provenance
+
+
+def test_provenance(tmp_path):
+    import platform
+    import socket
+
+    import h5py
+
+    from dftseq.record import provenance as P
+
+    h = P.host_info()
+    assert h == {"hostname": socket.gethostname(), "platform": platform.platform(),
+                 "python": platform.python_version(), "cpu_count": os.cpu_count(),
+                 "pid": os.getpid()}
+    v = P.package_versions()
+    assert list(v) == [*P.PACKAGES, "hdf5"] and v["hdf5"] == h5py.version.hdf5_version
+    import numpy
+
+    assert v["numpy"] == numpy.__version__
+    text = P.environment_text()
+    lines = text.splitlines()
+    assert text.endswith("\n") and lines == sorted(lines, key=lambda ln: ln.split("==")[0].lower())
+    assert f"numpy=={numpy.__version__}" in lines
+    assert len({ln.split("==")[0].lower() for ln in lines}) == len(lines)
+    import dftseq
+
+    assert P.source_root() == Path(dftseq.__file__).resolve().parent.parent
+    assert P.git_info(tmp_path) == (None, None)
+    assert P._git(tmp_path / "missing", "status") is None
+
+
+def test_git_info_of_a_checkout(tmp_path, monkeypatch):
+    import subprocess
+
+    from dftseq.record import provenance as P
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+
+    git("init", "-q", "-b", "main")
+    git("config", "user.email", "t@t")
+    git("config", "user.name", "t")
+    (tmp_path / "a.txt").write_text("one\n")
+    git("add", "a.txt")
+    git("commit", "-qm", "c")
+    head = subprocess.run(["git", "-C", str(tmp_path), "rev-parse", "HEAD"], check=True,
+                          capture_output=True, text=True).stdout.strip()
+    (tmp_path / "untracked.txt").write_text("u")
+    assert P.git_info(tmp_path) == ({"commit": head, "dirty": False, "branch": "main"}, None)
+    (tmp_path / "a.txt").write_text("two\n")
+    info, diff = P.git_info(tmp_path)
+    assert info == {"commit": head, "dirty": True, "branch": "main"}
+    assert "-one\n+two\n" in diff
+    monkeypatch.setattr(P, "_MAX_DIFF_BYTES", 10)
+    _, short = P.git_info(tmp_path)
+    assert short == diff[:10] + "\n[diff truncated]\n"
+    git("checkout", "-q", "--detach")
+    assert P.git_info(tmp_path)[0]["branch"] == "HEAD"
