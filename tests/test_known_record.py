@@ -629,3 +629,336 @@ def test_git_info_of_a_checkout(tmp_path, monkeypatch):
     assert short == diff[:10] + "\n[diff truncated]\n"
     git("checkout", "-q", "--detach")
     assert P.git_info(tmp_path)[0]["branch"] == "HEAD"
+
+
+# ------------------------------------------------------------------------- integrity
+
+
+def test_domain_descriptions_and_checks(tmp_path):
+    """The bad value is shown as a number (``1.5``, as docs/hdf5.md shows it), not as
+    numpy 2's ``np.float64(1.5)``."""
+    from dftseq.record import integrity as I
+
+    assert I.Domain(0, 1).describe() == "values in [0, 1]"
+    assert I.Domain(-1).describe() == "values >= -1"
+    assert I.Domain(0.5, 2.25).describe() == "values in [0.5, 2.25]"
+    assert I.Domain().describe() == "finite values"
+    assert I.Domain(high=3).describe() == "finite values"
+    p = tmp_path / "d.h5"
+    ok = np.array([[0.0, 1.0], [0.5, 0.25]])
+    assert I.check_domain(p, "curves/policy_correctness", ok) is ok
+    with pytest.raises(UserError) as info:
+        I.check_domain(p, "curves/policy_correctness", np.array([[0.0, 1.5], [2.0, -0.5]]))
+    assert info.value.message == (f"{p}: damaged: curves/policy_correctness holds 1.5 at "
+                                  "[0, 1], expected values in [0, 1] (3 such value(s))")
+    assert info.value.hint == I.HINT
+    with pytest.raises(UserError) as info:
+        I.check_domain(p, "trials/discovery_transition", np.array([3, -2]))
+    assert info.value.message == (f"{p}: damaged: trials/discovery_transition holds -2.0 at "
+                                  "[1], expected values >= -1 (1 such value(s))")
+    with pytest.raises(UserError, match=r"holds nan at \[0\], expected finite values"):
+        I.check_domain(p, "values", np.array([np.nan]))
+    with pytest.raises(UserError, match=r"holds inf"):
+        I.check_domain(p, "curves/margins", np.array([np.inf]))
+    I.check_domain(p, "unknown", np.array([np.nan]))
+    I.check_domain(p, "values", np.array(["x"]))
+    I.check_domain(p, "values", np.zeros(0))
+    I.check_domain(p, "trials/index", np.array([0], dtype=np.uint8))
+    with pytest.raises(UserError) as info:
+        I.check_domain(p, "trials/index", np.array(-1))
+    assert info.value.message == (f"{p}: damaged: trials/index holds -1.0, expected "
+                                  "values >= 0 (1 such value(s))")
+
+
+def test_a_domain_that_allows_nan(tmp_path, monkeypatch):
+    from dftseq.record import integrity as I
+
+    monkeypatch.setitem(I.DOMAINS, "x", I.Domain(nan=True))
+    I.check_domain(tmp_path, "x", np.array([np.nan, 1.0]))
+    with pytest.raises(UserError):
+        I.check_domain(tmp_path, "x", np.array([np.nan, -np.inf]))
+
+
+def test_read_names_what_it_cannot_read(tmp_path):
+    import h5py
+
+    from dftseq.record import integrity as I
+
+    p = tmp_path / "f.h5"
+    with h5py.File(p, "w") as f:
+        f["a"] = np.arange(4)
+        f.create_group("g")
+        assert I.read(f, "a", p).tolist() == [0, 1, 2, 3]
+        assert I.read(f, "a", p, lambda ds: ds[1:3]).tolist() == [1, 2]
+        with pytest.raises(UserError) as info:
+            I.read(f, "g", p)
+        assert info.value.message == f"{p}: damaged: g is not a dataset"
+        with pytest.raises(UserError) as info:
+            I.read(f, "b", p)
+        assert info.value.message == f"{p}: damaged: dataset b is missing"
+        with pytest.raises(UserError) as info:
+            I.read(f, "a", p, lambda ds: ds[7, 7])
+        assert info.value.message.startswith(f"{p}: damaged: dataset a cannot be read (")
+        assert info.value.hint == I.HINT
+        f["c"] = np.array([5.0])
+        with pytest.raises(UserError, match="holds 5.0"):
+            f2 = f
+            I.DOMAINS["c"] = I.Domain(0, 1)
+            try:
+                I.read_checked(f2, "c", p)
+            finally:
+                del I.DOMAINS["c"]
+
+
+def test_short_error_text():
+    from dftseq.record import integrity as I
+
+    assert I._short(ValueError("")) == "ValueError"
+    assert I._short(ValueError("  first\nsecond")) == "first"
+    assert I._short(ValueError("x" * 300)) == "x" * 160
+
+
+def _h5(path, c=2, have=None, **attrs):
+    import h5py
+
+    with h5py.File(path, "w") as f:
+        f.attrs["n_checkpoints"] = c
+        for k, v in attrs.items():
+            f.attrs[k] = v
+        f["checkpoints/transition"] = np.arange(have if have is not None else c) * 10
+    return path
+
+
+def test_n_checkpoints_checks(tmp_path):
+    import h5py
+
+    from dftseq.record import integrity as I
+
+    p = _h5(tmp_path / "a.h5", 2, 3)
+    with h5py.File(p) as f:
+        assert I.n_checkpoints(f, p) == 2
+    for value, shown in [(-1, "-1"), (1.5, "1.5"), (np.array([1, 2]), "array([1, 2])")]:
+        _h5(p, value, 3)
+        with h5py.File(p) as f, pytest.raises(UserError) as info:
+            I.n_checkpoints(f, p)
+        got = info.value.message
+        assert got.startswith(f"{p}: damaged: n_checkpoints is ")
+        assert got.endswith(", expected a count >= 0")
+    _h5(p, 4, 3)
+    with h5py.File(p) as f, pytest.raises(UserError) as info:
+        I.n_checkpoints(f, p)
+    assert info.value.message == (f"{p}: damaged: n_checkpoints is 4 but "
+                                  "checkpoints/transition holds 3")
+    _h5(p, 3, 3)
+    with h5py.File(p) as f:
+        assert I.n_checkpoints(f, p) == 3
+    with h5py.File(p, "w") as f:
+        pass
+    with h5py.File(p) as f, pytest.raises(UserError) as info:
+        I.n_checkpoints(f, p)
+    assert info.value.message == f"{p}: damaged: the root attribute n_checkpoints is missing"
+    with h5py.File(p, "w") as f:
+        f.attrs["n_checkpoints"] = np.uint8(0)
+    with h5py.File(p) as f, pytest.raises(UserError) as info:
+        I.n_checkpoints(f, p)
+    assert info.value.message.startswith(f"{p}: damaged: dataset checkpoints/transition "
+                                         "cannot be read (")
+
+
+def test_check_names_and_checkpoints(tmp_path):
+    import h5py
+
+    from dftseq.record import integrity as I
+
+    p = tmp_path / "n.h5"
+    with h5py.File(p, "w") as f:
+        f.attrs["n_checkpoints"] = 2
+        f["checkpoints/transition"] = np.array([0, 10, 99])
+        f["checkpoint"] = np.array([0, 10, 55])  # beyond n_checkpoints: not data
+        f.attrs["state_names"] = np.array([b"a", b"b"])
+        f["state"] = np.array([b"a", b"b"])
+        f["trial"] = np.array([3, 4])
+        f["trials/index"] = np.array([3, 4])
+        f["trials/trial"] = np.array([3, 4])
+    with h5py.File(p) as f:
+        I.check_names(f, p)
+    cases = [
+        ("state", np.array([b"a", b"c"]), "the coordinate state differs from the names in "
+         "state_names"),
+        ("trials/index", np.array([3, 5]), "the coordinate trial differs from trials/index"),
+        ("trials/trial", np.array([3, 5]), "the coordinate trials/trial differs from the "
+         "root's trial"),
+        ("checkpoint", np.array([0, 11, 20]), "the coordinate checkpoint differs from "
+         "checkpoints/transition"),
+    ]
+    for name, value, problem in cases:
+        with h5py.File(p, "r+") as f:
+            old = f[name][()]
+            f[name][...] = value
+        with h5py.File(p) as f, pytest.raises(UserError) as info:
+            I.check_names(f, p)
+        assert info.value.message == f"{p}: damaged: {problem}"
+        with h5py.File(p, "r+") as f:
+            f[name][...] = old
+    assert I._text_list(np.array([b"x", "y"], dtype=object)) == ["x", "y"]
+    assert I._text_list(np.array([[1, 2]])) == ["1", "2"]
+    assert I._text_list(b"\xffa") == ["\ufffda"]
+
+
+def test_checkpoint_axis():
+    from types import SimpleNamespace
+
+    from dftseq.record import integrity as I
+
+    two, one = SimpleNamespace(ndim=2), SimpleNamespace(ndim=1)
+    for name in ("checkpoints/transition", "checkpoint", "curves/checkpoint",
+                 "checkpoints/checkpoint"):
+        assert I.checkpoint_axis(name, one) == 0
+    assert I.checkpoint_axis("curves/epsilon", two) == 1
+    assert I.checkpoint_axis("curves/trial", one) is None
+    assert I.checkpoint_axis("values", two) == 1 and I.checkpoint_axis("values", one) is None
+    assert I.checkpoint_axis("trials/index", two) is None
+
+
+def test_verify_reads_only_complete_checkpoints(tmp_path):
+    import h5py
+
+    from dftseq.record import integrity as I
+
+    p = tmp_path / "v.h5"
+    with h5py.File(p, "w") as f:
+        f.attrs["n_checkpoints"] = 2
+        f["checkpoints/transition"] = np.array([0, 10, 5])
+        f["curves/policy_correctness"] = np.array([[0.5, 1.0, 7.0]])
+        f["trials/index"] = np.array([0])
+    with h5py.File(p) as f:
+        assert I.verify(p, f) == 2
+    with h5py.File(p, "r+") as f:
+        f["curves/policy_correctness"][0, 1] = 1.5
+    with h5py.File(p) as f, pytest.raises(UserError, match="policy_correctness holds 1.5"):
+        I.verify(p, f)
+    with h5py.File(p, "r+") as f:
+        f["curves/policy_correctness"][0, 1] = 1.0
+        f["checkpoints/transition"][1] = 0
+    with h5py.File(p) as f, pytest.raises(UserError) as info:
+        I.verify(p, f)
+    assert info.value.message == f"{p}: damaged: checkpoints/transition does not increase"
+
+
+def test_open_error(tmp_path):
+    from dftseq.record import integrity as I
+
+    e = I.open_error(tmp_path / "x", PermissionError(errno.EACCES, "no"))
+    assert e.message == f"{tmp_path / 'x'}: permission denied (cannot read it)"
+    assert e.hint == "give yourself read permission (chmod u+r), or run as its owner"
+    assert I.open_error(tmp_path / "x", OSError(errno.EPERM, "no")).message.endswith(
+        "permission denied (cannot read it)")
+    (tmp_path / "empty").write_bytes(b"")
+    e = I.open_error(tmp_path / "empty", OSError("bad"))
+    assert e.message == f"{tmp_path / 'empty'}: empty file (0 bytes)" and e.hint == I.HINT
+    (tmp_path / "junk").write_bytes(b"junk")
+    e = I.open_error(tmp_path / "junk", OSError("bad\nmore"))
+    assert e.message == f"{tmp_path / 'junk'}: not a readable HDF5 file: corrupt or truncated (bad)"
+    assert e.hint == ("the other files of the run directory are intact; restore data.h5 from "
+                      "a copy, or rerun")
+    e = I.open_error(tmp_path / "missing", OSError("gone"))
+    assert e.message.endswith("corrupt or truncated (gone)")
+
+
+# ------------------------------------------------------------------------------ dims
+
+
+def test_series_names():
+    from dftseq.record import dims as D
+
+    assert D.series_name("trial") == "sample_trial"
+    assert D.series_name("nodes/x") == "nodes/x"
+    assert D.series_name("timeline/trial") == "timeline/attempt_trial"
+    assert D.series_name("a/timeline/state") == "a/timeline/attempt_state"
+    assert D.series_name("timeline2/state") == "timeline2/sample_state"
+    assert D.series_name("checkpoint") == "sample_checkpoint"
+    for name in ("sample_trial", "attempt_state", "sample_x", "trial", "attempt_decision_state"):
+        assert D.logical_name(name) == {"sample_trial": "trial", "attempt_state": "state",
+                                        "sample_x": "sample_x", "trial": "trial",
+                                        "attempt_decision_state": "decision_state"}[name]
+
+
+def test_find_series_and_scales(tmp_path):
+    import h5py
+
+    from dftseq.record import dims as D
+
+    with h5py.File(tmp_path / "s.h5", "w") as f:
+        g = f.create_group("fields")
+        assert D.find_series(g, "trial") is None
+        g["trial"] = np.zeros(1)
+        assert D.find_series(g, "trial") == "trial"
+        g["sample_trial"] = np.zeros(1)
+        assert D.find_series(g, "trial") == "sample_trial"
+        root = D.root_scales(f, np.array([4, 5]), {"states": ["a"], "targets": ["t1", "t2"],
+                                                   "decision_states": []})
+        assert set(root) == {"trial", "checkpoint", "state", "target", "decision_state"}
+        assert root["trial"][()].tolist() == [4, 5] and root["trial"].dtype == np.int64
+        assert root["checkpoint"].maxshape == (None,) and root["checkpoint"].chunks == (1,)
+        assert root["checkpoint"].fletcher32 and root["checkpoint"].shape == (0,)
+        assert root["checkpoint"].attrs["units"] == "transitions"
+        assert root["trial"].attrs["description"] == "global trial index (the seed's spawn key)"
+        assert [x.decode() for x in root["target"][()]] == ["t1", "t2"]
+        assert root["state"].is_scale and root["trial"].maxshape == (2,)
+        groups = D.group_scales(f, root)
+        assert {k: sorted(v) for k, v in groups.items()} == {
+            "curves": ["checkpoint", "decision_state", "trial"], "trials": ["trial"],
+            "checkpoints": ["checkpoint"]}
+        assert groups["trials"]["trial"][()].tolist() == [4, 5]
+        assert groups["trials"]["trial"].attrs["description"] == root["trial"].attrs["description"]
+        assert groups["curves"]["checkpoint"].maxshape == (None,)
+        assert groups["curves"]["trial"].maxshape == (2,)
+        d = D.dimension(f, "dim", 3)
+        assert d.shape == (3,) and d.maxshape == (3,) and d.chunks != (1024,)
+        assert not d.fletcher32
+        assert d.dtype == np.float32
+        assert d.attrs["NAME"] == D.NOT_A_VARIABLE.encode()
+        g2 = D.dimension(f, "grow", 2, growing=True)
+        assert g2.maxshape == (None,) and g2.chunks == (1024,) and g2.fletcher32
+        ds = f.create_dataset("curves/x", data=np.zeros((2, 0)), maxshape=(2, None))
+        assert not D.is_attached(ds) and D.is_attached(root["trial"])
+        D.attach(ds, [root["trial"], root["checkpoint"]])
+        assert [dm.label for dm in ds.dims] == ["trial", "checkpoint"]
+        assert D.is_attached(ds)
+
+
+def test_label_field_log(tmp_path):
+    import h5py
+
+    from dftseq.record import dims as D
+
+    with h5py.File(tmp_path / "l.h5", "w") as f:
+        g = f.create_group("fields")
+        D.label_field_log(g)  # no time: nothing
+        assert list(g) == []
+        g["time"] = np.zeros((2, 2))
+        D.label_field_log(g)  # a time that is not 1-D: nothing
+        assert list(g) == ["time"]
+        del g["time"]
+        g["time"] = np.arange(3.0)
+        g["u"] = np.zeros((3, 4))
+        g["short"] = np.zeros(2)
+        g["scalar"] = np.float64(1)
+        g["timeline/trial"] = np.zeros(5)
+        g["timeline/x"] = np.zeros((2, 3))
+        g["demo/time"] = np.arange(2.0)
+        g["demo/y"] = np.zeros(2)
+        D.label_field_log(g)
+        assert g["time"].is_scale
+        assert [dm.label for dm in g["u"].dims] == ["time", "u_1"]
+        assert g["u_1"].shape == (4,)
+        assert not D.is_attached(g["short"]) and not D.is_attached(g["demo/y"])
+        assert [dm.label for dm in g["timeline/trial"].dims] == ["attempt"]
+        assert [dm.label for dm in g["timeline/x"].dims] == ["attempt", "timeline_x_1"]
+        assert g["attempt"].shape == (5,)
+        del g["timeline/trial"]
+        g.create_dataset("timeline/trial", data=np.zeros(7))
+        D.label_field_log(g)
+        assert g["attempt"].shape == (7,)
+        D.label_field_log(g)
+        assert g["attempt"].shape == (7,)

@@ -102,7 +102,7 @@ def check_domain(path: Path, name: str, data: np.ndarray) -> np.ndarray:
     if bad.any():
         where = tuple(int(i) for i in np.argwhere(bad)[0])
         at = f" at {list(where)}" if data.ndim else ""
-        raise damaged(path, f"{name} holds {values[where]!r}{at}, expected "
+        raise damaged(path, f"{name} holds {float(values[where])!r}{at}, expected "
                       f"{domain.describe()} ({int(bad.sum())} such value(s))")
     return data
 
