@@ -737,7 +737,7 @@ def test_n_checkpoints_checks(tmp_path):
     p = _h5(tmp_path / "a.h5", 2, 3)
     with h5py.File(p) as f:
         assert I.n_checkpoints(f, p) == 2
-    for value, shown in [(-1, "-1"), (1.5, "1.5"), (np.array([1, 2]), "array([1, 2])")]:
+    for value in (-1, 1.5, np.array([1, 2])):
         _h5(p, value, 3)
         with h5py.File(p) as f, pytest.raises(UserError) as info:
             I.n_checkpoints(f, p)
