@@ -962,3 +962,441 @@ def test_label_field_log(tmp_path):
         assert g["attempt"].shape == (7,)
         D.label_field_log(g)
         assert g["attempt"].shape == (7,)
+
+
+# ------------------------------------------------------------- writer and reader
+
+
+NAMES = {"states": ["s0", "s1", "s2"], "targets": ["t0", "t1"], "behaviours": ["b0", "b1"],
+         "decision_states": ["d0"], "sequence": ["b0", "b1"]}
+
+
+class _CP:
+    """One checkpoint of 2 trials with every value known."""
+
+    def __init__(self, k: int, transition: int):
+        self.transition = transition
+        self.policy_correctness = np.array([0.25 * k, 0.5])
+        self.margins = np.array([[k + 0.5], [-1.0]])
+        self.cumulative_reward = np.array([k * 1.0, 2.0])
+        self.epsilon = np.array([0.5 ** k, 0.1])
+        self.episodes = np.array([k, 0])
+        self.time_steps = np.array([7 * transition, 3])
+        self.values = np.full((2, 3, 2), float(k))
+
+
+def _trial_fields(k: int) -> dict:
+    return {"discovery_transition": [10 * k, -1], "convergence_transition": [-1, -1],
+            "discovery_time_step": [70 * k, -1], "learned_transition": [-1, 5],
+            "learned_time_step": [-1, 35]}
+
+
+def _make_run(tmp_path: Path, checkpoints: int = 3, events: bool = False,
+              manifest: dict | None = None) -> Path:
+    from dftseq.record.writer import RunWriter
+
+    run = tmp_path / "run"
+    run.mkdir()
+    data = {"schema": M.SCHEMA, "run_id": "r1", "status": "completed", "task": "tk",
+            "learner": "tlearn", "transitions": 20, "checkpoint_every": 10}
+    data.update(manifest or {})
+    (run / M.FILENAME).write_text(json.dumps(data))
+    with RunWriter.create(run / S.FILENAME, trial_ids=np.array([4, 9]), names=NAMES,
+                          value_shape=(3, 2), events=events, attrs={"note": "x"}) as w:
+        for k in range(checkpoints):
+            w.append_checkpoint(_CP(k, 10 * k), _trial_fields(k))
+    return run
+
+
+def test_written_run_reads_back_exactly(tmp_path):
+    from dftseq.record.reader import read_run
+
+    run = _make_run(tmp_path)
+    rec = read_run(run)
+    assert rec.n_trials == 2 and rec.n_checkpoints == 3
+    assert rec.trial_index.tolist() == [4, 9] and rec.transitions.tolist() == [0, 10, 20]
+    np.testing.assert_array_equal(rec.policy_correctness, [[0, 0.25, 0.5], [0.5, 0.5, 0.5]])
+    assert rec.curves["policy_correctness"].dtype == np.float32
+    np.testing.assert_array_equal(rec.curves["epsilon"], [[1, 0.5, 0.25], [0.1, 0.1, 0.1]])
+    np.testing.assert_array_equal(rec.curves["episodes"], [[0, 1, 2], [0, 0, 0]])
+    np.testing.assert_array_equal(rec.curves["time_steps"], [[0, 70, 140], [3, 3, 3]])
+    np.testing.assert_array_equal(rec.curves["cumulative_reward"], [[0, 1, 2], [2, 2, 2]])
+    np.testing.assert_array_equal(rec.margins[:, :, 0], [[0.5, 1.5, 2.5], [-1, -1, -1]])
+    assert rec.values.shape == (2, 3, 3, 2) and rec.values[0, 2, 1, 1] == 2.0
+    assert rec.final_values().tolist() == np.full((2, 3, 2), 2.0).tolist()
+    assert rec.trials["discovery_transition"].tolist() == [20, -1]
+    assert rec.trials["learned_time_step"].tolist() == [-1, 35]
+    assert set(rec.trials) == set(S.TRIAL_FIELDS) - {"index"}
+    assert rec.names == NAMES and rec.attrs["note"] == "x"
+    assert rec.attrs["n_checkpoints"] == 3 and rec.attrs["dftseq_schema"] == S.SCHEMA
+    assert rec.run_id == "r1" and rec.task == "tk" and rec.learner == "tlearn"
+    assert rec.status == "completed" and rec.h5_path == run / S.FILENAME
+    assert rec.field_names == []
+    assert read_run(run, values=False).values is None
+    from dftseq.record.reader import verify_run
+
+    assert verify_run(run) == 3
+
+
+def test_record_properties_without_manifest_fields(tmp_path):
+    from dftseq.record.reader import RunRecord
+
+    r = RunRecord(tmp_path / "name", {}, "?", {}, {}, np.zeros(0), np.zeros(0), {},
+                  np.zeros(0), None)
+    assert (r.run_id, r.task, r.learner) == ("name", "?", "?")
+    assert r.final_values() is None and r.trials == {} and r.field_names == []
+    r2 = RunRecord(tmp_path, {}, "?", {}, {}, np.zeros(1), np.zeros(0), {}, np.zeros(0),
+                   np.zeros((1, 0, 1, 1)))
+    assert r2.final_values() is None
+
+
+def test_writer_lengths_reopen_and_events(tmp_path):
+    import h5py
+
+    from dftseq.record.writer import RunWriter, to_event_rows
+
+    run = _make_run(tmp_path, checkpoints=2, events=True)
+    with h5py.File(run / S.FILENAME, "r") as f:
+        full = RunWriter(f).lengths()
+    with RunWriter.reopen(run / S.FILENAME, {"n_checkpoints": 1}) as w:
+        assert w.lengths() == {k: 0 if k != "n_checkpoints" else 1 for k in full}
+    with RunWriter.reopen(run / S.FILENAME, full) as w:
+        before = w.lengths()
+        assert before["n_checkpoints"] == 2 and before["checkpoints/transition"] == 2
+        assert before["curves/policy_correctness"] == 2 and before["values"] == 2
+        assert before["events/transitions"] == 0
+        w.append_events({"trial": np.array([0, 1]), "reward": np.array([0.5, 1.5])})
+        w.append_events(np.zeros(0, S.EVENT_DTYPE))
+        w.append_series("u", np.arange(6.0).reshape(3, 2))
+        w.append_series("u", np.arange(2.0).reshape(1, 2))
+        with pytest.raises(ValueError, match="leading time axis"):
+            w.append_series("v", np.float64(1))
+        w.set_attrs("fields/sub", {"a": 1})
+        w.set_attrs("fields/u", {"b": 2})
+        assert w.lengths()["fields/u"] == 4 and w.lengths()["events/transitions"] == 2
+        w.append_checkpoint(_CP(2, 20), _trial_fields(2))
+        mid = w.lengths()
+    from dftseq.record.reader import read_events
+
+    ev = read_events(run)
+    assert ev["trial"].tolist() == [0, 1] and ev["reward"].tolist() == [0.5, 1.5]
+    assert ev["transition"].tolist() == [-1, -1] and ev["outcome"].tolist() == [255, 255]
+    with h5py.File(run / S.FILENAME) as f:
+        assert f["fields/u"][()].tolist() == [[0, 1], [2, 3], [4, 5], [0, 1]]
+        assert f["fields/sub"].attrs["a"] == 1 and f["fields/u"].attrs["b"] == 2
+        assert f["fields/u"].chunks[0] == S.chunk_rows(16, 4096)
+        assert f["fields/u"].compression is None
+    with RunWriter.reopen(run / S.FILENAME, {**before, "n_checkpoints": 2}) as w:
+        after = w.lengths()
+    assert after == {**before, "fields/u": 0}
+    assert mid["n_checkpoints"] == 3
+    rows = to_event_rows({"state": [3]})
+    assert rows.dtype == S.EVENT_DTYPE and rows["state"].tolist() == [3]
+    assert rows["trial"].tolist() == [-1] and len(to_event_rows({})) == 0
+
+
+def test_writer_layout_attributes(tmp_path):
+    import h5py
+
+    run = _make_run(tmp_path, checkpoints=1)
+    with h5py.File(run / S.FILENAME) as f:
+        assert f["trials/discovery_transition"].attrs["units"] == "transitions"
+        assert "units" not in f["trials/index"].attrs
+        assert f["trials/index"].attrs["long_name"] == "index"
+        assert f["trials/discovery_time_step"].attrs["long_name"] == "discovery time step"
+        assert f["checkpoints/transition"].attrs["units"] == "transitions"
+        assert f["curves/time_steps"].attrs["units"] == "time steps"
+        assert "units" not in f["curves/epsilon"].attrs
+        assert f["curves/epsilon"].attrs["dims"] == "trial,checkpoint"
+        assert f["curves/margins"].attrs["dims"] == "trial,checkpoint,decision_state"
+        assert f["values"].attrs["dims"] == "trial,checkpoint,state,target"
+        assert f["curves/policy_correctness"].fillvalue != f["curves/policy_correctness"].fillvalue
+        assert f["curves/episodes"].fillvalue == -1
+        assert f["curves/epsilon"].compression == "gzip"
+        assert f["curves/epsilon"].fletcher32 and f["curves/epsilon"].shuffle
+        assert f["curves/epsilon"].chunks == (2, 1)
+        assert f["curves/margins"].chunks == (2, 1, 1)
+        assert f["values"].chunks == (2, 1, 3, 2)
+        assert f["curves/epsilon"].maxshape == (2, None)
+        assert [d.label for d in f["values"].dims] == ["trial", "checkpoint", "state", "target"]
+        assert list(f.attrs["state_names"]) == ["s0", "s1", "s2"]
+        assert "events" not in f and S.FIELDS_GROUP in f
+        assert f["trials/index"][()].tolist() == [4, 9]
+        assert f["trials/index"].dtype == np.int64 and f["trials/index"].chunks is None
+
+
+def test_writer_without_values(tmp_path):
+    from dftseq.record.writer import RunWriter
+
+    with RunWriter.create(tmp_path / "d.h5", trial_ids=[0], names=NAMES, value_shape=None,
+                          events=False, attrs={}) as w:
+        assert "values" not in w.f
+        assert all(name != "values" for _, _, name in w._rows)
+        assert len(w._rows) == 4 + len(S.CURVES) + 1  # transition + 3 scales + curves, margins
+    with pytest.raises(FileExistsError):
+        RunWriter.create(tmp_path / "d.h5", trial_ids=[0], names=NAMES, value_shape=None,
+                         events=False, attrs={})
+
+
+def test_writer_close_twice_and_json_attr(tmp_path):
+    from dftseq.record.writer import RunWriter, json_attr
+
+    w = RunWriter.create(tmp_path / "d.h5", trial_ids=[0], names=NAMES, value_shape=None,
+                         events=False, attrs={})
+    w.close()
+    w.close()
+    assert json_attr({"b": 1, "a": [1]}) == '{"a": [1], "b": 1}'
+
+
+def test_open_h5_refusals(tmp_path):
+    import h5py
+
+    from dftseq.record.reader import open_h5
+
+    with pytest.raises(UserError) as info:
+        open_h5(tmp_path)
+    assert info.value.message == (f"{tmp_path / S.FILENAME}: missing (the run stopped before "
+                                  "writing its data)")
+    assert info.value.hint == ("`dftseq ls` shows the run's status; manifest.json has the "
+                               "error, if any")
+    (tmp_path / S.FILENAME).mkdir()
+    with pytest.raises(UserError) as info:
+        open_h5(tmp_path)
+    assert info.value.message == f"{tmp_path / S.FILENAME}: a directory, not the run's data file"
+    assert info.value.hint == "`dftseq ls` shows the run's status; rerun it"
+    (tmp_path / S.FILENAME).rmdir()
+    with h5py.File(tmp_path / S.FILENAME, "w") as f:
+        f.attrs["dftseq_schema"] = "other/1"
+    with pytest.raises(UserError) as info:
+        open_h5(tmp_path)
+    assert info.value.message == (f"{tmp_path / S.FILENAME}: not a dftseq data file (schema "
+                                  f"'other/1', want {S.SCHEMA})")
+    with h5py.File(tmp_path / S.FILENAME, "w"):
+        pass
+    with pytest.raises(UserError, match=r"\(schema None, want"):
+        open_h5(tmp_path)
+    (tmp_path / S.FILENAME).write_bytes(b"junk")
+    with pytest.raises(UserError, match="not a readable HDF5 file"):
+        open_h5(tmp_path)
+
+
+def test_decode():
+    from dftseq.record.reader import _decode
+
+    assert _decode(b"ab") == "ab"
+    assert _decode(np.array([b"a", b"b"], dtype=object)) == ["a", "b"]
+    assert _decode(np.array(["x"])) == ["x"]
+    assert _decode(np.int64(3)) == 3 and type(_decode(np.int64(3))) is int
+    assert _decode(np.arange(2)).tolist() == [0, 1]
+    assert _decode("s") == "s"
+
+
+def test_recorded_result_by_hand(tmp_path):
+    from dftseq.record.reader import recorded_result
+
+    run = _make_run(tmp_path)
+    progress, result = recorded_result(run)
+    assert progress == {"transitions_done": 20, "checkpoints": 3}
+    assert result["trials"] == 2 and result["final_policy_correctness_mean"] == 0.5
+    assert result["discovery_rate"] == 0.5 and result["discovery_transition_median"] == 20.0
+    assert result["convergence_rate"] == 0.0 and result["learned_rate"] == 0.5
+
+
+def test_recorded_result_ignores_discoveries_after_the_last_checkpoint(tmp_path):
+    import h5py
+
+    from dftseq.record.reader import recorded_result
+
+    run = _make_run(tmp_path)
+    with h5py.File(run / S.FILENAME, "r+") as f:
+        f["trials/discovery_transition"][...] = [21, 20]
+        f["curves/policy_correctness"][...] = 1.0
+    progress, result = recorded_result(run)
+    assert result["discovery_rate"] == 0.5 and result["discovery_transition_median"] == 20.0
+    assert result["convergence_rate"] == 1.0 and result["convergence_transition_median"] == 0
+    with h5py.File(run / S.FILENAME, "r+") as f:
+        f.attrs["n_checkpoints"] = 0
+    assert recorded_result(run) == ({"transitions_done": 0, "checkpoints": 0}, None)
+
+
+def test_expected_checkpoints_and_damage():
+    from dftseq.record.reader import damage_of, expected_checkpoints
+
+    assert expected_checkpoints({"transitions": 20, "checkpoint_every": 10}) == 3
+    assert expected_checkpoints({"transitions": 25, "checkpoint_every": 10}) == 4
+    assert expected_checkpoints({"transitions": 0, "checkpoint_every": 1}) == 1
+    assert expected_checkpoints({"transitions": 5, "checkpoint_every": 0}) is None
+    assert expected_checkpoints({"transitions": "5", "checkpoint_every": 1}) is None
+    assert expected_checkpoints({"transitions": 5}) is None
+    done = {"status": "completed", "transitions": 20, "checkpoint_every": 10}
+    assert damage_of(done, {"checkpoints": 3, "transitions_done": 20}) is None
+    assert damage_of(done, {"checkpoints": 2, "transitions_done": 10}) == (
+        "data.h5 holds 2 checkpoints, a completed run has 3")
+    assert damage_of(done, {"checkpoints": 3, "transitions_done": 19}) == (
+        "data.h5 ends at transition 19, the run at 20")
+    assert damage_of({**done, "progress": {"checkpoints": 4}},
+                     {"checkpoints": 3, "transitions_done": 20}) == (
+        "data.h5 holds 3 checkpoints, the manifest records 4")
+    assert damage_of({**done, "progress": {"checkpoints": 3}},
+                     {"checkpoints": 3, "transitions_done": 20}) is None
+    stopped = {"status": "interrupted", "transitions": 20, "checkpoint_every": 10}
+    assert damage_of(stopped, {"checkpoints": 1, "transitions_done": 0}) is None
+    assert damage_of({"status": "completed", "transitions": 20},
+                     {"checkpoints": 0, "transitions_done": 0}) is None
+    assert damage_of({"status": "completed", "progress": None},
+                     {"checkpoints": 2, "transitions_done": 0}) == (
+        "data.h5 ends at transition 0, the run at None")
+
+
+def test_recorded_state(tmp_path):
+    import h5py
+
+    from dftseq.record.reader import recorded_state, with_recorded_result
+
+    run = _make_run(tmp_path)
+    m = json.loads((run / M.FILENAME).read_text())
+    data, problem = recorded_state(run, m)
+    assert problem is None and data["progress"] == {"transitions_done": 20, "checkpoints": 3}
+    assert with_recorded_result(run, m) == data
+    short = {**m, "transitions": 30}
+    assert recorded_state(run, short)[1] == "data.h5 holds 3 checkpoints, a completed run has 4"
+    with h5py.File(run / S.FILENAME, "r+") as f:
+        f["curves/policy_correctness"][0, 0] = 2.0
+    data, problem = recorded_state(run, m)
+    assert data is m and problem.startswith("damaged: curves/policy_correctness holds 2.0")
+    import socket
+
+    live = {**m, "status": "running", "heartbeat_utc": M.utc_now(),
+            "host": {"hostname": socket.gethostname(), "pid": os.getpid()}}
+    assert recorded_state(run, live) == (live, None)
+
+
+def test_read_run_checks_the_transitions(tmp_path):
+    import h5py
+
+    from dftseq.record.reader import read_run
+
+    run = _make_run(tmp_path)
+    for name in ("checkpoints/transition", "checkpoint", "curves/checkpoint",
+                 "checkpoints/checkpoint"):
+        with h5py.File(run / S.FILENAME, "r+") as f:
+            f[name][2] = 10
+    with pytest.raises(UserError) as info:
+        read_run(run)
+    assert info.value.message == (f"{run / S.FILENAME}: damaged: checkpoints/transition does "
+                                  "not increase")
+
+
+# --------------------------------------------------------------------------- catalog
+
+
+def test_find_runs_lists_and_explains(tmp_path):
+    from dftseq.record import catalog as C
+
+    root = tmp_path / "runs"
+    root.mkdir()
+    with pytest.raises(UserError) as info:
+        C.find_runs(tmp_path / "missing")
+    assert info.value.message == f"{tmp_path / 'missing'}: no such directory"
+    assert info.value.hint == ("run `dftseq train` first, or pass the directory that holds "
+                               "your runs")
+    assert C.find_runs(root) == []
+    good = _make_run(root)
+    (root / "bad").mkdir()
+    (root / "bad" / M.FILENAME).write_text("{")
+    (root / "figures" / "x").mkdir(parents=True)
+    (root / "figures" / "x" / M.FILENAME).write_text("{}")
+    (root / ".hidden").mkdir()
+    (root / ".hidden" / M.FILENAME).write_text("{}")
+    deep = root / "a" / "b" / "c" / "d"  # four levels below: not visited
+    deep.mkdir(parents=True)
+    (deep / M.FILENAME).write_text("{}")
+    (root / "loop").symlink_to(root / "loop")
+    (root / "out").symlink_to(tmp_path)
+    (root / "zagain").symlink_to(good)
+    entries = C.find_runs(root)
+    got = {e.name: (e.status, e.problem) for e in entries}
+    assert [e.name for e in entries] == sorted(got)
+    assert got["run"] == ("completed", None)
+    assert got["bad"][0] == C.UNREADABLE and got["bad"][1].startswith("unreadable manifest (")
+    assert got["loop"] == (C.SKIPPED, "symlink loop")
+    assert got["out"] == (C.SKIPPED, "link to a directory outside the listed one")
+    assert got["zagain"] == (C.SKIPPED, "link to run, listed already")
+    assert set(got) == {"run", "bad", "loop", "out", "zagain"}
+    (root / "a" / "b" / M.FILENAME).write_text(json.dumps({"schema": M.SCHEMA}))
+    assert C.find_runs(root)[0].name == "a/b"  # a run hides what is inside it
+    (root / "a" / "b" / M.FILENAME).unlink()
+    (root / "a" / "b" / "c" / M.FILENAME).write_text(json.dumps({"schema": M.SCHEMA}))
+    assert C.find_runs(root)[0].name == "a/b/c"  # three levels below: listed
+    alone = C.find_runs(good)
+    assert [(e.name, e.status) for e in alone] == [("run", "completed")]
+
+
+def test_entry_damaged_and_untouched(tmp_path):
+    import time
+
+    import h5py
+
+    from dftseq.record import catalog as C
+
+    run = _make_run(tmp_path)
+    assert not C.untouched_since_end(tmp_path)
+    time.sleep(0.01)
+    (run / M.FILENAME).write_text((run / M.FILENAME).read_text())
+    assert C.untouched_since_end(run)
+    e = C._entry(run, "run")
+    assert e.status == "completed" and e.problem is None and "progress" not in e.manifest
+    time.sleep(0.05)  # ctime ticks coarser than a nanosecond
+    with h5py.File(run / S.FILENAME, "r+") as f:
+        f.attrs["n_checkpoints"] = 2
+    assert not C.untouched_since_end(run)
+    e = C._entry(run, "run")
+    assert e.status == C.DAMAGED
+    assert e.problem == "data.h5 holds 2 checkpoints, a completed run has 3"
+    assert e.manifest["progress"] == {"transitions_done": 10, "checkpoints": 2}
+    (run / S.FILENAME).unlink()
+    (run / S.FILENAME).write_bytes(b"")
+    assert not C.untouched_since_end(run)
+    assert C._entry(run, "run").status == C.DAMAGED
+    (run / M.FILENAME).write_text(json.dumps({"schema": M.SCHEMA, "status": 5}))
+    e = C._entry(run, "run")
+    assert (e.status, e.problem) == (C.UNREADABLE, "damaged manifest: status: expected a "
+                                     "string, got 5")
+    assert C._problem(run, UserError(f"{run}: x")) == "x"
+    assert C._problem(run, UserError(f"{run / M.FILENAME}: y")) == "y"
+    assert C._problem(run, UserError("z")) == "z"
+
+
+def test_catalog_helpers(tmp_path):
+    from dftseq.record import catalog as C
+
+    assert C._reason(OSError(errno.ELOOP, "Too many levels")) == "symlink loop"
+    assert C._reason(OSError(errno.EACCES, "Permission Denied")) == "permission denied"
+    assert C._reason(OSError()) == "OSError"
+    assert C._inside(tmp_path, tmp_path) and C._inside(tmp_path / "a" / "b", tmp_path)
+    assert not C._inside(tmp_path.parent, tmp_path)
+    assert not C._inside(Path(str(tmp_path) + "x"), tmp_path)
+    assert not C._is_run(tmp_path)
+    (tmp_path / M.FILENAME).mkdir()
+    assert not C._is_run(tmp_path)
+
+
+def test_an_unlistable_directory(tmp_path, monkeypatch):
+    from dftseq.record import catalog as C
+
+    (tmp_path / "sub").mkdir()
+    real = os.scandir
+
+    def scandir(path):
+        if Path(path).name == "sub" or Path(path) == tmp_path / "top":
+            raise PermissionError(errno.EACCES, "Permission denied")
+        return real(path)
+
+    monkeypatch.setattr(C.os, "scandir", scandir)
+    entries = C.find_runs(tmp_path)
+    assert [(e.name, e.status, e.problem) for e in entries] == [
+        ("sub", C.SKIPPED, "cannot list it: permission denied")]
+    (tmp_path / "top").mkdir()
+    with pytest.raises(UserError) as info:
+        C.find_runs(tmp_path / "top")
+    assert info.value.message == f"{tmp_path / 'top'}: cannot list it (permission denied)"
