@@ -1400,3 +1400,169 @@ def test_an_unlistable_directory(tmp_path, monkeypatch):
     with pytest.raises(UserError) as info:
         C.find_runs(tmp_path / "top")
     assert info.value.message == f"{tmp_path / 'top'}: cannot list it (permission denied)"
+
+
+# -------------------------------------------------------------------------- labelled
+
+
+def test_to_dataset_names_units_and_values(tmp_path):
+    from dftseq.record.reader import read_run
+
+    rec = read_run(_make_run(tmp_path, manifest={"agent": "abstract", "world": "w"}))
+    ds = rec.to_xarray()
+    assert dict(ds.sizes) == {"trial": 2, "checkpoint": 3, "decision_state": 1, "state": 3,
+                              "target": 2}
+    assert ds["trial"].values.tolist() == [4, 9]
+    assert ds["transition"].values.tolist() == [0, 10, 20]
+    assert ds["transition"].attrs == {"long_name": "transitions per trial",
+                                      "units": "transitions"}
+    assert ds["trial"].attrs == {"long_name": "global trial index (the seed's spawn key)"}
+    assert ds["state"].values.tolist() == ["s0", "s1", "s2"]
+    assert ds["target"].values.tolist() == ["t0", "t1"]
+    assert ds["decision_state"].values.tolist() == ["d0"]
+    pc = ds["policy_correctness"]
+    assert pc.dims == ("trial", "checkpoint") and pc.values.tolist() == rec.policy_correctness.tolist()
+    assert pc.attrs["long_name"] == "policy correctness" and "units" not in pc.attrs
+    assert pc.attrs["description"] == S.CURVES[0].description
+    assert ds["time_steps"].attrs["units"] == "time steps"
+    assert ds["margins"].dims == ("trial", "checkpoint", "decision_state")
+    assert ds["margins"].attrs == {"long_name": "robustness margin", "description": "value of "
+                                   "the correct choice minus the best wrong one"}
+    assert ds["values"].dims == ("trial", "checkpoint", "state", "target")
+    assert ds["values"].attrs["long_name"] == "value"
+    assert ds["values"].attrs["description"] == ("value table: T(s, s') for tlearn, Q(s, b) "
+                                                 "otherwise")
+    d = ds["discovery_transition"]
+    assert d.dims == ("trial",) and d.values.tolist() == [20, -1]
+    assert d.attrs == {"long_name": "discovery transition", "units": "transitions",
+                       "description": S.TRIAL_FIELDS["discovery_transition"][1]}
+    assert ds["discovery_time_step"].attrs["units"] == "time steps"
+    assert "units" not in ds["learned_transition"].attrs
+    assert ds.attrs == {"run_id": "r1", "task": "tk", "learner": "tlearn", "agent": "abstract",
+                        "world": "w"}
+    assert "nodes" not in ds
+    no_values = read_run(rec.path, values=False).to_xarray()
+    assert "values" not in no_values and "state" not in no_values.coords
+
+
+def test_to_dataframe(tmp_path):
+    from dftseq.record.reader import read_run
+
+    rec = read_run(_make_run(tmp_path))
+    df = rec.to_dataframe()
+    assert list(df.index.names) == ["trial", "checkpoint"]
+    assert df.index.tolist() == [(4, 0), (4, 1), (4, 2), (9, 0), (9, 1), (9, 2)]
+    assert df["transition"].tolist() == [0, 10, 20, 0, 10, 20]
+    assert df["episodes"].tolist() == [0, 1, 2, 0, 0, 0]
+    assert set(df.columns) == {"transition", *(c.name for c in S.CURVES)}
+    t = rec.to_dataframe("trials")
+    assert t.index.name == "trial" and t.index.tolist() == [4, 9]
+    assert t["discovery_transition"].tolist() == [20, -1]
+    with pytest.raises(ValueError) as info:
+        rec.to_dataframe("x")
+    assert str(info.value) == "kind must be 'curves' or 'trials', got 'x'"
+
+
+def test_node_log(tmp_path):
+    import h5py
+
+    from dftseq.record.fields import write_field_log
+    from dftseq.record.reader import read_run
+    from dftseq.record.writer import RunWriter
+
+    run = _make_run(tmp_path)
+    with h5py.File(run / S.FILENAME, "r") as f:
+        lengths = RunWriter(f).lengths()
+    with RunWriter.reopen(run / S.FILENAME, lengths) as w:
+        write_field_log(w, {"time": np.array([0.0, 1.0]), "trial": np.array([4, 9]),
+                            "nodes": {"eb1.int": np.array([0.5, 0.25]),
+                                      "cos": np.array([1.0, 2.0])}})
+    rec = read_run(run)
+    assert rec.field_names == ["nodes", "sample_trial", "time"]
+    ds = rec.to_xarray()
+    assert ds["nodes"].dims == ("sample", "node")
+    assert ds["node"].values.tolist() == ["cos", "eb1.int"]
+    assert ds["behaviour"].values.tolist() == ["", "eb1"]
+    assert ds["node_kind"].values.tolist() == ["cos", "int"]
+    assert ds["nodes"].values.tolist() == [[1.0, 0.5], [2.0, 0.25]]
+    assert ds["time"].values.tolist() == [0.0, 1.0]
+    assert ds["time"].attrs == {"long_name": "time step of the sample", "units": "time steps"}
+    assert ds["sample_trial"].values.tolist() == [4, 9]
+    assert ds["sample_trial"].attrs == {"long_name": "trial of the sample"}
+    assert ds["nodes"].attrs == {"long_name": "node activation"}
+    assert ds.attrs["run_id"] == "r1"  # the run's attributes survive the merge
+
+
+def test_labelled_without_xarray(monkeypatch, tmp_path):
+    import sys
+
+    from dftseq.record import labelled as L
+
+    monkeypatch.setitem(sys.modules, "xarray", None)
+    with pytest.raises(UserError) as info:
+        L._xarray()
+    assert info.value.message == "to_xarray/to_dataframe need xarray and pandas"
+    assert info.value.hint == "pip install 'dftseq[xarray]'"
+    assert L._attrs("time", "t") == {"long_name": "t", "units": "time steps"}
+    assert L._attrs("x", "y") == {"long_name": "y"}
+
+
+# ---------------------------------------------------------------------------- fields
+
+
+def test_write_field_log_kinds(tmp_path):
+    import dataclasses
+
+    import h5py
+
+    from dftseq.record.fields import _as_mapping, write_field_log
+    from dftseq.record.writer import RunWriter
+
+    @dataclasses.dataclass
+    class Inner:
+        v: np.ndarray
+
+    class WithDict:
+        def to_dict(self):
+            return {"time": np.array([0.0]), "w": np.array([3])}
+
+    assert _as_mapping({"a": 1}) == {"a": 1}
+    assert _as_mapping(Inner(np.zeros(1)))["v"].tolist() == [0.0]
+    with pytest.raises(TypeError) as info:
+        _as_mapping(5)
+    assert str(info.value) == "cannot record a field log of type int"
+    with RunWriter.create(tmp_path / "d.h5", trial_ids=[0], names=NAMES, value_shape=None,
+                          events=False, attrs={}) as w:
+        write_field_log(w, {"time": np.array([0.0, 1.0]), "inner": Inner(np.array([1, 2])),
+                            "names": ["a", "b"], "empty": [], "nums": [1, 2], "label": "L",
+                            "n": 3, "x": 0.5, "flag": True, "g": np.int32(7),
+                            "zero_d": np.array(1.0), "none": None})
+        write_field_log(w, WithDict(), prefix="p/", group="demo")
+    with h5py.File(tmp_path / "d.h5") as f:
+        g = f["fields"]
+        assert g["time"][()].tolist() == [0.0, 1.0] and g["inner/v"][()].tolist() == [1, 2]
+        assert sorted(g.attrs) == ["description", "flag", "g", "label", "n", "names", "x"]
+        assert [g.attrs[k] for k in ("label", "n", "x", "flag", "g")] == ["L", 3, 0.5, True, 7]
+        assert list(g.attrs["names"]) == ["a", "b"]
+        assert "zero_d" not in g and "empty" not in g.attrs and "nums" not in g.attrs
+        assert [d.label for d in g["inner/v"].dims] == ["time"]
+        assert f["demo/p/time"][()].tolist() == [0.0] and f["demo/p/w"][()].tolist() == [3]
+        assert [d.label for d in f["demo/p/w"].dims] == ["time"]
+
+
+def test_field_log_keeps_an_older_files_names(tmp_path):
+    import h5py
+
+    from dftseq.record.fields import _stored, write_field_log
+    from dftseq.record.writer import RunWriter
+
+    with RunWriter.create(tmp_path / "d.h5", trial_ids=[0], names=NAMES, value_shape=None,
+                          events=False, attrs={}) as w:
+        assert _stored(w, "trial", "fields") == "sample_trial"
+        assert _stored(w, "trial", "nothere") == "sample_trial"
+        w.append_series("trial", np.array([1]))  # as files before sample_trial were written
+        assert _stored(w, "trial", "fields") == "trial"
+        write_field_log(w, {"time": np.array([0.0]), "trial": np.array([2])})
+        assert _stored(w, "x", "fields") == "x"
+    with h5py.File(tmp_path / "d.h5") as f:
+        assert f["fields/trial"][()].tolist() == [1, 2] and "sample_trial" not in f["fields"]
