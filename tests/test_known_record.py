@@ -1421,7 +1421,8 @@ def test_to_dataset_names_units_and_values(tmp_path):
     assert ds["target"].values.tolist() == ["t0", "t1"]
     assert ds["decision_state"].values.tolist() == ["d0"]
     pc = ds["policy_correctness"]
-    assert pc.dims == ("trial", "checkpoint") and pc.values.tolist() == rec.policy_correctness.tolist()
+    assert pc.dims == ("trial", "checkpoint")
+    assert pc.values.tolist() == rec.policy_correctness.tolist()
     assert pc.attrs["long_name"] == "policy correctness" and "units" not in pc.attrs
     assert pc.attrs["description"] == S.CURVES[0].description
     assert ds["time_steps"].attrs["units"] == "time steps"
