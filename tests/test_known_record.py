@@ -1567,3 +1567,122 @@ def test_field_log_keeps_an_older_files_names(tmp_path):
         assert _stored(w, "x", "fields") == "x"
     with h5py.File(tmp_path / "d.h5") as f:
         assert f["fields/trial"][()].tolist() == [1, 2] and "sample_trial" not in f["fields"]
+
+
+# ------------------------------------------------------------------------------ lock
+
+
+def test_run_lock(tmp_path, monkeypatch):
+    from dftseq.record import lock
+
+    lk = lock.RunLock(tmp_path)
+    assert lk.path == tmp_path / "run.lock" and lk.fd is None
+    assert not lock.is_locked(tmp_path)  # no lock file
+    with lk as held:
+        assert held is lk and lk.fd is not None
+        assert oct(lk.path.stat().st_mode & 0o777) == oct(0o644 & ~_umask())
+        assert lock.is_locked(tmp_path)
+        with pytest.raises(UserError) as info:
+            lock.RunLock(tmp_path).acquire()
+        assert info.value.message == f"{tmp_path}: another dftseq process is writing this run"
+        assert info.value.hint == "wait for it to finish, or stop it"
+    assert lk.fd is None and not lock.is_locked(tmp_path) and lk.path.is_file()
+    lk.release()  # twice: nothing
+    lk.acquire()
+    lk.release()
+    monkeypatch.setattr(lock, "fcntl", None)
+    assert not lock.is_locked(tmp_path)
+    with lock.RunLock(tmp_path), lock.RunLock(tmp_path):
+        pass  # no advisory locks on this system: nothing refuses
+
+
+def _umask() -> int:
+    old = os.umask(0)
+    os.umask(old)
+    return old
+
+
+def test_is_locked_when_the_lock_file_cannot_be_opened(tmp_path, monkeypatch):
+    from dftseq.record import lock
+
+    (tmp_path / lock.FILENAME).write_text("")
+
+    def refuse(path, flags, *a):
+        raise PermissionError(errno.EACCES, "no")
+
+    monkeypatch.setattr(lock.os, "open", refuse)
+    assert lock.is_locked(tmp_path) is False
+
+
+# ------------------------------------------------------------------ writer failures
+
+
+def test_close_raises_the_flush_error_after_closing(tmp_path, monkeypatch):
+    from dftseq.record import writer as W
+
+    w = W.RunWriter.create(tmp_path / "d.h5", trial_ids=[0], names=NAMES, value_shape=None,
+                           events=False, attrs={})
+    real_flush = w.f.flush
+    released = []
+    monkeypatch.setattr(W, "release", lambda f: (released.append(f), f.close()))
+
+    def full():
+        raise OSError(errno.ENOSPC, "full")
+
+    w.f.flush = full
+    with pytest.raises(OSError) as info:
+        w.close()
+    assert info.value.errno == errno.ENOSPC and released == [w.f]
+    assert not w.f.id.valid
+    w.f.flush = real_flush
+
+
+def test_release_closes_every_object(tmp_path):
+    import h5py
+
+    from dftseq.record.writer import release
+
+    f = h5py.File(tmp_path / "r.h5", "w")
+    ds = f.create_dataset("x", data=np.zeros(3))
+    g = f.create_group("g")
+    release(f)
+    assert not f.id.valid and not ds.id.valid and not g.id.valid
+    release(f)  # already closed: nothing
+    with h5py.File(tmp_path / "r.h5", "r") as again:
+        assert again["x"].shape == (3,)
+
+
+def test_quiet_h5_teardown_filters_only_h5py_release_errors(monkeypatch):
+    import sys
+    import types
+
+    from dftseq.record import writer as W
+
+    seen = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda info: seen.append(("u", info)))
+    monkeypatch.setattr(sys, "excepthook", lambda k, v, tb: seen.append(("e", v)))
+    W.quiet_h5_teardown()
+    hook = sys.unraisablehook
+    W.quiet_h5_teardown()  # installed once
+    assert sys.unraisablehook is hook
+    h5_err = RuntimeError("Can't decrement id ref count (errno = 28, error message = 'No "
+                          "space')")
+
+    class H5Obj:
+        def __repr__(self):
+            return "<h5py._objects.ObjectID>"
+
+    sys.unraisablehook(types.SimpleNamespace(exc_value=h5_err, object=H5Obj()))
+    assert seen == []
+    other = types.SimpleNamespace(exc_value=RuntimeError("errno = 5"), object=object())
+    sys.unraisablehook(other)
+    assert seen == [("u", other)]
+    plain = types.SimpleNamespace(exc_value=ValueError("errno = 28"), object=H5Obj())
+    sys.unraisablehook(plain)
+    assert seen[-1] == ("u", plain)
+    assert W._h5_teardown_error(OSError("errno = 28"), "h5py x")
+    assert not W._h5_teardown_error(OSError("other"), "h5py x")
+    assert not W._h5_teardown_error(None, "h5py")
+    err = ValueError("x")
+    sys.excepthook(ValueError, err, None)
+    assert seen[-1] == ("e", err)
