@@ -1047,3 +1047,21 @@ def test_cli_reproduce_passes_its_options(tmp_path, monkeypatch):
     assert res.exit_code == 0 and res.stdout == f"{tmp_path / 'bullet'}\n"
     assert calls == [("bullet", (tmp_path / "b", False, Path("runs"), 0, None, 2, None,
                                  None), {})]
+
+
+def test_read_config_applies_the_spec_limits(tmp_path):
+    """sweep.yaml is read as safely as a task file: flow depth, the node budget with aliases
+    expanded, no tags."""
+    path = tmp_path / layout.SWEEP_FILE
+    aliases = ["a0: &a0 [1,1,1,1,1,1,1,1,1,1]"]
+    aliases += [f"a{i}: &a{i} [" + ",".join([f"*a{i - 1}"] * 10) + "]" for i in range(1, 7)]
+    for text, message in [
+        ("a: " + "[" * 40 + "]" * 40 + "\n", f"{path}: nested deeper than 32 levels"),
+        ("\n".join(aliases) + "\n", f"{path}: more than 100,000 values (aliases expanded)"),
+        ("schema: !foo x\n", f"{path}: damaged sweep file (could not determine a constructor "
+                             "for the tag '!foo')"),
+    ]:
+        path.write_text(text)
+        with pytest.raises(UserError) as info:
+            layout.read_config(tmp_path)
+        assert info.value.message == message
