@@ -430,7 +430,7 @@ def _good_manifest(**kw) -> dict:
      "heartbeat_utc: expected a UTC time like 2026-01-31T12:00:00Z, got 'yesterday'"),
     ({"task": "x" * 100}, None),
     ({"run_id": ["y" * 100]}, "run_id: expected a string, got " + json.dumps(["y" * 100])[:60]),
-])
+], ids=[f"case{i}" for i in range(20)])
 def test_manifest_problem_names_the_field(change, problem):
     assert M.manifest_problem(_good_manifest(**change)) == problem
 

@@ -39,7 +39,7 @@ def test_parse_axis_strips_key_and_values_and_parses_each():
      "--grid learner.alpha=0.05,0.1"),
     (" =1", "--grid ' =1': empty key or value", "--grid learner.alpha=0.05,0.1"),
     ("a.b=1,2,1", "--grid 'a.b=1,2,1': a value is listed twice", None),
-])
+], ids=[f"case{i}" for i in range(4)])
 def test_parse_axis_errors_say_what_and_how(item, message, hint):
     with pytest.raises(UserError) as info:
         parse_axis(item)
@@ -226,7 +226,7 @@ def test_read_config_refuses_what_is_not_a_sweep(tmp_path):
     ({"cells": []}, "cells: expected a list of cells"),
     ({"cells": {"index": 0}}, "cells: expected a list of cells"),
     ({"cells": [None]}, "cells[0]: expected index, label, key and overrides KEY=VALUE"),
-])
+], ids=[f"case{i}" for i in range(11)])
 def test_config_problems_by_field(tmp_path, change, problem):
     from ruamel.yaml import YAML
 
@@ -245,7 +245,7 @@ def test_config_problems_by_field(tmp_path, change, problem):
     {"index": 0, "label": "l", "key": "k", "overrides": ["b1"]},
     {"index": 0, "label": "l", "key": "k", "overrides": [1]},
     {"label": "l", "key": "k", "overrides": []},
-])
+], ids=[f"case{i}" for i in range(7)])
 def test_each_bad_cell_field_is_named(bad):
     good = {"index": 0, "label": "l", "key": "k", "overrides": ["b=1"]}
     assert layout._config_problem(_config(cells=[good])) is None
@@ -404,7 +404,7 @@ def _dead_pid() -> int:
     (json.dumps({"hostname": socket.gethostname()}), False),
     (json.dumps({"hostname": socket.gethostname(), "pid": os.getpid()}), True),
     ("dead", False),
-])
+], ids=[f"case{i}" for i in range(8)])
 def test_sweep_lock_takes_over_only_stale_locks(tmp_path, owner, held):
     if owner == "dead":
         owner = json.dumps({"hostname": socket.gethostname(), "pid": _dead_pid()})
@@ -970,7 +970,7 @@ def test_run_installs_both_handlers_and_restores_them(monkeypatch):
     (["--resume", "x", "--set", "a=1"], None),
     (["--resume", "x", "--transitions", "5"], None),
     ([], ["error: missing TASK.yaml", "hint: dftseq sweep TASK.yaml --grid KEY=V1,V2"]),
-])
+], ids=[f"case{i}" for i in range(5)])
 def test_cli_sweep_bad_options(tmp_path, args, lines):
     res = _cli("sweep", *args, "--sweeps-dir", tmp_path)
     assert res.exit_code == 2
@@ -1008,7 +1008,7 @@ def test_cli_commands_are_registered_with_their_help():
      ["error: --workers and --scheduler apply to --level bullet"]),
     (["--trials", "3"], ["error: --trials applies to --level neural and bullet",
                          "hint: the transition-level report uses the paper's trial counts"]),
-])
+], ids=[f"case{i}" for i in range(4)])
 def test_cli_reproduce_bad_options(args, lines):
     res = _cli("reproduce", *args)
     assert res.exit_code == 2 and res.stderr.splitlines() == lines
