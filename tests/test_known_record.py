@@ -1686,3 +1686,129 @@ def test_quiet_h5_teardown_filters_only_h5py_release_errors(monkeypatch):
     err = ValueError("x")
     sys.excepthook(ValueError, err, None)
     assert seen[-1] == ("e", err)
+
+
+# ------------------------------------------------- what the first mutmut pass showed
+
+
+def test_catalog_entries_keep_their_path_and_links_inside_are_followed(tmp_path):
+    from dftseq.record import catalog as C
+
+    root = tmp_path / "runs"
+    root.mkdir()
+    run = _make_run(root)
+    (root / "alink").symlink_to(run)  # inside the root, visited before run itself
+    (root / "up").symlink_to(root)  # the root again
+    (root / "bad").mkdir()
+    (root / "bad" / M.FILENAME).write_text("{")
+    entries = {e.name: e for e in C.find_runs(root)}
+    assert set(entries) == {"alink", "up", "bad"}
+    assert entries["alink"].status == "completed" and entries["alink"].path == root / "alink"
+    assert entries["alink"].manifest["run_id"] == "r1"
+    assert entries["up"].problem == "link to runs, listed already"
+    assert entries["up"].path == root / "up" and entries["up"].manifest == {}
+    assert entries["bad"].path == root / "bad" and entries["bad"].manifest == {}
+
+
+def test_untouched_since_end_needs_a_non_empty_file(tmp_path):
+    import time
+
+    from dftseq.record import catalog as C
+
+    run = tmp_path / "r"
+    run.mkdir()
+    (run / S.FILENAME).write_bytes(b"")
+    time.sleep(0.05)
+    (run / M.FILENAME).write_text("{}")
+    assert not C.untouched_since_end(run)  # empty: never trusted
+    (run / S.FILENAME).write_bytes(b"x")
+    time.sleep(0.05)
+    (run / M.FILENAME).write_text("{}")
+    assert C.untouched_since_end(run)  # one byte, older than the manifest
+
+
+def test_pid_alive_without_procfs_and_with_a_parenthesis_in_the_name(monkeypatch):
+    real = Path.read_text
+
+    def stat_of(text):
+        def read(self, *a, **k):
+            if str(self).startswith("/proc/") and str(self).endswith("/stat"):
+                if text is None:
+                    raise OSError("no procfs")
+                return text
+            return real(self, *a, **k)
+        return read
+
+    monkeypatch.setattr(Path, "read_text", stat_of(None))
+    assert M._pid_alive(os.getpid())  # no procfs: the signal check decides
+    monkeypatch.setattr(Path, "read_text", stat_of(f"{os.getpid()} (x) Z (y) S 1 1"))
+    assert M._pid_alive(os.getpid())  # the state follows the last ")"
+    monkeypatch.setattr(Path, "read_text", stat_of(f"{os.getpid()} (x) S (y) Z 1 1"))
+    assert not M._pid_alive(os.getpid())
+
+
+def test_finish_records_the_error(tmp_path):
+    m = M.Manifest(tmp_path / M.FILENAME, {"schema": M.SCHEMA,
+                                           "started_utc": "2026-01-01T00:00:00Z"})
+    m.finish("failed", error={"type": "ValueError", "message": "m"})
+    assert json.loads(m.path.read_text())["error"] == {"type": "ValueError", "message": "m"}
+
+
+def test_git_is_asked_with_a_timeout_and_staged_changes_count(tmp_path, monkeypatch):
+    import subprocess
+
+    from dftseq.record import provenance as P
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+
+    git("init", "-q", "-b", "main")
+    git("config", "user.email", "t@t")
+    git("config", "user.name", "t")
+    (tmp_path / "a.txt").write_text("one\n")
+    git("add", "a.txt")
+    git("commit", "-qm", "c")
+    (tmp_path / "a.txt").write_text("two\n")
+    git("add", "a.txt")  # staged: `git diff` alone would show nothing
+    info, diff = P.git_info(tmp_path)
+    assert info["dirty"] and "-one\n+two\n" in diff
+    monkeypatch.setattr(P, "_MAX_DIFF_BYTES", len(diff))
+    assert P.git_info(tmp_path)[1] == diff  # exactly at the limit: kept whole
+    seen = {}
+    real = subprocess.run
+
+    def run(*a, **k):
+        seen.update(k)
+        return real(*a, **k)
+
+    monkeypatch.setattr(P.subprocess, "run", run)
+    P._git(tmp_path, "status")
+    assert seen["timeout"] == P._GIT_TIMEOUT_S == 5.0
+
+
+def test_a_trial_converged_at_transition_zero_stays_converged():
+    tr = R.ConvergenceTracker(np.array([0, 5]))
+    assert tr.update(np.array([1.0, 1.0]), 10).tolist() == [0, 5]
+
+
+def test_run_dirs_in_a_missing_nested_directory_and_safe_names(tmp_path):
+    d = rundir.create_run_dir(tmp_path / "a" / "b", "n", "l")
+    assert d.parent == tmp_path / "a" / "b"
+    assert rundir.safe_component("X-a-X") == "X-a-X"
+
+
+def test_utc_stamp_is_utc_whatever_the_local_zone(monkeypatch):
+    import time
+
+    monkeypatch.setenv("TZ", "Asia/Tokyo")
+    time.tzset()
+    try:
+        t = datetime(2026, 1, 2, 3, 4, 5, tzinfo=timezone.utc)
+        assert rundir.utc_stamp(t) == "20260102-030405"
+    finally:
+        monkeypatch.undo()
+        time.tzset()
+
+
+def test_ensure_space_asks_the_disk_of_the_file(tmp_path):
+    space.ensure_space(tmp_path / "data.h5", 1)  # the real statvfs of tmp_path: room for a byte
