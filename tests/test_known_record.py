@@ -1812,3 +1812,31 @@ def test_utc_stamp_is_utc_whatever_the_local_zone(monkeypatch):
 
 def test_ensure_space_asks_the_disk_of_the_file(tmp_path):
     space.ensure_space(tmp_path / "data.h5", 1)  # the real statvfs of tmp_path: room for a byte
+
+
+def test_second_pass_details(tmp_path):
+    import h5py
+
+    from dftseq.record import dims as D
+
+    assert S.chunk_rows(1, 10**6) == S.MAX_CHUNK_BYTES
+    assert D.series_name("x/a/timeline/trial") == "x/a/timeline/attempt_trial"
+    s = R.result_summary(np.array([1.0]), np.array([3]), np.array([-1]), 5, 2,
+                         learned=np.array([0]))
+    assert s["discovery_rate"] == 1.0 and s["learned_rate"] == 1.0
+    assert s["learned_transition_median"] == 0.0
+    assert R.convergence(np.array([[1.0], [0.5]]), np.array([7])).tolist() == [7, -1]
+    with h5py.File(tmp_path / "s.h5", "w") as f:
+        root = D.root_scales(f, np.array([1]), {"states": [], "targets": [],
+                                                "decision_states": []})
+        assert root["checkpoint"].dtype == np.int64 and root["trial"].dtype == np.int64
+        g = f.create_group("log")
+        g.create_group("time")  # not a dataset: nothing to label
+        D.label_field_log(g)
+        del g["time"]
+        g["time"] = np.arange(3.0)
+        g["rec"] = np.zeros(3, dtype=[("a", "i4")])  # structured rows: no scales
+        g["demo/time"] = np.arange(3.0)  # another log nested here
+        g["demo/y"] = np.zeros(3)
+        D.label_field_log(g)
+        assert not D.is_attached(g["rec"]) and not D.is_attached(g["demo/y"])
