@@ -1703,6 +1703,14 @@ def test_catalog_entries_keep_their_path_and_links_inside_are_followed(tmp_path)
     (root / "bad" / M.FILENAME).write_text("{")
     entries = {e.name: e for e in C.find_runs(root)}
     assert set(entries) == {"alink", "up", "bad"}
+    assert entries["alink"].problem is None
+    import time
+
+    time.sleep(0.05)
+    (run / M.FILENAME).write_text((run / M.FILENAME).read_text())  # after data.h5: untouched
+    again = {e.name: e for e in C.find_runs(root)}["alink"]
+    assert (again.path, again.name, again.status) == (root / "alink", "alink", "completed")
+    assert "progress" not in again.manifest
     assert entries["alink"].status == "completed" and entries["alink"].path == root / "alink"
     assert entries["alink"].manifest["run_id"] == "r1"
     assert entries["up"].problem == "link to runs, listed already"

@@ -1065,3 +1065,52 @@ def test_read_config_applies_the_spec_limits(tmp_path):
         with pytest.raises(UserError) as info:
             layout.read_config(tmp_path)
         assert info.value.message == message
+
+
+def test_summary_edges_at_transition_zero_and_of_a_written_run(tmp_path):
+    from test_known_record import _make_run
+
+    from dftseq.sweep.summary import summarize_run
+
+    s = summarize([1.0, 1.0], [0, 5], [0, -1])
+    assert s["convergence_rate"] == 0.5 and s["convergence_transition_median"] == 0.0
+    run = _make_run(tmp_path)  # policy correctness [[0, .25, .5], [.5, .5, .5]]
+    assert summarize_run(run) == summarize(np.array([0.5, 0.5]), np.array([20, -1]),
+                                           np.array([-1, -1]))
+    (tmp_path / "e").mkdir()
+    empty = _make_run(tmp_path / "e", checkpoints=0)
+    assert summarize_run(empty) == summarize(np.zeros(2), np.array([-1, -1]),
+                                             np.array([-1, -1]))
+
+
+def test_results_csv_of_cells_without_values():
+    text = layout.results_csv([{"index": 0, "label": "a", "status": "failed"}])
+    assert text.splitlines()[1] == "0,a,failed" + "," * 14
+
+
+def test_run_cell_times_itself_and_passes_the_overrides(tmp_path, monkeypatch):
+    import time
+
+    import dftseq.run
+    from dftseq.sweep import work
+
+    monkeypatch.setattr(work, "worker_stop", lambda: None)
+    seen = []
+
+    def fake_train(loaded, runs_dir, **kw):
+        seen.append(loaded.overrides)
+        (tmp_path / "r").mkdir(exist_ok=True)
+        return _fake_outcome("interrupted", None, tmp_path / "r")
+
+    monkeypatch.setattr(dftseq.run, "train", fake_train)
+    job = _job(1, task_text=TASK.read_text(), task_path=str(TASK), runs_dir=str(tmp_path),
+               overrides=("run.trials=1",))
+    t0 = time.perf_counter()
+    r = work.run_cell(job)
+    elapsed = time.perf_counter() - t0
+    assert seen == [["run.trials=1"]] and 0 <= r["wall_s"] <= elapsed
+    bad = _job(2, task_text="name: [", task_path="bad.yaml")
+    t0 = time.perf_counter()
+    r = work.run_cell(bad)
+    elapsed = time.perf_counter() - t0
+    assert 0 <= r["wall_s"] <= elapsed
