@@ -602,20 +602,29 @@ def test_provenance(tmp_path):
     assert P._git(tmp_path / "missing", "status") is None
 
 
+def _git_checkout(path):
+    """A git repository at ``path`` with one commit of ``a.txt`` ("one"); returns a
+    function that runs git there."""
+    import subprocess
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(path), *args], check=True, capture_output=True)
+
+    git("init", "-q", "-b", "main")
+    git("config", "user.email", "t@t")
+    git("config", "user.name", "t")
+    (path / "a.txt").write_text("one\n")
+    git("add", "a.txt")
+    git("commit", "-qm", "c")
+    return git
+
+
 def test_git_info_of_a_checkout(tmp_path, monkeypatch):
     import subprocess
 
     from dftseq.record import provenance as P
 
-    def git(*args):
-        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
-
-    git("init", "-q", "-b", "main")
-    git("config", "user.email", "t@t")
-    git("config", "user.name", "t")
-    (tmp_path / "a.txt").write_text("one\n")
-    git("add", "a.txt")
-    git("commit", "-qm", "c")
+    git = _git_checkout(tmp_path)
     head = subprocess.run(["git", "-C", str(tmp_path), "rev-parse", "HEAD"], check=True,
                           capture_output=True, text=True).stdout.strip()
     (tmp_path / "untracked.txt").write_text("u")
@@ -1767,15 +1776,7 @@ def test_git_is_asked_with_a_timeout_and_staged_changes_count(tmp_path, monkeypa
 
     from dftseq.record import provenance as P
 
-    def git(*args):
-        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
-
-    git("init", "-q", "-b", "main")
-    git("config", "user.email", "t@t")
-    git("config", "user.name", "t")
-    (tmp_path / "a.txt").write_text("one\n")
-    git("add", "a.txt")
-    git("commit", "-qm", "c")
+    git = _git_checkout(tmp_path)
     (tmp_path / "a.txt").write_text("two\n")
     git("add", "a.txt")  # staged: `git diff` alone would show nothing
     info, diff = P.git_info(tmp_path)

@@ -54,6 +54,19 @@ def backproject(frame: RGBD, rows: np.ndarray, cols: np.ndarray,
     return x[:, :3] / x[:, 3:]
 
 
+def _points(frame: RGBD, mask: np.ndarray, columns: np.ndarray, depth: np.ndarray | None,
+            min_pixels: int) -> np.ndarray | None:
+    """World points (N, 3) of the ``mask`` pixels within image ``columns`` that have a depth
+    return, or None if fewer than ``min_pixels``."""
+    sel = np.zeros_like(mask)
+    sel[:, columns] = mask[:, columns]
+    sel &= frame.depth < 1.0
+    rows, cols = np.nonzero(sel)
+    if rows.size < min_pixels:
+        return None
+    return backproject(frame, rows, cols, depth)
+
+
 def locate(frame: RGBD, mask: np.ndarray, columns: np.ndarray, eye: np.ndarray,
            depth: np.ndarray | None = None, behind: float = 0.0,
            min_pixels: int = 2) -> np.ndarray | None:
@@ -63,13 +76,10 @@ def locate(frame: RGBD, mask: np.ndarray, columns: np.ndarray, eye: np.ndarray,
     further along the horizontal viewing direction (a cube's centre lies half an edge behind
     its front face). None if fewer than ``min_pixels`` pixels qualify.
     """
-    sel = np.zeros_like(mask)
-    sel[:, columns] = mask[:, columns]
-    sel &= frame.depth < 1.0
-    rows, cols = np.nonzero(sel)
-    if rows.size < min_pixels:
+    pts = _points(frame, mask, columns, depth, min_pixels)
+    if pts is None:
         return None
-    p = np.median(backproject(frame, rows, cols, depth), axis=0)
+    p = np.median(pts, axis=0)
     ray = p[:2] - eye[:2]
     norm = float(np.hypot(*ray))
     if behind and norm > 1e-6:
@@ -120,13 +130,9 @@ def locate_box(frame: RGBD, mask: np.ndarray, columns: np.ndarray, eye: np.ndarr
     found - or of the ``prior`` estimate - is outside the image, or the eye is above the box:
     then the nearest pixels seen are inside the box (the near wall is under the camera).
     """
-    sel = np.zeros_like(mask)
-    sel[:, columns] = mask[:, columns]
-    sel &= frame.depth < 1.0
-    rows, cols = np.nonzero(sel)
-    if rows.size < min_pixels:
+    pts = _points(frame, mask, columns, depth, min_pixels)
+    if pts is None:
         return None
-    pts = backproject(frame, rows, cols, depth)
     centre = np.median(pts, axis=0)
     for a in range(2):
         lo, hi = np.quantile(pts[:, a], (quantile, 1.0 - quantile))
