@@ -214,7 +214,8 @@ def _mechanism_figure(fronts: dict[tuple[int, int], Frontier], ctx: Context):  #
               title="at the frontier (greedy: search again)")
     a_eps.set(xlabel="log10 ε when the prefix stopped growing", ylabel="unlearned trials",
               title="exploration left")
-    a_pos.legend(fontsize=6)
+    fig.legend(*a_pos.get_legend_handles_labels(), fontsize=7, ncol=3,
+               loc="outside lower center")  # below the panels: in one it hid the bars
     apply_style(fig)
     return save(fig, ctx.fig_dir, "remedies_mechanism")[0]
 
