@@ -19,7 +19,8 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("dftseq.errors", "dftseq.data", "dftseq.worlds")),
     ("stats", ("dftseq.analysis.stats",)),  # statistics: numpy/scipy only, shared by sweeps
     ("spec", ("dftseq.spec",)),
-    ("rng", ("dftseq.learn.rng",)),  # random streams, shared by learner and world kernels
+    # kernel primitives shared by learner and world kernels: random streams, indices
+    ("rng", ("dftseq.learn.rng", "dftseq.learn.index")),
     ("worlds.abstract", ("dftseq.worlds.abstract",)),
     ("learn", ("dftseq.learn",)),
     ("dft", ("dftseq.dft",)),

@@ -86,6 +86,6 @@ def test_rows_leaving_and_reentering_the_window_keep_the_time_exact(params):
     D, left = len(WINDOWED.decision_states), 0
     for _ in range(60):
         batch.advance(100)
-        last = batch.trk[:, tracking.N_HEAD + D :]
+        last = batch.trk[:, tracking.N_HEAD : tracking.N_HEAD + D]
         left += int((last < batch.transitions_done - tracking.window(params)).sum())
     assert left > 0  # the case this test is about did happen

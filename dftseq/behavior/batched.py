@@ -294,12 +294,12 @@ def _refresh_caches() -> None:
 
     from dftseq.behavior import lockstep, organiser, transition
     from dftseq.dft import blocknodes, fastmath, fastnodes, noise, sigmoid
-    from dftseq.learn import _jitcache, params, rng, tracking
+    from dftseq.learn import _jitcache, index, params, rng, tracking
     from dftseq.worlds.abstract import model
 
     _jitcache.refresh_if_sources_changed(
         [sys.modules[__name__], cx, lockstep, blocknodes, transition],
-        sources=[rng, rules, params, tracking, dynamics, model, cx, organiser, fastnodes,
+        sources=[index, rng, rules, params, tracking, dynamics, model, cx, organiser, fastnodes,
                  fastmath, noise, sigmoid])
 
 

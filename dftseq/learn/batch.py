@@ -15,7 +15,7 @@ Stacked per-trial arrays (leading axis = trials in the batch):
 ``ivars (n, rules.N_IVARS) int64``, ``fvars (n, rules.N_FVARS) float64``,
 ``wvars (n, N_WVARS) int64`` (world state and counters, ``W_*`` below) and
 ``creward (n,) float64`` (cumulative reward), ``trk (n, tracking.size(D)) int64`` and
-``trkf (n, 2D) float64`` (the exact-learning trackers; ``dix`` maps states to decision
+``trkf (n, D) float64`` (the exact-learning trackers; ``dix`` maps states to decision
 indices); ``phi`` the shaping
 potential over states (empty: none, ``rules.potential_of``).
 
@@ -87,6 +87,7 @@ def _advance_trial(
     log_int, log_reward, log_n,
 ):
     """Advance trial ``t`` by ``n_steps`` transitions (arguments as in ``advance_batch``)."""
+    p = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10])
     B = fail_prob.shape[1]
     K = values.shape[0] // (B + 1)
     cap = log_int.shape[1]
@@ -182,11 +183,11 @@ def _refresh_caches() -> None:
     """Flush the compiled caches if any inlined source changed (see ``_jitcache``)."""
     import sys
 
-    from dftseq.learn import _jitcache, metrics, params, rng
+    from dftseq.learn import _jitcache, index, metrics, params, rng
     from dftseq.worlds.abstract import dynamics, model
 
     _jitcache.refresh_if_sources_changed(
-        [rng, rules, metrics, params, tracking, dynamics, model, sys.modules[__name__]]
+        [index, rng, rules, metrics, params, tracking, dynamics, model, sys.modules[__name__]]
     )
 
 

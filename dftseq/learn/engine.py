@@ -261,18 +261,29 @@ class TrialBatch:
     def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
         """Restore a :meth:`state_dict` of the same trial ids and root seed."""
         check_owner(d, self.trial_ids, self.root_seed)
+        current = _current_trackers(d, self.trk, self.trkf)
         for k in _STATE_KEYS:
-            if k in ("trk", "trkf") and k not in d:  # saved before exact tracking
+            if k in ("trk", "trkf") and not current:
                 continue
             cur = getattr(self, k)
             src = np.asarray(d[k])
             if src.shape != cur.shape:
                 raise ValueError(f"state_dict[{k!r}] has shape {src.shape}, expected {cur.shape}")
             cur[...] = src.astype(cur.dtype, copy=False)
-        if "trk" not in d or "trkf" not in d:  # from the tables now: learned since now
+        if not current:  # from the tables now: learned since now
             self.trk, self.trkf = tracking.new_trackers(
                 self.values, self.fvars, self.n_columns, self.n_behaviours, self._dec,
                 self._corr, self.params, self.transitions_done, self.wvars[:, kernel.W_TIME])
+
+
+def _current_trackers(d: dict[str, np.ndarray], trk: np.ndarray, trkf: np.ndarray) -> bool:
+    """Whether a saved state holds trackers of this version's layout (states saved before
+    exact tracking, or by an earlier layout of it, have theirs rebuilt from the tables)."""
+    if "trk" not in d or "trkf" not in d:
+        return False
+    saved = np.asarray(d["trk"])
+    return (saved.shape == trk.shape and np.asarray(d["trkf"]).shape == trkf.shape
+            and bool(np.all(saved[:, tracking.TK_LAYOUT] == tracking.LAYOUT)))
 
 
 def run_trials(

@@ -66,6 +66,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from dftseq.learn.index import ix
 from dftseq.learn.params import (
     ACCUMULATING,
     BOOTSTRAP_MAX,
@@ -108,6 +109,9 @@ FV_PEND_R = 1  # reward of the pending transition
 FV_DRIFT = 2  # Σ over updates of |αδ|·max E: no entry moved more since the start
 N_FVARS = 3
 FV_STATE_EPS = 3  # per-state ε: fvars[FV_STATE_EPS + s] (only with per_state_epsilon)
+
+
+_SMALLEST_POSITIVE = 5e-324  # the smallest positive double (math.ulp(0.0))
 
 
 def check_params(params: LearnerParams) -> None:
@@ -189,11 +193,11 @@ def new_memory(params: LearnerParams, n_behaviours: int) -> dict[str, np.ndarray
 @numba.njit(cache=True, inline="always")
 def greedy(values: np.ndarray, base: int, n: int, ties: int, rng: np.ndarray) -> int:
     """Index of the largest of ``values[base:base+n]``; exact ties by ``ties`` (may draw)."""
-    best = values[base]
+    best = values[ix(base)]
     first = 0
     count = 1
     for k in range(1, n):
-        v = values[base + k]
+        v = values[ix(base + k)]
         if v > best:
             best = v
             first = k
@@ -204,7 +208,7 @@ def greedy(values: np.ndarray, base: int, n: int, ties: int, rng: np.ndarray) ->
         return first
     j = below(rng, count)
     for k in range(first, n):
-        if values[base + k] == best:
+        if values[ix(base + k)] == best:
             if j == 0:
                 return k
             j -= 1
@@ -214,7 +218,7 @@ def greedy(values: np.ndarray, base: int, n: int, ties: int, rng: np.ndarray) ->
 @numba.njit(cache=True, inline="always")
 def epsilon_of(p: np.ndarray, fvars: np.ndarray, s: int) -> float:
     """ε of a choice in state ``s``: the global one, or the state's own."""
-    return fvars[FV_STATE_EPS + s] if p[P_STATE_EPS] == 1.0 else fvars[FV_EPS]
+    return fvars[ix(FV_STATE_EPS + s)] if p[P_STATE_EPS] == 1.0 else fvars[FV_EPS]
 
 
 @numba.njit(cache=True, inline="always")
@@ -224,8 +228,8 @@ def shaped(p: np.ndarray, phi: np.ndarray, s: int, s_next: int, r: float,
     r itself)."""
     if phi.shape[0] == 0:
         return r
-    nxt = 0.0 if terminal else phi[s_next]
-    return r + p[P_GAMMA] * nxt - phi[s]
+    nxt = 0.0 if terminal else phi[ix(s_next)]
+    return r + p[P_GAMMA] * nxt - phi[ix(s)]
 
 
 @numba.njit(cache=True, inline="always")
@@ -242,10 +246,11 @@ def select(
 @numba.njit(cache=True, inline="always")
 def row_max(values: np.ndarray, base: int, n: int) -> float:
     """max(values[base:base+n])."""
-    m = values[base]
+    m = values[ix(base)]
     for k in range(1, n):
-        if values[base + k] > m:
-            m = values[base + k]
+        v = values[ix(base + k)]
+        if v > m:
+            m = v
     return m
 
 
@@ -260,14 +265,14 @@ def _credit(
         base = (i // K) * K
         for k in range(base, base + K):
             if k != i:
-                traces[k] = 0.0
-    if traces[i] == 0.0:
-        active[ivars[IV_NACTIVE]] = i
+                traces[ix(k)] = 0.0
+    if traces[ix(i)] == 0.0:
+        active[ix(ivars[IV_NACTIVE])] = i
         ivars[IV_NACTIVE] += 1
     if kind == ACCUMULATING:
-        traces[i] += 1.0
+        traces[ix(i)] += 1.0
     else:
-        traces[i] = 1.0
+        traces[ix(i)] = 1.0
 
 
 @numba.njit(cache=True, inline="always")
@@ -275,7 +280,7 @@ def _max_trace(traces: np.ndarray, active: np.ndarray, n: int) -> float:
     """The largest of the first ``n`` active traces."""
     top = 0.0
     for j in range(n):
-        top = max(top, traces[active[j]])
+        top = max(top, traces[active[ix(j)]])
     return top
 
 
@@ -292,26 +297,27 @@ def _apply(
     top = _max_trace(traces, active, n) if int(p[P_TRACE]) == ACCUMULATING else 1.0
     if clear:
         for j in range(n):
-            i = active[j]
+            i = active[ix(j)]
             values[i] += ad * traces[i]
             traces[i] = 0.0
         ivars[IV_NACTIVE] = 0
         fvars[FV_DRIFT] += abs(ad) * top
         return
     gl = p[P_GAMMA] * p[P_LAMBDA]
-    cutoff = p[P_CUTOFF]
+    # a trace is kept iff it is >= the cutoff and not 0 (traces are >= 0): one comparison
+    keep = p[P_CUTOFF] if p[P_CUTOFF] > 0.0 else _SMALLEST_POSITIVE
     m = 0
     for j in range(n):
-        i = active[j]
+        i = active[ix(j)]
         e = traces[i]
         values[i] += ad * e
         e *= gl
-        if e < cutoff or e == 0.0:
-            traces[i] = 0.0
-        else:
+        if e >= keep:
             traces[i] = e
-            active[m] = i
+            active[ix(m)] = i
             m += 1
+        else:
+            traces[i] = 0.0
     ivars[IV_NACTIVE] = m
     fvars[FV_DRIFT] += abs(ad) * top
 
@@ -324,7 +330,7 @@ def _update_pending(
 ) -> None:
     """Delayed update of the pending transition with δ = r + γ·bootstrap − V(pending)."""
     i = ivars[IV_PEND_S] * K + ivars[IV_PEND_K]
-    delta = fvars[FV_PEND_R] + p[P_GAMMA] * bootstrap_value - values[i]
+    delta = fvars[FV_PEND_R] + p[P_GAMMA] * bootstrap_value - values[ix(i)]
     _credit(p, traces, active, ivars, K, i)
     _apply(p, values, traces, active, ivars, fvars, delta, cut or ivars[IV_PEND_END] == 1)
     ivars[IV_HAS_PEND] = 0
@@ -340,7 +346,7 @@ def _finish(
     if terminal:
         i = s * K + k
         _credit(p, traces, active, ivars, K, i)
-        _apply(p, values, traces, active, ivars, fvars, r - values[i], True)
+        _apply(p, values, traces, active, ivars, fvars, r - values[ix(i)], True)
         return
     ivars[IV_HAS_PEND] = 1
     ivars[IV_PEND_S] = s
@@ -358,7 +364,7 @@ def _tmax(
     """T-max: immediate δ = r + γ·max_g T(s', g)·[not terminal] − T(s, s')."""
     i = s * K + s_next
     boot = 0.0 if terminal else row_max(values, s_next * K, n_choices)
-    delta = r + p[P_GAMMA] * boot - values[i]
+    delta = r + p[P_GAMMA] * boot - values[ix(i)]
     _credit(p, traces, active, ivars, K, i)
     _apply(p, values, traces, active, ivars, fvars, delta, terminal or truncated)
 
@@ -383,12 +389,12 @@ def update(
     if ivars[IV_HAS_PEND] == 1:
         cut = False
         if kind == TLEARN:  # eq. (2) for (s-, s) with s'' = s_next: r + γ T(s, s'')
-            boot = values[s * K + s_next]
+            boot = values[ix(s * K + s_next)]
         elif kind == SARSA:  # r + γ Q(s, b)
-            boot = values[s * K + b]
+            boot = values[ix(s * K + b)]
         else:  # Watkins: r + γ max Q(s, ·); cut the traces if b is not greedy
             boot = row_max(values, s * K, n_choices)
-            cut = values[s * K + b] != boot
+            cut = values[ix(s * K + b)] != boot
         _update_pending(p, values, traces, active, ivars, fvars, K, boot, cut)
     column = s_next if kind == TLEARN else b
     _finish(p, values, traces, active, ivars, fvars, K, s, column, r, terminal, truncated)
@@ -399,9 +405,10 @@ def decay_epsilon(p: np.ndarray, fvars: np.ndarray, s: int) -> None:
     """ε ← max(ε·decay, ε_min), once per behavioural transition (per state: the ε of the
     state ``s`` the choice was made in)."""
     i = FV_STATE_EPS + s if p[P_STATE_EPS] == 1.0 else FV_EPS
-    e = fvars[i] * p[P_DECAY]
-    fvars[i] = e if e > p[P_EPS_MIN] else p[P_EPS_MIN]
-    fvars[FV_EPS] = fvars[i]
+    e = fvars[ix(i)] * p[P_DECAY]
+    e = e if e > p[P_EPS_MIN] else p[P_EPS_MIN]
+    fvars[ix(i)] = e
+    fvars[FV_EPS] = e
 
 
 @numba.njit(cache=True, inline="always")

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from dftseq.learn.index import ix
 from dftseq.learn.rng import below, uniform
 from dftseq.worlds.abstract import model
 
@@ -27,7 +28,7 @@ OUTCOME_NAMES = ("success", "timer", "precondition")
 @numba.njit(cache=True, inline="always")
 def next_progress(sequence: np.ndarray, progress: int, behaviour: int) -> int:
     """Hidden progress after ``behaviour`` succeeded (same rule as ``model.progress_after``)."""
-    if behaviour == sequence[progress]:
+    if behaviour == sequence[ix(progress)]:
         return progress + 1
     return 1 if behaviour == sequence[0] else 0
 
@@ -49,14 +50,15 @@ def attempt(
     the caller's business (``WorldModel.failure_ends_episode``).
     """
     f = fail_prob.shape[1]
-    if uniform(rng) < fail_prob[state, behaviour]:
-        if fail_kind[state, behaviour] == model.FAIL_PRECONDITION:
+    s, b = ix(state), ix(behaviour)
+    if uniform(rng) < fail_prob[s, b]:
+        if fail_kind[s, b] == model.FAIL_PRECONDITION:
             return f, 0, 0.0, 1, PRECONDITION, False
         return f, 0, 0.0, timeout, TIMER, False
-    lo = duration_lo[behaviour]
-    duration = lo + below(rng, duration_hi[behaviour] - lo + 1)
+    lo = duration_lo[b]
+    duration = lo + below(rng, duration_hi[b] - lo + 1)
     new = next_progress(sequence, progress, behaviour)
-    reward = step_reward[new - 1] if new > 0 else 0.0
+    reward = step_reward[ix(new - 1)] if new > 0 else 0.0
     if new == sequence.shape[0]:
         return behaviour, 0, reward, duration, SUCCESS, True
     return behaviour, new, reward, duration, SUCCESS, False
