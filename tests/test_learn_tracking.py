@@ -89,3 +89,38 @@ def test_rows_leaving_and_reentering_the_window_keep_the_time_exact(params):
         last = batch.trk[:, tracking.N_HEAD : tracking.N_HEAD + D]
         left += int((last < batch.transitions_done - tracking.window(params)).sum())
     assert left > 0  # the case this test is about did happen
+
+
+@pytest.mark.parametrize("params", CASES[:2])
+def test_the_witness_is_a_wrong_row_and_none_means_fully_correct(params):
+    batch = TrialBatch(WORLD, params, 2, np.arange(12))
+    modes = set()  # True: a witness (not fully correct), False: none
+    for _ in range(40):
+        batch.advance(50)
+        snap = batch.snapshot()
+        witness = batch.trk[:, tracking.TK_WITNESS]
+        for t, w in enumerate(witness):
+            if w >= 0:
+                assert snap.margins[t, w] <= 0.0
+            else:
+                assert snap.policy_correctness[t] == 1.0
+        modes |= set((witness >= 0).tolist())
+    assert modes == {True, False}  # both modes were visited
+
+
+def test_trackers_of_an_earlier_layout_are_rebuilt_from_the_tables():
+    p = CASES[0]
+    a = TrialBatch(WORLD, p, 9, np.arange(4))
+    a.advance(3000)
+    state = a.state_dict()
+    D = len(WORLD.decision_states)
+    state["trk"] = np.zeros((4, 4 + 2 * D), dtype=np.int64)  # layout 1: flags, 2D floats
+    state["trkf"] = np.zeros((4, 2 * D))
+    b = TrialBatch(WORLD, p, 9, np.arange(4))
+    b.load_state_dict(state)
+    assert np.all(b.trk[:, tracking.TK_LAYOUT] == tracking.LAYOUT)
+    full = b.snapshot().policy_correctness == 1.0
+    learned = b.summary().learned_transition
+    assert np.array_equal(learned >= 0, full)  # learned "since now" where correct now
+    assert np.all(learned[full] == 3000)
+    assert full.any()
