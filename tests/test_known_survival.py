@@ -225,3 +225,44 @@ def test_kaplan_meier_of_one_trial_and_of_plain_lists():
     assert km.events == 3 and km.censored == 2
     np.testing.assert_allclose(km.survival, [0.8, 0.6, 0.6, 0.3, 0.3])
     assert km.times.dtype == np.float64 and km.median == 4.0
+
+
+def _censored_normal_gradient(theta, y, x, c):
+    """The analytic gradient of the censored log-normal log-likelihood in (a, b, log σ):
+    an event contributes (z/σ, z·x/σ, z² − 1), a censored time h·(1/σ, x/σ, z) with h the
+    inverse Mills ratio φ(z)/Φ̄(z)."""
+    a, b, log_s = theta
+    s = math.exp(log_s)
+    z = (y - a - b * x) / s
+    h = np.exp(st.norm.logpdf(z) - st.norm.logsf(z))
+    ga = np.where(c, h / s, z / s)
+    gb = np.where(c, h * x / s, z * x / s)
+    gt = np.where(c, h * z, z * z - 1.0)
+    return np.array([ga.sum(), gb.sum(), gt.sum()])
+
+
+def test_aft_slope_se_under_censoring_is_the_observed_information():
+    # the slope's standard error from the inverse of the observed information, here by
+    # differencing the analytic gradient (not the fit's second differences of the
+    # likelihood); censoring changes it, so a fit that ignored censoring would not match
+    x = np.array([1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4.0])
+    y = np.array([0.2, 0.6, 0.9, 1.0, 1.5, 1.3, 2.1, 1.8, 2.4, 2.6, 3.0, 2.8])
+    c = np.array([0, 0, 1, 0, 1, 0, 0, 1, 1, 0, 1, 1], bool)
+    fit = sv.aft_fit(np.exp(y), c, x)
+    theta = np.array([fit.intercept, fit.slope, math.log(fit.sigma)])
+    assert np.all(np.abs(_censored_normal_gradient(theta, y, x, c)) < 1e-4)  # a maximum
+    h = 1e-5
+    info = np.zeros((3, 3))
+    for j in range(3):
+        e = np.eye(3)[j] * h
+        info[:, j] = -(_censored_normal_gradient(theta + e, y, x, c)
+                       - _censored_normal_gradient(theta - e, y, x, c)) / (2 * h)
+    se = math.sqrt(np.linalg.inv(info)[1, 1])
+    assert fit.slope_se == pytest.approx(se, rel=1e-3)
+    ignored = np.zeros(12, bool)  # the same point, censoring ignored: another answer
+    info0 = np.zeros((3, 3))
+    for j in range(3):
+        e = np.eye(3)[j] * h
+        info0[:, j] = -(_censored_normal_gradient(theta + e, y, x, ignored)
+                        - _censored_normal_gradient(theta - e, y, x, ignored)) / (2 * h)
+    assert abs(math.sqrt(np.linalg.inv(info0)[1, 1]) - se) > 0.05 * se
