@@ -12,8 +12,12 @@ run without them, under ``valgrind --tool=cachegrind --cache-sim=no --branch-sim
 single-threaded, after a warm-up under valgrind (its CPU model gets its own numba cache),
 with a fixed ``PYTHONHASHSEED``, in ``--src`` (whose dftseq is imported). The
 interpreter's start-up varies by some 10^7 instructions between runs, so the run must be
-long (10^7 transitions by default) for that to be < 5 per transition. Needs ``valgrind``
-on PATH (about 3 minutes per learner).
+long (10^7 transitions by default) for that to be < 5 per transition; or, with
+``--compiled-only``, only the code without symbols is counted (the numba-compiled kernels:
+cg_annotate's ``???``), which has no such noise, so any length is exact, e.g. the
+workload of bench_learn.py: ``--compiled-only --trials 100 --transitions 20000``. The
+mispredicts are then the conditional ones only. Needs ``valgrind`` and ``cg_annotate`` on
+PATH (about 3 minutes per learner).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import re
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,15 +51,29 @@ if n:
 """
 
 
-def _count(src: Path, kind: str, trials: int, n: int) -> tuple[int, int]:
-    """(instructions, mispredicted branches) of one child run under cachegrind."""
+def _count(src: Path, kind: str, trials: int, n: int, compiled_only: bool) -> tuple[int, int]:
+    """(instructions, mispredicted conditional branches) of one child run under cachegrind:
+    the whole process, or (``compiled_only``) only the code without symbols, which is the
+    numba-compiled code (cg_annotate's ``???``), free of the interpreter's start-up noise."""
     env = dict(os.environ, PYTHONPATH=str(src), NUMBA_NUM_THREADS="1", PYTHONHASHSEED="0")
-    cmd = ["valgrind", "--tool=cachegrind", "--cache-sim=no", "--branch-sim=yes",
-           "--cachegrind-out-file=/dev/null", sys.executable, "-c", CHILD,
-           str(ROOT / "tasks" / "pick_place.yaml"), kind, str(trials), str(n)]
-    # cwd: ``python -c`` puts the working directory first on sys.path, before PYTHONPATH
-    err = subprocess.run(cmd, env=env, cwd=src, capture_output=True, text=True,
-                         check=True).stderr
+    with tempfile.TemporaryDirectory() as tmp:
+        out, child = Path(tmp) / "cg.out", Path(tmp) / "child.py"
+        child.write_text(CHILD, encoding="utf-8")  # a script: ``-c`` breaks cg.out's cmd line
+        cmd = ["valgrind", "--tool=cachegrind", "--cache-sim=no", "--branch-sim=yes",
+               f"--cachegrind-out-file={out}", sys.executable, str(child),
+               str(ROOT / "tasks" / "pick_place.yaml"), kind, str(trials), str(n)]
+        # the script's directory comes first on sys.path, then PYTHONPATH (src's dftseq)
+        err = subprocess.run(cmd, env=env, cwd=src, capture_output=True, text=True,
+                             check=True).stderr
+        if compiled_only:
+            # its exit code is not 0 when it cannot open the sources: the table is printed
+            table = subprocess.run(["cg_annotate", str(out)], capture_output=True,
+                                   text=True).stdout
+            row = next((ln for ln in table.splitlines() if ln.rstrip().endswith("???:???")), None)
+            if row is None:
+                raise RuntimeError("no unnamed (compiled) code in the cachegrind profile")
+            counts = re.findall(r"([\d,]+) \(", row)  # Ir Bc Bcm Bi Bim, each with a share
+            return int(counts[0].replace(",", "")), int(counts[2].replace(",", ""))
     refs = re.search(r"I\s+refs:\s+([\d,]+)", err)
     mis = re.search(r"Mispredicts:\s+([\d,]+)", err)
     if refs is None or mis is None:
@@ -68,17 +87,20 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--transitions", type=int, default=1_000_000)
     ap.add_argument("--learners", nargs="+", default=["tlearn", "sarsa"])
+    ap.add_argument("--compiled-only", action="store_true",
+                    help="count only the compiled (numba) code: exact at any run length")
     args = ap.parse_args()
     if shutil.which("valgrind") is None:
         sys.exit("error: valgrind is not on PATH")
     src = args.src.resolve()
     out: dict = {"bench": "instructions", "src": str(src), "trials": args.trials,
-                 "transitions": args.transitions, "task": "pick_place"}
+                 "transitions": args.transitions, "task": "pick_place",
+                 "counted": "compiled code" if args.compiled_only else "whole process"}
     n_total = args.trials * args.transitions
     for kind in args.learners:
-        _count(src, kind, args.trials, 10)  # warm-up: compile for valgrind's CPU model
-        base = _count(src, kind, args.trials, 0)
-        full = _count(src, kind, args.trials, args.transitions)
+        _count(src, kind, args.trials, 10, False)  # warm-up: compile for valgrind's CPU
+        base = _count(src, kind, args.trials, 0, args.compiled_only)
+        full = _count(src, kind, args.trials, args.transitions, args.compiled_only)
         out[f"{kind}_instructions_per_transition"] = round((full[0] - base[0]) / n_total, 1)
         out[f"{kind}_mispredicts_per_transition"] = round((full[1] - base[1]) / n_total, 3)
     print(json.dumps(out))
