@@ -45,6 +45,11 @@ W_DISC_TRANSITION = 5  # transition count at the first completion (-1 = not yet)
 W_DISC_TIME = 6  # cumulative time steps at the first completion (-1 = not yet)
 N_WVARS = 7
 
+_N_PARAMS = 11  # entries of the tuple ``_advance_trial`` makes of the parameter vector
+if rules.N_PARAMS != _N_PARAMS:
+    raise ImportError(f"batch._advance_trial reads {_N_PARAMS} parameters, rules has "
+                      f"{rules.N_PARAMS}: extend its tuple")
+
 LOG_FIELDS = ("transition", "time_step", "state", "behaviour", "next_state", "outcome")
 
 
@@ -87,6 +92,8 @@ def _advance_trial(
     log_int, log_reward, log_n,
 ):
     """Advance trial ``t`` by ``n_steps`` transitions (arguments as in ``advance_batch``)."""
+    # the parameters as a tuple: registers, not reloaded after every store to a float array
+    # (which numba must assume could alias ``p``); one entry per ``rules.P_*`` (_N_PARAMS)
     p = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10])
     B = fail_prob.shape[1]
     K = values.shape[0] // (B + 1)
