@@ -140,3 +140,33 @@ def test_demo_gif_path_accepts_a_directory_or_a_gif_file(tmp_path):
     assert gif_path(run, tmp_path / "new" / "ep.gif") == tmp_path / "new" / "ep.gif"
     with pytest.raises(UserError, match="GIF"):
         gif_path(run, tmp_path / "ep.mp4")
+
+
+def test_sim_client_binds_each_function_once_and_to_its_own_client():
+    """Sim's client caches the pybullet functions it binds (BulletClient rebinds at every
+    call); two clients must still act on their own worlds, and disconnect must still end
+    the connection."""
+    import pybullet as pb
+
+    from dftseq.bullet.sim import Sim
+
+    a, b = Sim(), Sim()
+    ids = a.client._client, b.client._client
+    clients = a.client, b.client
+    try:
+        a.create_box("box", (0.1, 0.1, 0.1), (0.0, 0.0, 1.0), (1, 0, 0, 1), mass=1.0)
+        assert "stepSimulation" not in vars(a.client)
+        a.step(10)
+        bound = vars(a.client)["stepSimulation"]
+        a.step(10)
+        assert vars(a.client)["stepSimulation"] is bound  # bound once
+        assert bound.keywords["physicsClientId"] == a.client._client
+        assert a.client.getNumBodies() == 1 and b.client.getNumBodies() == 0
+        assert a.base_position("box")[2] < 1.0  # a's box fell; b has no bodies
+        b.step(5)
+        assert vars(b.client)["stepSimulation"].keywords["physicsClientId"] == b.client._client
+    finally:
+        a.close()
+        b.close()
+    assert all("disconnect" not in vars(c) for c in clients)  # not cached: it ends a client
+    assert not any(pb.isConnected(physicsClientId=i) for i in ids)

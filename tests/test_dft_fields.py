@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.fft as sfft
 
 from dftseq.dft import (
     ZERO,
@@ -15,6 +16,8 @@ from dftseq.dft import (
     Smooth,
     gauss_pattern,
 )
+from dftseq.dft import kernel as kernel_module
+from dftseq.dft.kernel import PERIODIC
 
 N = 100
 
@@ -158,3 +161,26 @@ def test_build_order_of_fields_nodes_and_couplings_does_not_change_result():
     assert fwd["n"] > 0.0 and fwd["a"].max() > 0.0  # the loop did something
     for k in fwd:
         np.testing.assert_allclose(fwd[k], rev[k], atol=1e-10)
+
+
+@pytest.mark.parametrize("border", [PERIODIC, ZERO])
+@pytest.mark.parametrize("shape", [(72,), (80,), (24, 80), (7, 9, 11)])
+def test_direct_pocketfft_convolution_is_scipy_fft_bit_for_bit(border, shape):
+    """The lateral convolution calls pocketfft directly; it must give exactly what
+    ``scipy.fft.rfftn``/``irfftn`` give (the route it replaces), on every call (the padded
+    buffer is reused)."""
+    kern = Kernel((Gauss(3.0, 1.5), Gauss(-1.0, 4.0)), global_inhibition=-0.02, border=border)
+    conv = kern.bind(shape)
+    assert kernel_module._pocketfft is not None  # the fast route is the one tested
+    rng = np.random.default_rng(7)
+    padded = conv._fft_shape != conv.shape
+    assert padded == (border == ZERO)
+    for _ in range(3):
+        f = rng.random(shape)
+        spec = sfft.rfftn(f, s=conv._fft_shape if padded else None, workers=1)
+        spec *= conv._spectrum
+        want = sfft.irfftn(spec, s=conv._fft_shape, workers=1)
+        want = want[tuple(slice(0, n) for n in shape)] + kern.global_inhibition * f.sum()
+        got = conv.apply(f)
+        assert got.shape == shape
+        np.testing.assert_array_equal(got, want)

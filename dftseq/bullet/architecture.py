@@ -155,6 +155,9 @@ class Architecture:
             for needed in w.needs:
                 add_precondition(sim, self.system.eb(w.name), self.system.eb(needed), failure)
         self.index = {n: i for i, n in enumerate(self.behaviours)}
+        self._loss_nodes = [f"{eb.name}.loss" for eb in self.system.ebs]
+        self._memory_nodes = [(field_name, self.system.eb(name).intention, f"{name}.memory",
+                               f"{name}.absence") for name, field_name in self.memories.items()]
         self.active: int | None = None
         self.container_seen = 0.0
         self.set_percept(np.zeros((hb, width)))
@@ -247,15 +250,14 @@ class Architecture:
     def step(self, cos_signal: float, failure_signal: float = 0.0) -> Event | None:
         """One tick: the active EB's graded sensory CoS and failure evidence (0..1), timers,
         Euler step."""
-        b = self.active
-        for i, eb in enumerate(self.system.ebs):
-            self.sim.set_input(f"{eb.name}.loss",
-                               LOSS_INPUT * failure_signal if i == b else 0.0)
-        for name, field_name in self.memories.items():
+        b, sim = self.active, self.sim
+        for i, loss in enumerate(self._loss_nodes):
+            sim.set_input(loss, LOSS_INPUT * failure_signal if i == b else 0.0)
+        for field_name, intention, memory, absence in self._memory_nodes:
             peak = self.percept_peak(field_name)
-            intended = float(self.sim.output(self.system.eb(name).intention))
-            self.sim.set_input(f"{name}.memory", MEMORY_INPUT * peak * intended)
-            self.sim.set_input(f"{name}.absence", -ABSENCE_INPUT * peak)
+            intended = float(sim.output(intention))
+            sim.set_input(memory, MEMORY_INPUT * peak * intended)
+            sim.set_input(absence, -ABSENCE_INPUT * peak)
         if b is not None and self.kinds[b] != SEARCH:
             self.system.ebs[b].set_cos_signal(self.sim, cos_signal)
         self.system.step()

@@ -4,10 +4,15 @@ COSIVINA's ColorExtraction (reference dft.md section 3.6): a pixel counts if its
 value pass thresholds; its hue bin and image column index a [hue x column] count array. The
 perceptual field's input is the saturating count plus a Gaussian ridge along the columns at the
 target hue, so that only the target colour can reach threshold (the paper, section III).
+
+The per-pixel loops (:func:`hue_histogram`, :func:`colour_mask`) are compiled; they do the
+arithmetic of :func:`rgb_to_hsv` in the same order, so they give its results bit for bit
+(tested against the numpy formulas on every 8-bit colour).
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 
@@ -30,20 +35,61 @@ def hue_histogram(rgb: np.ndarray, hue_bins: int, min_saturation: float,
                   min_value: float) -> np.ndarray:
     """Counts (hue_bins, width): coloured pixels per hue bin and image column.
 
-    Saturation and value are tested on the integer image first, so the hue is computed only
-    for the few coloured pixels.
+    A pixel counts if its chroma (max - min of r, g, b) is >= ``min_saturation`` * max, its
+    max >= ``min_value`` * 255 (both tested on the integers) and its chroma > 0; its hue is
+    :func:`rgb_to_hsv`'s.
     """
-    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
-    mx = np.maximum(np.maximum(r, g), b)
-    mn = np.minimum(np.minimum(r, g), b)
-    chroma = mx - mn  # uint8, mx >= mn
-    ok = (chroma >= min_saturation * mx) & (mx >= min_value * 255.0) & (chroma > 0)
-    width = rgb.shape[1]
-    rows, cols = np.nonzero(ok)
-    hue = rgb_to_hsv(rgb[rows, cols][None])[0][0]
-    bins = np.minimum((hue * hue_bins + 0.5).astype(np.int64) % hue_bins, hue_bins - 1)
-    counts = np.bincount(bins * width + cols, minlength=hue_bins * width)
-    return counts.reshape(hue_bins, width).astype(np.float64)
+    counts = np.zeros((hue_bins, rgb.shape[1]))
+    _hue_counts(np.ascontiguousarray(rgb), int(hue_bins), float(min_saturation),
+                float(min_value), counts)
+    return counts
+
+
+@numba.njit(cache=True)
+def _hue(r: float, g: float, b: float, mx: float, d: float) -> float:
+    """rgb_to_hsv's hue in [0, 1) of one pixel (d = max - min > 0)."""
+    if mx == r:
+        h = (g - b) / d
+    elif mx == g:
+        h = 2.0 + (b - r) / d
+    else:
+        h = 4.0 + (r - g) / d
+    return (h / 6.0) % 1.0
+
+
+@numba.njit(cache=True)
+def _bin(hue: float, hue_bins: int) -> int:
+    return min(int(hue * hue_bins + 0.5) % hue_bins, hue_bins - 1)
+
+
+@numba.njit(cache=True)
+def _hue_counts(rgb: np.ndarray, hue_bins: int, min_saturation: float, min_value: float,
+                counts: np.ndarray) -> None:
+    for i in range(rgb.shape[0]):
+        for j in range(rgb.shape[1]):
+            ri, gi, bi = int(rgb[i, j, 0]), int(rgb[i, j, 1]), int(rgb[i, j, 2])
+            mxi, mni = max(ri, gi, bi), min(ri, gi, bi)
+            chroma = mxi - mni
+            if chroma >= min_saturation * mxi and mxi >= min_value * 255.0 and chroma > 0:
+                r, g, b = ri / 255.0, gi / 255.0, bi / 255.0
+                mx, mn = max(r, g, b), min(r, g, b)
+                counts[_bin(_hue(r, g, b, mx, mx - mn), hue_bins), j] += 1.0
+
+
+@numba.njit(cache=True)
+def _mask_columns(rgb: np.ndarray, columns: np.ndarray, centre: int, hue_bins: int,
+                  min_saturation: float, min_value: float, half_width: int,
+                  out: np.ndarray) -> None:
+    half = hue_bins // 2
+    for i in range(rgb.shape[0]):
+        for j in columns:
+            r, g, b = rgb[i, j, 0] / 255.0, rgb[i, j, 1] / 255.0, rgb[i, j, 2] / 255.0
+            mx, mn = max(r, g, b), min(r, g, b)
+            d = mx - mn
+            s = d / mx if mx > 0 else 0.0
+            if s >= min_saturation and mx >= min_value and s > 0:
+                diff = (_bin(_hue(r, g, b, mx, d), hue_bins) - centre + half) % hue_bins - half
+                out[i, j] = abs(diff) <= half_width
 
 
 def hue_ridge(hue: float, hue_bins: int, width: int, amplitude: float,
@@ -82,16 +128,12 @@ def hue_band(counts: np.ndarray, hue: float, half_width: int = 1) -> np.ndarray:
 def colour_mask(rgb: np.ndarray, hue: float, hue_bins: int, min_saturation: float,
                 min_value: float, half_width: int = 1,
                 columns: np.ndarray | None = None) -> np.ndarray:
-    """Pixels (h, w) whose hue bin lies within ``half_width`` bins of ``hue`` (coloured ones);
+    """Pixels (h, w) whose hue bin lies within ``half_width`` bins of ``hue`` (coloured ones:
+    :func:`rgb_to_hsv`'s saturation >= ``min_saturation`` and > 0, value >= ``min_value``);
     only ``columns`` are examined if given (the others are False)."""
-    if columns is not None:
-        out = np.zeros(rgb.shape[:2], dtype=bool)
-        out[:, columns] = colour_mask(rgb[:, columns], hue, hue_bins, min_saturation,
-                                      min_value, half_width)
-        return out
-    h, s, v = rgb_to_hsv(rgb)
-    ok = (s >= min_saturation) & (v >= min_value) & (s > 0)
-    bins = np.minimum((h * hue_bins + 0.5).astype(np.int64) % hue_bins, hue_bins - 1)
+    cols = np.arange(rgb.shape[1]) if columns is None else np.asarray(columns, np.int64)
+    out = np.zeros(rgb.shape[:2], dtype=bool)
     centre = int(round(hue * hue_bins)) % hue_bins
-    diff = (bins - centre + hue_bins // 2) % hue_bins - hue_bins // 2
-    return ok & (np.abs(diff) <= half_width)
+    _mask_columns(np.ascontiguousarray(rgb), cols, centre, int(hue_bins),
+                  float(min_saturation), float(min_value), int(half_width), out)
+    return out

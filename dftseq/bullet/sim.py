@@ -23,13 +23,25 @@ with quiet_stdout():
 Colour = tuple[float, float, float, float]
 
 
+class _BoundClient(BulletClient):
+    """A BulletClient that binds each pybullet function to its client once: BulletClient's
+    ``__getattr__`` builds a new ``functools.partial`` (after an ``inspect`` test) at every
+    call, which cost ~20 % of the time the loop spends outside physics and rendering."""
+
+    def __getattr__(self, name: str):  # pybullet's functions are untyped
+        attribute = super().__getattr__(name)
+        if name != "disconnect":
+            object.__setattr__(self, name, attribute)  # later lookups skip __getattr__
+        return attribute
+
+
 class Sim:
     """A BulletClient at ``hz`` with gravity, ``solver_iterations`` and named bodies: DIRECT
     (headless), or pybullet's GUI window with ``gui`` (its side panels and shadows off)."""
 
     def __init__(self, hz: int = 240, solver_iterations: int = 50, gui: bool = False) -> None:
         with quiet_stdout():
-            self.client = BulletClient(connection_mode=pb.GUI if gui else pb.DIRECT)
+            self.client = _BoundClient(connection_mode=pb.GUI if gui else pb.DIRECT)
         if gui:
             self.client.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0)
             self.client.configureDebugVisualizer(pb.COV_ENABLE_SHADOWS, 0)

@@ -61,7 +61,9 @@ class Field:
 
     def integrate(self, inp: np.ndarray, dt: float, xi: np.ndarray | None) -> None:
         """Euler(-Maruyama) update with total input ``inp`` (S + lateral + couplings)."""
-        inp = np.ascontiguousarray(np.broadcast_to(inp, self.shape), dtype=np.float64)
+        if not (isinstance(inp, np.ndarray) and inp.shape == self.shape
+                and inp.dtype == np.float64 and inp.flags.c_contiguous):
+            inp = np.ascontiguousarray(np.broadcast_to(inp, self.shape), dtype=np.float64)
         if not self.u.flags.c_contiguous or not self.u.flags.writeable:
             self.u = np.ascontiguousarray(self.u, dtype=np.float64).copy()
         noise = np.sqrt(dt) / self.tau * self.noise if xi is not None else 0.0

@@ -2,7 +2,9 @@
 
 A :class:`Kernel` is a description (amplitudes, widths, global term, border); :meth:`Kernel.bind`
 turns it into a :class:`LateralConvolution` for one field shape, which caches the kernel's FFT
-spectrum so a step costs one forward and one inverse real FFT (``scipy.fft``, ``workers=1``).
+spectrum so a step costs one forward and one inverse real FFT (``scipy.fft``'s pocketfft, one
+thread: called directly, without ``scipy.fft``'s per-call dispatch, when that binding is there -
+the same transforms, bit for bit).
 Gaussians are normalised to unit sum before scaling by the amplitude (COSIVINA convention), so
 amplitudes are comparable across widths; note that a normalised 2D Gaussian is much weaker at its
 centre than a 1D one (reference/dft.md section 3.1).
@@ -15,6 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.fft as sfft
+
+try:  # the compiled transforms scipy.fft.rfftn/irfftn end in (scipy >= 1.4)
+    from scipy.fft._pocketfft import pypocketfft as _pocketfft
+except ImportError:  # pragma: no cover - a scipy without it: the public functions
+    _pocketfft = None
 
 PERIODIC = "periodic"
 ZERO = "zero"
@@ -109,6 +116,9 @@ class LateralConvolution:
     _spectrum: np.ndarray = field(init=False, repr=False)
     _fft_shape: tuple[int, ...] = field(init=False, repr=False)
     _has_local: bool = field(init=False, repr=False)
+    _axes: list[int] = field(init=False, repr=False)
+    _padded: np.ndarray | None = field(init=False, repr=False)
+    _crop: tuple[slice, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         k = self.kernel.dense(len(self.shape))
@@ -125,19 +135,38 @@ class LateralConvolution:
         pos = tuple((idx[a] - half[a]) % self._fft_shape[a] for a in range(len(self.shape)))
         np.add.at(wrapped, pos, k.ravel())
         self._spectrum = sfft.rfftn(wrapped, workers=1)
+        self._axes = list(range(len(self.shape)))
+        self._crop = tuple(slice(0, n) for n in self.shape)
+        # the zero-padded input buffer (zero outside the field's corner, which each call
+        # overwrites whole), as scipy.fft pads it
+        self._padded = np.zeros(self._fft_shape) if self._fft_shape != self.shape else None
 
     def apply(self, f: np.ndarray) -> np.ndarray:
         """(w * f)(x) + g sum(f) for an output array ``f`` of the bound shape."""
         g = self.kernel.global_inhibition
-        if self._has_local:
+        if not self._has_local:
+            out = np.zeros(self.shape)
+        elif _pocketfft is not None:
+            out = self._convolve(f)
+        else:  # pragma: no cover - the public route, same transforms
             padded = self._fft_shape != self.shape
             spec = sfft.rfftn(f, s=self._fft_shape if padded else None, workers=1)
             spec *= self._spectrum
             out = sfft.irfftn(spec, s=self._fft_shape, workers=1, overwrite_x=True)
             if padded:
-                out = out[tuple(slice(0, n) for n in self.shape)]
-        else:
-            out = np.zeros(self.shape)
+                out = out[self._crop]
         if g != 0.0:
             out += g * f.sum()
         return out
+
+    def _convolve(self, f: np.ndarray) -> np.ndarray:
+        """w * f by pocketfft's r2c/c2r as ``scipy.fft.rfftn``/``irfftn`` call them (no
+        normalisation forward, 1/n backward, one thread)."""
+        x = np.asarray(f, dtype=np.float64)
+        if self._padded is not None:
+            self._padded[self._crop] = x
+            x = self._padded
+        spec = _pocketfft.r2c(x, self._axes, True, 0, None, 1)
+        spec *= self._spectrum
+        out = _pocketfft.c2r(spec, self._axes, self._fft_shape[-1], False, 2, None, 1)
+        return out[self._crop] if self._padded is not None else out

@@ -118,7 +118,11 @@ class Simulator:
             self.nodes.stimulus[self._node_index[name].index] = float(value)
         else:
             f = self.fields[name]
-            f.stimulus = np.broadcast_to(np.asarray(value, dtype=np.float64), f.shape).copy()
+            if isinstance(value, np.ndarray) and value.shape == f.shape:
+                f.stimulus = np.array(value, dtype=np.float64)  # a copy
+            else:
+                f.stimulus = np.broadcast_to(np.asarray(value, dtype=np.float64),
+                                             f.shape).copy()
 
     def set_input_callback(self, name: str, fn: InputFn | None) -> None:
         """``fn(time)`` replaces the stimulus of ``name`` at the start of every step."""
