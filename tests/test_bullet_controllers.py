@@ -367,7 +367,50 @@ def test_reach_at_the_goal_is_satisfied():
     cmd = bh.Reach().tick(w)
     assert cmd.cos == pytest.approx(sigmoid_below(0.0, M.reach_tolerance,
                                                   0.2 * M.reach_tolerance))
-    assert (cmd.failure, cmd.cause) == (0.0, "collision")
+    assert cmd.failure < 1e-8  # no collision, the goal in the arm's plane and within reach
+
+
+def test_reach_excess_is_the_distance_off_the_arm_plane_or_beyond_the_stretched_arm():
+    w = FakeSenses(shoulder=np.array([0.2, 0.0, 0.3]), radial=np.array([1.0, 0.0, 0.0]))
+    arm = float(dyn.L_ARM.sum())
+    assert math.hypot(0.3, 0.2) < arm
+    assert bh.reach_excess(w, np.array([0.2 + 0.3, 0.0, 0.3 - 0.2])) == 0.0  # in the plane
+    assert bh.reach_excess(w, np.array([0.2 + 0.3, 0.07, 0.1])) == pytest.approx(0.07)
+    assert bh.reach_excess(w, np.array([0.2 - 0.3, -0.07, 0.1])) == pytest.approx(0.07)
+    assert bh.reach_excess(w, np.array([0.2 + arm + 0.1, 0.0, 0.3])) == pytest.approx(0.1)
+    w.radial = np.array([0.0, 1.0, 0.0])  # the arm turned left: x is now off its plane
+    assert bh.reach_excess(w, np.array([0.5, 0.0, 0.3])) == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize(("target", "out"), [
+    (np.array([0.55, 0.0, 0.1]), False),  # in front, in the plane: reachable
+    (np.array([0.55, 0.06, 0.1]), True),  # 6 cm off the arm's plane (joint 1 not turned)
+    (np.array([1.5, 0.0, 0.1]), True),  # beyond the stretched arm (the base too far)
+])
+def test_reach_reports_a_target_out_of_reach(target, out):
+    q = np.array([0.0, -0.77, -1.21, -1.0])
+    w = _arm_senses(q, target)
+    cmd = bh.Reach().tick(w)
+    if out:
+        assert cmd.failure > 0.99 and cmd.cause == "target out of reach"
+        assert cmd.arm[1:].any()  # it still tries (the CoD ends it, not the controller)
+    else:
+        assert cmd.failure < 1e-6
+    w.bumper = 5 * bh.COLLISION_FORCE  # a collision beside a reachable target wins
+    if not out:
+        assert bh.Reach().tick(w).cause == "collision"
+
+
+@pytest.mark.parametrize(("angle", "out"), [(math.pi / 4, False), (2.8, False),
+                                            (2.9496 + 0.05, True), (math.pi, True),
+                                            (-(2.9496 + 0.05), True)])
+def test_orient_arm_reports_a_target_beyond_joint_1s_range(angle, out):
+    target = np.array([bh.PLATFORM_X + 0.4 * math.cos(angle), 0.4 * math.sin(angle), 0.05])
+    cmd = bh.OrientArm().tick(FakeSenses(target_estimate=target))
+    if out:
+        assert cmd.failure > 0.99 and cmd.cause == "target outside joint range"
+    else:
+        assert cmd.failure < 1e-6
 
 
 # ------------------------------------------------------------------------ gripper

@@ -23,7 +23,7 @@ class Attempt:
     # what ended a failure: "precondition", "timer" or the sensory evidence whose loss node
     # drove the CoD ("grip lost", "target lost", "target memory lost", "container memory
     # lost", "no target in a full turn", "empty grasp", "collision", "block not seen in
-    # container"); "" on success
+    # container", "target out of reach", "target outside joint range"); "" on success
     cause: str = ""
     misplaced: bool = False  # bullet.deliver: a block lies where the goal's order does not want it
 
@@ -31,7 +31,8 @@ class Attempt:
 # Attempt.cause values; the index is the code in evaluate's events.h5 (new causes go last)
 CAUSES = ("", "precondition", "timer", "grip lost", "target lost", "empty grasp", "collision",
           "sensory", "block not seen in container", "target memory lost",
-          "container memory lost", "no target in a full turn")
+          "container memory lost", "no target in a full turn", "target out of reach",
+          "target outside joint range")
 
 
 def failure_cause(success: bool, precondition: bool, sensory: str) -> str:

@@ -24,6 +24,10 @@ from dftseq.spec.bullet_section import BulletSection
 PLATFORM_X = 0.156  # joint-1 axis ahead of the base centre
 PEDESTAL_RADIUS = 0.085  # half-diagonal of a pedestal: the target goal's extent for the IR fade
 CARRY_SEARCH_OMEGA = 1.5  # rad/s: turning to find the container (the block is held)
+# m: the reach goal this far off the arm's plane (or beyond the stretched arm) is out of
+# reach; the correct sequence leaves it within 5 mm of the plane and 22 cm inside reach
+REACH_MARGIN = 0.03
+OUT_OF_RANGE = 0.02  # rad past arm joint 1's limit before orient arm reports it
 COLLISION_FORCE = 2.0  # N of bumper force that make the collision evidence ~0.76
 # m/s: the finger position command's rate; the motor moves the fingers at finger_speed and
 # presses with finger_force once the command is past the contact
@@ -309,7 +313,11 @@ class Approach:
 
 class TargetArm:
     """Base of the arm EBs that act on the localised target: no motion and no CoS evidence
-    while the target is unknown; a collision of the arm is failure evidence."""
+    while the target is unknown; a collision of the arm is failure evidence, and so is a
+    target the EB cannot bring the arm to (:meth:`unreachable`, from the target estimate and
+    the joint angles)."""
+
+    cause = ""  # the name of :meth:`unreachable`'s evidence
 
     def start(self, w: Senses) -> None:
         pass
@@ -318,34 +326,75 @@ class TargetArm:
         if w.target_estimate is None:
             return Command(failure=collision(w), cause="collision")
         cmd = self.act(w, w.target_estimate)
-        cmd.failure, cmd.cause = collision(w), "collision"
+        cmd.failure, cmd.cause = strongest(collision=collision(w),
+                                           **{self.cause: self.unreachable(w, w.target_estimate)})
         return cmd
 
     def act(self, w: Senses, target: np.ndarray) -> Command:
         raise NotImplementedError
 
+    def unreachable(self, w: Senses, target: np.ndarray) -> float:
+        raise NotImplementedError
+
+
+def platform_angle(w: Senses, target: np.ndarray) -> float:
+    """The arm joint 1 angle that points the arm at ``target`` (rad, in (-pi, pi])."""
+    p = dyn.world_to_body(w.pose, target)
+    return float(np.arctan2(p[1], p[0] - PLATFORM_X))
+
 
 class OrientArm(TargetArm):
     """Arm-platform attractor: joint 1 turns until base-gripper and base-target align."""
 
+    cause = "target_outside_joint_range"
+
     def act(self, w: Senses, target: np.ndarray) -> Command:
         m = w.cfg.motion
-        p = dyn.world_to_body(w.pose, target)
-        err = float(dyn.wrap(np.arctan2(p[1], p[0] - PLATFORM_X) - w.arm_q[0]))
+        err = float(dyn.wrap(platform_angle(w, target) - w.arm_q[0]))
         arm = np.zeros(4)
         arm[0] = dyn.platform_rate(err, m.arm_gain, ARM_VELOCITY)
         tol = m.orient_tolerance
         return Command(arm=arm, cos=below(abs(err), tol, 0.2 * tol))
 
+    def unreachable(self, w: Senses, target: np.ndarray) -> float:
+        """Evidence that the angle joint 1 needs lies beyond its limit (the target almost
+        straight behind the platform)."""
+        beyond = abs(platform_angle(w, target)) - dyn.PLATFORM_LIMIT
+        return 1.0 - below(beyond, OUT_OF_RANGE, 0.2 * OUT_OF_RANGE)
+
+
+def reach_excess(w: Senses, goal: np.ndarray) -> float:
+    """How far (m) the reach ``goal`` lies outside what joints 2-4 can reach: the larger of
+    its distance from the arm's vertical plane (joint 1 not turned to it) and its distance
+    from the shoulder beyond the stretched arm (upper arm, forearm and wrist-to-TCP); 0 for a
+    goal in the plane and within reach."""
+    shoulder, u = w.shoulder_frame()
+    d = goal - shoulder
+    off_plane = float(abs(u[0] * d[1] - u[1] * d[0]))
+    beyond = float(np.hypot(d[:2] @ u[:2], d[2])) - float(dyn.L_ARM.sum())
+    return max(off_plane, beyond)
+
 
 class Reach(TargetArm):
     """Resolved-rate reaching of joints 2-4: the TCP to just above the target, pointing down."""
 
+    cause = "target_out_of_reach"
+
     def act(self, w: Senses, target: np.ndarray) -> Command:
         m = w.cfg.motion
         arm = np.zeros(4)
-        arm[1:], err = reach_rates(w, target + np.array([0.0, 0.0, m.reach_above]))
+        arm[1:], err = reach_rates(w, self.goal(w, target))
         return Command(arm=arm, cos=below(err, m.reach_tolerance, 0.2 * m.reach_tolerance))
+
+    @staticmethod
+    def goal(w: Senses, target: np.ndarray) -> np.ndarray:
+        return target + np.array([0.0, 0.0, w.cfg.motion.reach_above])
+
+    def unreachable(self, w: Senses, target: np.ndarray) -> float:
+        """Evidence that the goal is out of the arm's reach (:func:`reach_excess` above
+        :data:`REACH_MARGIN`): the base not close enough, or joint 1 not turned to it."""
+        excess = reach_excess(w, self.goal(w, target))
+        return 1.0 - below(excess, REACH_MARGIN, 0.05 * REACH_MARGIN)
 
 
 class Gripper:

@@ -14,6 +14,7 @@ import numpy as np
 # planar RRR arm: upper arm, forearm, wrist-to-TCP (0.081 + 0.115)
 L_ARM = np.array([0.155, 0.135, 0.196])
 SHOULDER_OFFSET = 0.033  # shoulder (joint 2) ahead of the platform axis (joint 1)
+PLATFORM_LIMIT = 2.9496  # rad: arm joint 1's range is +-169 deg (the youBot URDF's limit)
 
 
 def wrap(a: float | np.ndarray) -> float | np.ndarray:
