@@ -92,4 +92,9 @@ class StorageError(UserError):
 
 
 class RunInterrupted(DftseqError):
-    """Raised inside a run when SIGINT/SIGTERM asked it to stop (exit code 130)."""
+    """Raised inside a run when SIGINT/SIGTERM asked it to stop (exit code 130); ``hint``
+    (optional) says how to continue."""
+
+    def __init__(self, message: str, hint: str | None = None) -> None:
+        super().__init__(message)
+        self.hint = hint

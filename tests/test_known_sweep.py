@@ -1008,7 +1008,12 @@ def test_cli_commands_are_registered_with_their_help():
      ["error: --workers and --scheduler apply to --level bullet"]),
     (["--trials", "3"], ["error: --trials applies to --level neural and bullet",
                          "hint: the transition-level report uses the paper's trial counts"]),
-], ids=[f"case{i}" for i in range(4)])
+    (["--resume", "runs/x"], ["error: --resume applies to --level bullet, without --trials",
+                              "hint: the run directory holds its trials, seed and run length"]),
+    (["--level", "bullet", "--trials", "3", "--resume", "runs/x"],
+     ["error: --resume applies to --level bullet, without --trials",
+      "hint: the run directory holds its trials, seed and run length"]),
+], ids=[f"case{i}" for i in range(6)])
 def test_cli_reproduce_bad_options(args, lines):
     res = _cli("reproduce", *args)
     assert res.exit_code == 2 and res.stderr.splitlines() == lines
@@ -1046,7 +1051,28 @@ def test_cli_reproduce_passes_its_options(tmp_path, monkeypatch):
                tmp_path / "b")
     assert res.exit_code == 0 and res.stdout == f"{tmp_path / 'bullet'}\n"
     assert calls == [("bullet", (tmp_path / "b", False, Path("runs"), 0, None, 2, None,
-                                 None), {})]
+                                 None), {"resume": None})]
+    calls.clear()
+    res = _cli("--quiet", "reproduce", "--level", "bullet", "--quick", "--resume",
+               tmp_path / "run", "--out", tmp_path / "b")
+    assert res.exit_code == 0
+    assert calls == [("bullet", (tmp_path / "b", True, Path("runs"), 0, None, None, None,
+                                 None), {"resume": tmp_path / "run"})]
+
+
+def test_cli_reproduce_interrupted_exits_130_with_the_command_that_continues(monkeypatch):
+    from dftseq.analysis import report_levels as RL
+    from dftseq.errors import RunInterrupted
+
+    def stopped(*args, **kwargs):
+        raise RunInterrupted("interrupted", hint="continue with `dftseq reproduce --level "
+                             "bullet --resume runs/r --out o`")
+    monkeypatch.setattr(RL, "reproduce_bullet", stopped)
+    res = _cli("reproduce", "--level", "bullet")
+    assert res.exit_code == 130
+    assert res.stderr.splitlines() == [
+        "error: interrupted",
+        "hint: continue with `dftseq reproduce --level bullet --resume runs/r --out o`"]
 
 
 def test_read_config_applies_the_spec_limits(tmp_path):

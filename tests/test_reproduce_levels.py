@@ -52,6 +52,66 @@ def test_bullet_quick_report(tmp_path):
     assert [r["trial"] for r in s["per_trial"]] == [0, 1]
     run = json.loads((Path(s["run"]) / "manifest.json").read_text())
     assert s["git"] == (run["git"] or {}).get("commit", s["git"])  # the run's commit
+    assert "resumed" not in report
+
+
+@pytest.mark.slow
+def test_bullet_report_of_an_interrupted_run_after_resume(tmp_path, monkeypatch):
+    """An interrupted `reproduce --level bullet` exits with the command that continues it
+    (not an internal error); `--resume` finishes the run and writes the report. Physics is
+    not serialised (a resumed trial restarts from a reset scene), so the trials match an
+    uninterrupted run up to the checkpoint, and the clock goes on from there."""
+    import dftseq.run as run_pkg
+    from dftseq.errors import RunInterrupted
+
+    whole = RL.reproduce_bullet(tmp_path / "whole", True, tmp_path / "runs", 0, 2, 2, None,
+                                None)
+    real_train = run_pkg.train
+
+    class StopAfterCheckpoint:
+        seen = 0
+
+        def is_set(self):
+            return self.seen >= 1  # stop after the first checkpoint (3 of 6 transitions)
+
+    def stopped_train(loaded, runs_dir, **kw):
+        stop = StopAfterCheckpoint()
+
+        def progress(event):
+            stop.seen += int(event.checkpoint)
+        return real_train(loaded, runs_dir, progress=progress, stop_event=stop, **kw)
+
+    monkeypatch.setattr(run_pkg, "train", stopped_train)
+    with pytest.raises(RunInterrupted) as stopped:
+        RL.reproduce_bullet(tmp_path / "part", True, tmp_path / "runs", 0, 2, 2, None, None)
+    hint = stopped.value.hint
+    run_dir = Path(hint.split("--resume ")[1].split(" --out ")[0])
+    assert hint == (f"continue with `dftseq reproduce --level bullet --quick --resume "
+                    f"{run_dir} --out {tmp_path / 'part'}`")
+    assert json.loads((run_dir / "manifest.json").read_text())["status"] == "interrupted"
+    assert not (tmp_path / "part" / "report.md").exists()
+    monkeypatch.setattr(run_pkg, "train", real_train)
+    path = RL.reproduce_bullet(tmp_path / "part", True, tmp_path / "elsewhere", 7, None, 2,
+                               None, None, resume=run_dir)
+    s = json.loads((path / "results.json").read_text())
+    w = json.loads((whole / "results.json").read_text())
+    assert s["run"] == str(run_dir) and s["seed"] == w["seed"] == 0  # the run's, not 7
+    assert s["trials"] == w["trials"] == 2 and s["transitions"] == w["transitions"] == 6
+    import h5py
+
+    def ticks(run):
+        with h5py.File(Path(run) / "data.h5", "r") as f:
+            g = f["fields/timeline"]
+            return f["curves/time_steps"][()], g["start"][()], g["attempt_trial"][()]
+    (t_part, starts, trial), (t_whole, _, _) = ticks(run_dir), ticks(w["run"])
+    np.testing.assert_array_equal(t_part[:, :2], t_whole[:, :2])  # the same until the stop
+    assert np.all(t_part[:, 2] > t_part[:, 1])  # the clock goes on after the resume
+    for k in (0, 1):  # every attempt starts after the one before, across the resume
+        assert np.all(np.diff(starts[trial == k]) > 0)
+    assert all(r["simulated_s"] >= t * 8 / 240 for r, t in zip(s["per_trial"], t_part[:, 1],
+                                                                 strict=True))
+    assert "the run was resumed there" in (path / "report.md").read_text()
+    assert not (tmp_path / "elsewhere").exists()
 
 
 @pytest.mark.parametrize("args", [["--level", "quantum"], ["--level", "transition", "--trials",

@@ -15,7 +15,7 @@ Random streams of global trial i (root seed r), as for the neural agent: learner
 ``SeedSequence(r, spawn_key=(i,))``, world layout and search direction ``(i, 1)``, node noise
 ``(i, 2)``. ``state_dict`` holds the learners and counters; physics is not serialised, so a
 resumed trial restarts from a reset scene in the failure state (not bit-identical to an
-uninterrupted run).
+uninterrupted run), its clock going on from the checkpoint's tick.
 """
 
 from __future__ import annotations
@@ -181,8 +181,11 @@ class BulletRunner:
         self.counters[...] = d["counters"]
         self.creward[...] = d["creward"]
         trials.load_learner_states(self.learners, d)
-        for world in self.worlds:
+        for t, world in enumerate(self.worlds):
             world.reset()
+            # the world's clock goes on from the checkpoint: time steps, event times and the
+            # field log's tick stamps count simulated time since the trial began
+            world.ticks = int(self.counters[t, C_TICKS])
         self.counters[:, C_STATE] = self.n_behaviours  # physics restarts from a reset scene
         self.counters[:, C_PROGRESS] = 0
 

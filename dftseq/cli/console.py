@@ -19,7 +19,13 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from dftseq.errors import SpecError, StorageError, UserError, is_filesystem_error
+from dftseq.errors import (
+    RunInterrupted,
+    SpecError,
+    StorageError,
+    UserError,
+    is_filesystem_error,
+)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -148,6 +154,9 @@ def guard() -> Iterator[None]:
         raise typer.Exit(EXIT_BAD_INPUT) from None
     except KeyboardInterrupt:
         print_error("interrupted")
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    except RunInterrupted as exc:  # a run stopped on a signal; the message says how to go on
+        print_error(str(exc), exc.hint)
         raise typer.Exit(EXIT_INTERRUPTED) from None
     except OSError as exc:
         if State.debug:

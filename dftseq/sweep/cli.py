@@ -174,6 +174,10 @@ def reproduce(
     tls_cert: TlsCertOpt = None,
     tls_key: TlsKeyOpt = None,
     connect_timeout: ConnectTimeoutOpt = DEFAULT_TIMEOUT_S,
+    resume: Path | None = typer.Option(
+        None, "--resume", metavar="RUN_DIR", help="--level bullet: continue the interrupted "
+        "physics run RUN_DIR (the one an interrupted reproduce names), then write the "
+        "report."),
 ) -> None:
     from dftseq.analysis import report_levels as RL
     from dftseq.analysis.report import reproduce as run_report
@@ -185,6 +189,9 @@ def reproduce(
             raise UserError(f"--level {level!r}: expected one of {', '.join(RL.LEVELS)}")
         if level != "bullet" and (workers is not None or scheduler is not None):
             raise UserError("--workers and --scheduler apply to --level bullet")
+        if resume is not None and (level != "bullet" or trials is not None):
+            raise UserError("--resume applies to --level bullet, without --trials",
+                            hint="the run directory holds its trials, seed and run length")
         cluster = scheduler_from(scheduler, tls_ca, tls_cert, tls_key, connect_timeout,
                                  verify=True)
         if level == "transition" and trials is not None:
@@ -196,7 +203,7 @@ def reproduce(
                 path = RL.reproduce_neural(out, quick, runs_dir, seed, trials, log)
             elif level == "bullet":
                 path = RL.reproduce_bullet(out, quick, runs_dir, seed, trials, workers,
-                                           cluster, log)
+                                           cluster, log, resume=resume)
             else:
                 path = run_report(out=out, quick=quick, runs_dir=runs_dir, seed=seed,
                                   log=log, output=output)
