@@ -54,6 +54,13 @@ def backproject(frame: RGBD, rows: np.ndarray, cols: np.ndarray,
     return x[:, :3] / x[:, 3:]
 
 
+def cut_by_bottom_edge(mask: np.ndarray) -> bool:
+    """Whether the object's pixels reach the image's bottom row: part of it is below the
+    view, and its visible pixels' median is biased towards the far side (a block on the floor
+    that the approach brings close was located 4 cm behind and 2 cm above its centre)."""
+    return bool(mask[-1].any())
+
+
 def _points(frame: RGBD, mask: np.ndarray, columns: np.ndarray, depth: np.ndarray | None,
             min_pixels: int) -> np.ndarray | None:
     """World points (N, 3) of the ``mask`` pixels within image ``columns`` that have a depth

@@ -28,7 +28,7 @@ from dftseq.bullet.architecture import (
 )
 from dftseq.bullet.attempt import Attempt, failure_cause
 from dftseq.bullet.behaviours import Command, controller, controllers
-from dftseq.bullet.localise import locate, locate_box
+from dftseq.bullet.localise import cut_by_bottom_edge, locate, locate_box
 from dftseq.bullet.perception import (
     colour_input,
     colour_mask,
@@ -318,13 +318,16 @@ class BulletWorld:
         return est is None or np.hypot(*(est[:2] - self.pose[:2])) > CONTAINER_NEAR
 
     def _localise(self, profile: np.ndarray, hue: float, behind: float) -> np.ndarray | None:
-        """World point of the object of colour ``hue`` in the columns of ``profile``'s peak."""
+        """World point of the object of colour ``hue`` in the columns of ``profile``'s peak
+        (None while the object is cut by the image's bottom edge)."""
         cols = np.nonzero(profile > 0.5)[0]
         if cols.size == 0:
             return None
         cam = self.cfg.camera
         mask = colour_mask(self.rgb, hue, self.cfg.perception.hue_bins, cam.min_saturation,
                            cam.min_value, columns=cols)
+        if cut_by_bottom_edge(mask):  # a truncated view: keep the last estimate
+            return None
         depth = self.bot.metric_depth(self.frame) if self.bot.noise.depth_std > 0 else None
         return locate(self.frame, mask, cols, self.eye, depth, behind)
 
