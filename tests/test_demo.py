@@ -243,3 +243,36 @@ def test_no_return_is_the_white_background_at_the_far_plane_only() -> None:
     mask = panels.no_return(rgb, depth)
     assert mask[0].all() and not mask[1].any() and not mask[2].any()
     assert mask[3].tolist() == [False, True, True]
+
+
+def test_demo_perturbs_the_blocks_the_bound_behaviours_act_on(tmp_path: Path, monkeypatch):
+    """`demo --perturb` acts on each behaviour's own block (as `evaluate` does): in a task of
+    bound behaviours the perturbations must know which block each EB is bound to."""
+    from dftseq.bullet import perturb as pt
+    from dftseq.bullet import replay
+    from dftseq.spec import load_task
+
+    spec = load_task(ROOT / "tasks/sort_two_bullet.yaml").spec
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    class World:
+        def __init__(self, *args):
+            self.task = None
+
+        def close(self):
+            pass
+
+    def attach(world, kinds, rng, log, objects=None):
+        seen.update(kinds=kinds, objects=objects)
+        raise Stop
+
+    monkeypatch.setattr(replay, "load_demo", lambda run_dir: (spec, None))
+    monkeypatch.setattr(replay, "BulletWorld", World)
+    monkeypatch.setattr(pt, "attach", attach)
+    with pytest.raises(Stop):
+        replay.demo(tmp_path, out=tmp_path / "d", perturb="push")
+    assert seen["objects"] == pt.acted_on(spec)
+    assert seen["objects"]["approach_target_red_block"].block == "red_block"

@@ -369,7 +369,7 @@ def demo(run_dir: str | Path, out: str | Path | None = None, seed: int = 0,
     try:
         rec = Recording(reset=spec.bullet.reset)
         pt.attach(world, kinds, np.random.default_rng(np.random.SeedSequence(
-            seed, spawn_key=(0, 3))), rec.perturbed)
+            seed, spawn_key=(0, 3))), rec.perturbed, pt.acted_on(spec))
         rec = run_greedy(world, values, world.task, rec=rec)
         frames = render_frames(world, rec)
         write_gif(frames, gif, world.tick_dt)
