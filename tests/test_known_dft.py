@@ -1,0 +1,245 @@
+"""Known answers for the DFT building blocks: patterns, projections, the Euler step's
+inputs, callbacks and resets, each against a formula written out here."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from dftseq.dft import (
+    PERIODIC,
+    ZERO,
+    Boost,
+    Chain,
+    Contract,
+    Expand,
+    Field,
+    Gauss,
+    Kernel,
+    Pattern,
+    Reorder,
+    Simulator,
+    Smooth,
+    gauss_pattern,
+)
+from dftseq.dft.kernel import gauss_1d
+from dftseq.dft.nodes import NodeGroup
+from dftseq.dft.sigmoid import Sigmoid
+
+
+# ------------------------------------------------------------------------ patterns
+def test_gauss_pattern_1d_values_by_formula():
+    got = gauss_pattern((7,), (2.5,), 1.5, amplitude=3.0)
+    want = [3.0 * math.exp(-0.5 * ((i - 2.5) / 1.5) ** 2) for i in range(7)]
+    np.testing.assert_allclose(got, want, rtol=1e-15)
+
+
+def test_gauss_pattern_2d_is_the_outer_product_with_a_width_per_axis():
+    got = gauss_pattern((4, 6), (1.0, 4.0), (0.8, 2.0), amplitude=2.0)
+    rows = [math.exp(-0.5 * ((i - 1.0) / 0.8) ** 2) for i in range(4)]
+    cols = [math.exp(-0.5 * ((j - 4.0) / 2.0) ** 2) for j in range(6)]
+    np.testing.assert_allclose(got, 2.0 * np.outer(rows, cols), rtol=1e-15)
+    assert got.shape == (4, 6)
+
+
+def test_gauss_pattern_periodic_takes_the_short_way_round():
+    n = 10
+    got = gauss_pattern((n,), (0.0,), 1.0, periodic=True)
+    want = [math.exp(-0.5 * min(i, n - i) ** 2) for i in range(n)]
+    np.testing.assert_allclose(got, want, rtol=1e-15)
+    flat = gauss_pattern((n,), (0.0,), 1.0)  # without wrap the far end is far
+    assert flat[-1] == pytest.approx(math.exp(-0.5 * 81))
+
+
+def test_gauss_pattern_zero_width_is_a_one_at_the_nearest_cell():
+    np.testing.assert_array_equal(gauss_pattern((5,), (2.2,), 0.0, amplitude=4.0),
+                                  [0, 0, 4.0, 0, 0])
+    np.testing.assert_array_equal(gauss_pattern((5,), (2.7,), 0.0), [0, 0, 0, 1.0, 0])
+
+
+def test_gauss_1d_spans_the_cutoff_and_normalises_on_request():
+    g = gauss_1d(1.2, 3.0, normalized=False)
+    r = math.ceil(3.6)
+    assert g.size == 2 * r + 1 and g[r] == 1.0
+    np.testing.assert_allclose(g, [math.exp(-0.5 * (x / 1.2) ** 2) for x in range(-r, r + 1)])
+    assert gauss_1d(1.2, 3.0, normalized=True).sum() == pytest.approx(1.0)
+    np.testing.assert_array_equal(gauss_1d(0.0, 5.0, True), [1.0])
+
+
+# ------------------------------------------------------------------------ projections
+X = np.arange(24.0).reshape(2, 3, 4)
+
+
+@pytest.mark.parametrize(("axes", "mode", "want"), [
+    (None, "sum", X.sum()), (None, "max", 23.0),
+    ((0,), "sum", X.sum(axis=0)), ((1, 2), "max", np.array([11.0, 23.0])),
+    ((-1,), "sum", X.sum(axis=2)), ((-2, 0), "max", X.max(axis=(0, 1))),
+])
+def test_contract_sums_or_maximises_the_given_axes(axes, mode, want):
+    op = Contract(axes=axes, mode=mode)
+    got = op(X)
+    np.testing.assert_array_equal(got, want)
+    assert op.out_shape(X.shape) == np.shape(want)
+
+
+def test_contract_refuses_an_unknown_mode():
+    with pytest.raises(ValueError, match="Contract mode must be 'sum' or 'max', not 'mean'"):
+        Contract(mode="mean")
+
+
+@pytest.mark.parametrize(("axis", "shape"), [(0, (5, 3)), (1, (3, 5)), (-1, (3, 5)),
+                                             (-2, (5, 3))])
+def test_expand_inserts_the_axis_where_numpy_does(axis, shape):
+    x = np.array([1.0, 2.0, 3.0])
+    op = Expand(axis=axis, size=5)
+    assert op.out_shape((3,)) == shape
+    got = op(x)
+    assert got.shape == shape
+    np.testing.assert_array_equal(got, np.broadcast_to(np.expand_dims(x, axis), shape))
+    # a ridge: every slice along the new axis is the input
+    np.testing.assert_array_equal(np.moveaxis(got, axis, 0)[4], x)
+
+
+def test_boost_pattern_reorder_and_chain():
+    np.testing.assert_array_equal(Boost((2, 3))(np.float64(0.5)), np.full((2, 3), 0.5))
+    assert Boost((2, 3)).out_shape(()) == (2, 3)
+    pat = Pattern([1.0, 2.0, 4.0])
+    np.testing.assert_array_equal(pat(np.float64(0.25)), [0.25, 0.5, 1.0])
+    assert pat.out_shape(()) == (3,) and pat.pattern.dtype == np.float64
+    r = Reorder((2, 0, 1))
+    assert r.out_shape((2, 3, 4)) == (4, 2, 3)
+    np.testing.assert_array_equal(r(X), np.transpose(X, (2, 0, 1)))
+    chain = Chain(Contract(axes=(0,)), Reorder((1, 0)), Contract(axes=(1,), mode="max"))
+    assert chain.out_shape(X.shape) == (4,)
+    np.testing.assert_array_equal(chain(X), X.sum(axis=0).T.max(axis=1))
+
+
+def test_smooth_of_a_delta_is_the_gaussian_with_its_peak_amplitude():
+    n = 21
+    delta = np.zeros(n)
+    delta[10] = 1.0
+    got = Smooth((n,), 2.0, amplitude=3.0)(delta)
+    want = [3.0 * math.exp(-0.5 * ((i - 10) / 2.0) ** 2) for i in range(n)]
+    np.testing.assert_allclose(got, want, atol=1e-12)
+    normed = Smooth((n,), 2.0, amplitude=3.0, normalized=True)(delta)
+    assert normed.sum() == pytest.approx(3.0)
+    edge = np.zeros(n)
+    edge[0] = 1.0
+    wraps = Smooth((n,), 2.0, border=PERIODIC)(edge)
+    cut = Smooth((n,), 2.0, border=ZERO)(edge)
+    assert wraps[-1] == pytest.approx(math.exp(-0.5 * 0.25)) and cut[-1] == pytest.approx(0.0)
+    with pytest.raises(ValueError, match=r"Smooth built for shape \(21,\), got \(20,\)"):
+        Smooth((n,), 2.0).out_shape((20,))
+
+
+# ------------------------------------------------------------------------ the Euler step
+@pytest.mark.parametrize("inp", [
+    0.7,  # a scalar
+    np.float32(0.7),
+    np.array([0.1, 0.2, 0.3, 0.4]),  # one row, broadcast over the field's rows
+    np.arange(12.0).reshape(3, 4)[:, ::-1],  # not contiguous
+    np.arange(12, dtype=np.float32).reshape(3, 4),  # another dtype
+])
+def test_field_integrate_is_the_euler_formula_for_any_input_it_broadcasts(inp):
+    f = Field("f", (3, 4), tau=4.0, h=-2.0)
+    f.u = np.linspace(-3.0, 3.0, 12).reshape(3, 4)
+    u0 = f.u.copy()
+    f.integrate(inp, 0.5, None)
+    want = u0 + 0.5 / 4.0 * (-u0 + (-2.0) + np.broadcast_to(np.asarray(inp, np.float64),
+                                                             (3, 4)))
+    np.testing.assert_allclose(f.u, want, rtol=1e-14)
+    assert f.u.shape == (3, 4) and f.u.dtype == np.float64
+
+
+def test_field_integrate_adds_the_scaled_noise():
+    f = Field("f", (5,), tau=2.0, h=0.0, noise=3.0)
+    xi = np.array([1.0, -1.0, 0.5, 0.0, 2.0])
+    f.integrate(np.zeros(5), 0.25, xi)
+    np.testing.assert_allclose(f.u, math.sqrt(0.25) / 2.0 * 3.0 * xi, rtol=1e-14)
+
+
+def test_field_input_is_stimulus_plus_lateral_interaction():
+    sim = Simulator(dt=1.0, seed=0)
+    kern = Kernel((Gauss(2.0, 1.0, normalized=False),), global_inhibition=-0.1, border=ZERO)
+    f = sim.add_field("f", (9,), tau=5.0, h=-1.0, kernel=kern)
+    f.output = np.zeros(9)
+    f.output[4] = 1.0
+    sim.set_input("f", np.arange(9.0))
+    got = sim._field_input(f)
+    lateral = [2.0 * math.exp(-0.5 * (i - 4) ** 2) - 0.1 for i in range(9)]
+    np.testing.assert_allclose(got, np.arange(9.0) + lateral, atol=1e-12)
+    plain = sim.add_field("g", (3,), tau=5.0, h=-1.0)
+    sim.set_input("g", 2.5)
+    np.testing.assert_array_equal(sim._field_input(plain), [2.5, 2.5, 2.5])
+
+
+def test_set_input_copies_arrays_and_broadcasts_scalars():
+    sim = Simulator(dt=1.0, seed=0)
+    sim.add_field("f", (2, 3))
+    a = np.ones((2, 3))
+    sim.set_input("f", a)
+    a[0, 0] = 9.0
+    assert sim.fields["f"].stimulus[0, 0] == 1.0  # a copy, not the caller's array
+    sim.set_input("f", np.array([1, 2, 3]))  # ints, broadcast over rows
+    np.testing.assert_array_equal(sim.fields["f"].stimulus, [[1.0, 2, 3], [1, 2, 3]])
+    assert sim.fields["f"].stimulus.dtype == np.float64
+    sim.set_input("f", 0.5)
+    np.testing.assert_array_equal(sim.fields["f"].stimulus, np.full((2, 3), 0.5))
+    sim.add_node("n")
+    sim.set_input("n", np.float64(1.5))
+    assert sim.nodes.stimulus[0] == 1.5
+
+
+def test_an_input_callback_sets_the_stimulus_from_the_time_before_each_step():
+    sim = Simulator(dt=0.5, seed=0)
+    sim.add_node("n", tau=1.0, h=0.0)
+    seen = []
+
+    def drive(t):
+        seen.append(t)
+        return 2.0 * t
+    sim.set_input_callback("n", drive)
+    sim.run(3)
+    assert seen == [0.0, 0.5, 1.0]
+    assert sim.nodes.stimulus[0] == 2.0  # from t = 1.0
+    sim.set_input_callback("n", None)  # removed: the stimulus stays as last set
+    sim.run(1)
+    assert seen == [0.0, 0.5, 1.0] and sim.nodes.stimulus[0] == 2.0
+    sim.set_input_callback("n", None)  # removing twice is fine
+    with pytest.raises(KeyError, match="no element named 'm'"):
+        sim.set_input_callback("m", drive)
+
+
+def test_reset_puts_activations_at_rest_clears_stimuli_and_time_but_not_the_rng():
+    sim = Simulator(dt=1.0, seed=3)
+    sim.add_node("n", tau=2.0, h=-1.5, noise=1.0)
+    sim.add_field("f", (4,), tau=2.0, h=-2.0, noise=1.0)
+    sim.set_input("n", 3.0)
+    sim.set_input("f", 1.0)
+    sim.run(4)
+    before = copy.deepcopy(sim.rng)
+    sim.reset()
+    assert sim.time == 0.0 and sim.steps == 0
+    assert sim.nodes.u[0] == -1.5 and sim.nodes.stimulus[0] == 0.0
+    np.testing.assert_array_equal(sim.fields["f"].u, np.full(4, -2.0))
+    np.testing.assert_array_equal(sim.fields["f"].stimulus, np.zeros(4))
+    after = sim.rng.standard_normal(3)
+    np.testing.assert_array_equal(after, before.standard_normal(3))  # not reseeded: it goes on
+    assert not np.array_equal(after, np.random.Generator(np.random.SFC64(3)).standard_normal(3))
+    np.testing.assert_array_equal(sim.nodes.output, Sigmoid()(np.array([-1.5])))
+
+
+def test_node_group_reset_restores_rest_and_outputs():
+    g = NodeGroup()
+    g.add("a", 1.0, -2.0, Sigmoid(beta=4.0), 0.0, 0.0)
+    g.add("b", 1.0, 1.0, Sigmoid(beta=4.0), 0.0, 0.0)
+    g.u = np.array([5.0, -5.0])
+    g.stimulus = np.array([1.0, 2.0])
+    g.reset()
+    np.testing.assert_array_equal(g.u, [-2.0, 1.0])
+    np.testing.assert_array_equal(g.stimulus, [0.0, 0.0])
+    np.testing.assert_allclose(g.output, 1 / (1 + np.exp(-4.0 * np.array([-2.0, 1.0]))))
+    assert g.u is not g.h  # a copy: stepping must not move the resting levels
