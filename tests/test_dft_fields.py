@@ -165,13 +165,17 @@ def test_build_order_of_fields_nodes_and_couplings_does_not_change_result():
 
 @pytest.mark.parametrize("border", [PERIODIC, ZERO])
 @pytest.mark.parametrize("shape", [(72,), (80,), (24, 80), (7, 9, 11)])
-def test_direct_pocketfft_convolution_is_scipy_fft_bit_for_bit(border, shape):
+@pytest.mark.parametrize("route", ["pocketfft", "public"])
+def test_direct_pocketfft_convolution_is_scipy_fft_bit_for_bit(border, shape, route,
+                                                               monkeypatch):
     """The lateral convolution calls pocketfft directly; it must give exactly what
-    ``scipy.fft.rfftn``/``irfftn`` give (the route it replaces), on every call (the padded
-    buffer is reused)."""
+    ``scipy.fft.rfftn``/``irfftn`` give (the route it replaces, and the one it takes on a
+    scipy without that binding), on every call (the padded buffer is reused)."""
+    assert kernel_module._pocketfft is not None  # this scipy has the direct route
+    if route == "public":
+        monkeypatch.setattr(kernel_module, "_pocketfft", None)
     kern = Kernel((Gauss(3.0, 1.5), Gauss(-1.0, 4.0)), global_inhibition=-0.02, border=border)
     conv = kern.bind(shape)
-    assert kernel_module._pocketfft is not None  # the fast route is the one tested
     rng = np.random.default_rng(7)
     padded = conv._fft_shape != conv.shape
     assert padded == (border == ZERO)

@@ -243,3 +243,45 @@ def test_node_group_reset_restores_rest_and_outputs():
     np.testing.assert_array_equal(g.stimulus, [0.0, 0.0])
     np.testing.assert_allclose(g.output, 1 / (1 + np.exp(-4.0 * np.array([-2.0, 1.0]))))
     assert g.u is not g.h  # a copy: stepping must not move the resting levels
+
+
+# ------------------------------------------------------------------------ building checks
+def test_field_and_kernel_refuse_bad_shapes_widths_and_borders():
+    with pytest.raises(ValueError, match=r"field 'f': shape \(\) must have 1-3 axes"):
+        Field("f", ())
+    with pytest.raises(ValueError, match=r"field 'f': shape \(2, 2, 2, 2\) must have 1-3"):
+        Field("f", (2, 2, 2, 2))
+    with pytest.raises(ValueError, match="field 'f': tau must be > 0"):
+        Field("f", (3,), tau=0.0)
+    assert Field("f", (2, 2, 2)).u.shape == (2, 2, 2)  # three axes are fine
+    with pytest.raises(ValueError, match="unknown border 'mirror'"):
+        Kernel(border="mirror")
+    with pytest.raises(ValueError, match=r"Gauss sigma \(1.0, 2.0\) does not match a 3-D"):
+        Gauss(1.0, (1.0, 2.0)).sigmas(3)
+    assert Gauss(1.0, 2).sigmas(2) == (2.0, 2.0)
+    assert Gauss(1.0, (1, 3)).sigmas(2) == (1.0, 3.0)
+
+
+def test_add_field_takes_an_int_or_a_tuple_shape_and_its_parameters():
+    sim = Simulator(dt=1.0, seed=0)
+    f = sim.add_field("f", 5, tau=3.0, h=-1.0, noise=0.5)
+    g = sim.add_field("g", (2, 4))
+    assert f.shape == (5,) and g.shape == (2, 4)
+    assert (f.tau, f.h, f.noise) == (3.0, -1.0, 0.5) and f.sigmoid == Sigmoid()
+    np.testing.assert_array_equal(f.u, np.full(5, -1.0))
+    with pytest.raises(ValueError, match="element 'f' already exists"):
+        sim.add_field("f", 3)
+
+
+def test_field_output_is_the_sigmoid_for_contiguous_and_strided_activations():
+    f = Field("f", (4, 6), sigmoid=Sigmoid(beta=2.0, theta=0.5))
+    u = np.linspace(-2.0, 2.0, 24).reshape(4, 6)
+    want = 1.0 / (1.0 + np.exp(-2.0 * (u - 0.5)))
+    f.u = u.copy()
+    np.testing.assert_allclose(f.compute_output(), want, rtol=1e-12)
+    f.u = u.T.copy().T  # the same values, Fortran order
+    assert not f.u.flags.c_contiguous
+    np.testing.assert_allclose(f.compute_output(), want, rtol=1e-12)
+    f.u = u.copy()
+    f.reset()
+    np.testing.assert_allclose(f.output, np.full((4, 6), 1 / (1 + np.exp(-2.0 * (-5.5)))))

@@ -20,7 +20,7 @@ import scipy.fft as sfft
 
 try:  # the compiled transforms scipy.fft.rfftn/irfftn end in (scipy >= 1.4)
     from scipy.fft._pocketfft import pypocketfft as _pocketfft
-except ImportError:  # pragma: no cover - a scipy without it: the public functions
+except ImportError:  # a scipy without it: the public functions (the same numbers)
     _pocketfft = None
 
 PERIODIC = "periodic"
@@ -144,24 +144,17 @@ class LateralConvolution:
     def apply(self, f: np.ndarray) -> np.ndarray:
         """(w * f)(x) + g sum(f) for an output array ``f`` of the bound shape."""
         g = self.kernel.global_inhibition
-        if not self._has_local:
-            out = np.zeros(self.shape)
-        elif _pocketfft is not None:
-            out = self._convolve(f)
-        else:  # pragma: no cover - the public route, same transforms
-            padded = self._fft_shape != self.shape
-            spec = sfft.rfftn(f, s=self._fft_shape if padded else None, workers=1)
-            spec *= self._spectrum
-            out = sfft.irfftn(spec, s=self._fft_shape, workers=1, overwrite_x=True)
-            if padded:
-                out = out[self._crop]
+        out = self._convolve(f) if self._has_local else np.zeros(self.shape)
         if g != 0.0:
             out += g * f.sum()
         return out
 
     def _convolve(self, f: np.ndarray) -> np.ndarray:
         """w * f by pocketfft's r2c/c2r as ``scipy.fft.rfftn``/``irfftn`` call them (no
-        normalisation forward, 1/n backward, one thread)."""
+        normalisation forward, 1/n backward, one thread); through those public functions
+        where scipy has no such binding (:meth:`_convolve_public`, the same numbers)."""
+        if _pocketfft is None:
+            return self._convolve_public(f)
         x = np.asarray(f, dtype=np.float64)
         if self._padded is not None:
             self._padded[self._crop] = x
@@ -170,3 +163,10 @@ class LateralConvolution:
         spec *= self._spectrum
         out = _pocketfft.c2r(spec, self._axes, self._fft_shape[-1], False, 2, None, 1)
         return out[self._crop] if self._padded is not None else out
+
+    def _convolve_public(self, f: np.ndarray) -> np.ndarray:
+        padded = self._padded is not None
+        spec = sfft.rfftn(f, s=self._fft_shape if padded else None, workers=1)
+        spec *= self._spectrum
+        out = sfft.irfftn(spec, s=self._fft_shape, workers=1, overwrite_x=True)
+        return out[self._crop] if padded else out
