@@ -247,7 +247,8 @@ def test_node_group_reset_restores_rest_and_outputs():
 
 # ------------------------------------------------------------------------ building checks
 def test_field_and_kernel_refuse_bad_shapes_widths_and_borders():
-    with pytest.raises(ValueError, match=r"field 'f': shape \(\) must have 1-3 axes"):
+    with pytest.raises(ValueError, match=r"field 'f': shape \(\) must have 1-3 axes \(use "
+                       r"Simulator.add_node for 0D nodes\)$"):
         Field("f", ())
     with pytest.raises(ValueError, match=r"field 'f': shape \(2, 2, 2, 2\) must have 1-3"):
         Field("f", (2, 2, 2, 2))
@@ -285,3 +286,42 @@ def test_field_output_is_the_sigmoid_for_contiguous_and_strided_activations():
     f.u = u.copy()
     f.reset()
     np.testing.assert_allclose(f.output, np.full((4, 6), 1 / (1 + np.exp(-2.0 * (-5.5)))))
+
+
+def test_field_integrate_takes_a_strided_or_read_only_activation():
+    for make in (lambda u: np.asfortranarray(u), lambda u: _read_only(u)):
+        f = Field("f", (3, 4), tau=2.0, h=0.0)
+        u0 = np.linspace(-1.0, 1.0, 12).reshape(3, 4)
+        f.u = make(u0.copy())
+        f.integrate(np.ones((3, 4)), 1.0, None)
+        np.testing.assert_allclose(f.u, u0 + 0.5 * (-u0 + 1.0), rtol=1e-14)
+        assert f.u.flags.c_contiguous and f.u.flags.writeable
+
+
+def _read_only(u):
+    u.flags.writeable = False
+    return u
+
+
+def test_a_noisy_field_without_draws_integrates_without_noise():
+    f = Field("f", (4,), tau=2.0, h=0.0, noise=5.0)
+    f.integrate(np.full(4, 2.0), 1.0, None)  # xi None: this step has no noise
+    np.testing.assert_array_equal(f.u, np.full(4, 1.0))
+
+
+def test_gauss_1d_below_unit_width_and_gauss_pattern_lengths_must_match():
+    g = gauss_1d(0.8, 2.0, normalized=False)
+    assert g.size == 2 * 2 + 1
+    np.testing.assert_allclose(g, [math.exp(-0.5 * (x / 0.8) ** 2) for x in range(-2, 3)])
+    with pytest.raises(ValueError):
+        gauss_pattern((4, 5), (1.0,), 1.0)  # one centre for two axes
+
+
+def test_kernel_components_become_a_tuple_and_an_empty_kernel_is_zero():
+    k = Kernel([Gauss(1.0, 1.0)])
+    assert isinstance(k.components, tuple)
+    assert hash(k) == hash(Kernel((Gauss(1.0, 1.0),)))
+    np.testing.assert_array_equal(Kernel().dense(2), np.zeros((1, 1)))
+    np.testing.assert_array_equal(Kernel().bind((5,)).apply(np.ones(5)), np.zeros(5))
+    inhibit = Kernel(global_inhibition=-0.5).bind((3,)).apply(np.array([1.0, 2.0, 3.0]))
+    np.testing.assert_array_equal(inhibit, np.full(3, -3.0))
