@@ -106,7 +106,7 @@ def test_expand_inserts_the_axis_where_numpy_does(axis, shape):
 def test_boost_pattern_reorder_and_chain():
     np.testing.assert_array_equal(Boost((2, 3))(np.float64(0.5)), np.full((2, 3), 0.5))
     assert Boost((2, 3)).out_shape(()) == (2, 3)
-    pat = Pattern([1.0, 2.0, 4.0])
+    pat = Pattern([1, 2, 4])  # ints: the pattern is kept as float64
     np.testing.assert_array_equal(pat(np.float64(0.25)), [0.25, 0.5, 1.0])
     assert pat.out_shape(()) == (3,) and pat.pattern.dtype == np.float64
     r = Reorder((2, 0, 1))
@@ -325,3 +325,12 @@ def test_kernel_components_become_a_tuple_and_an_empty_kernel_is_zero():
     np.testing.assert_array_equal(Kernel().bind((5,)).apply(np.ones(5)), np.zeros(5))
     inhibit = Kernel(global_inhibition=-0.5).bind((3,)).apply(np.array([1.0, 2.0, 3.0]))
     np.testing.assert_array_equal(inhibit, np.full(3, -3.0))
+
+
+def test_a_unit_delta_kernel_is_the_identity_and_global_gain_one_is_added():
+    delta = Kernel((Gauss(1.0, 0.0, normalized=False),))  # every entry of the kernel is 1
+    np.testing.assert_array_equal(delta.dense(1), [1.0])
+    f = np.array([0.5, 1.0, 2.0, 0.0, 3.0])
+    np.testing.assert_allclose(delta.bind((5,)).apply(f), f, atol=1e-15)
+    plus = Kernel(global_inhibition=1.0).bind((3,)).apply(np.array([1.0, 2.0, 3.0]))
+    np.testing.assert_array_equal(plus, np.full(3, 6.0))

@@ -10,7 +10,7 @@ from dftseq.dft.kernel import Kernel, LateralConvolution
 from dftseq.dft.kernels import euler_into, sigmoid_into
 from dftseq.dft.sigmoid import Sigmoid, sigmoid
 
-_EMPTY = np.zeros(1)
+_EMPTY = np.full(1, np.nan)  # the kernel's xi without draws: never read (NaN if it were)
 
 
 @dataclass
