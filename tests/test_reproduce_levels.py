@@ -50,6 +50,10 @@ def test_bullet_quick_report(tmp_path):
     assert "first deposit" in report and "figures/curves.png" in report
     assert (path / "figures" / "curves.png").stat().st_size > 0
     assert [r["trial"] for r in s["per_trial"]] == [0, 1]
+    km = s["first_solve_km"]  # 6 transitions: every trial is censored or correct
+    assert km["events"] + km["censored"] == 2
+    assert km["fraction_by_end"] == km["events"] / 2
+    assert s["reset"] == "scene" and "--reset" not in report
     run = json.loads((Path(s["run"]) / "manifest.json").read_text())
     assert s["git"] == (run["git"] or {}).get("commit", s["git"])  # the run's commit
     assert "resumed" not in report
@@ -115,7 +119,10 @@ def test_bullet_report_of_an_interrupted_run_after_resume(tmp_path, monkeypatch)
 
 
 @pytest.mark.parametrize("args", [["--level", "quantum"], ["--level", "transition", "--trials",
-                                                            "3"]])
+                                                            "3"],
+                                  ["--level", "neural", "--reset", "none"],
+                                  ["--level", "bullet", "--reset", "none", "--resume", "x"],
+                                  ["--level", "bullet", "--reset", "sometimes"]])
 def test_bad_level_options(tmp_path, args):
     r = subprocess.run([sys.executable, "-m", "dftseq.cli.main", "reproduce", "--quick",
                         "--runs-dir", str(tmp_path / "runs"), *args], cwd=ROOT,
@@ -123,3 +130,22 @@ def test_bad_level_options(tmp_path, args):
     assert r.returncode == 2
     assert len([ln for ln in r.stderr.splitlines() if ln.startswith("error:")]) == 1
     assert not (tmp_path / "runs").exists()
+
+
+def test_bullet_report_counts_censored_trials_in_the_kaplan_meier_row():
+    """A trial without a correct policy by the end is censored there, not dropped: with 3
+    of 4 correct (at 100, 200, 300) the KM median is 200 and 75 % are correct by the end;
+    with 1 of 2 correct (at 100) the median is 100 (S falls to 1/2 there) and its upper
+    bound is not reached within the run."""
+    def summary(first):
+        km = RL.kaplan_meier(*RL.censor(np.array(first, float), 400.0))
+        return {"transitions": 400, "first_solve_km": {
+            "median": km.median, "median_ci95": list(km.median_ci), "events": km.events,
+            "censored": km.censored, "fraction_by_end": km.fraction_by(400.0)}}
+    [row] = RL._km_line(summary([100, 200, 300, -1]))
+    assert "(1 censored at 400) | 200 [" in row and "correct by the end: 75 %" in row
+    [row] = RL._km_line(summary([100, -1]))
+    assert "| 100 [100, not reached]; correct by the end: 50 %" in row
+    assert RL._km_line({"transitions": 1}) == []
+    assert RL._reset_flag({"reset": "none"}) == " --reset none"
+    assert RL._reset_flag({}) == ""

@@ -26,10 +26,13 @@ from scipy import stats as sst
 
 from dftseq.analysis import report_experiments as RE
 from dftseq.analysis.stats import SEED, mann_whitney, median_iqr, wilson_interval
+from dftseq.analysis.survival import KaplanMeier, censor, kaplan_meier
 from dftseq.errors import RunInterrupted
 from dftseq.record.atomic import write_text_atomic
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
     from dftseq.run.cluster import SchedulerLike
 
 LEVELS = ("transition", "neural", "bullet")
@@ -310,11 +313,13 @@ BULLET_TASK = "pick_place_bullet.yaml"
 
 def reproduce_bullet(out: Path | None, quick: bool, runs_dir: Path, seed: int,
                      trials: int | None, workers: int | None, scheduler: SchedulerLike | None,
-                     log: Callable[[str], None] | None, *, resume: Path | None = None) -> Path:
+                     log: Callable[[str], None] | None, *, resume: Path | None = None,
+                     reset: str | None = None) -> Path:
     """Learn the youBot task for ``trials`` seeds; report first deposit and first solve.
 
     ``resume``: continue that interrupted run (its own trials, seed and run length) instead
-    of starting one. An interrupted run raises :class:`RunInterrupted` naming the command
+    of starting one. ``reset``: the task's ``bullet.reset`` (None: the task's own, scene).
+    An interrupted run raises :class:`RunInterrupted` naming the command
     that continues it; the report is written once the run has completed."""
     from dftseq.run import resume as resume_run
     from dftseq.run import train
@@ -324,6 +329,8 @@ def reproduce_bullet(out: Path | None, quick: bool, runs_dir: Path, seed: int,
     task = RE.tasks_dir() / BULLET_TASK
     n = trials or (2 if quick else 8)
     sets = [f"run.trials={n}", f"run.seed={seed}"]
+    if reset is not None:
+        sets.append(f"bullet.reset={reset}")
     if quick:
         sets += ["run.transitions=6", "run.checkpoint_every=3"]
     loaded = None if resume is not None else load_task(task, sets)
@@ -387,8 +394,12 @@ def bullet_summary(run_dir: Path) -> dict[str, Any]:
     tick_s = bullet["substeps"] / bullet["physics_hz"]
     learned = int(np.sum(pc[:, -1] >= 1.0))
     n = pc.shape[0]
+    km = kaplan_meier(*censor(first, float(x[-1])))
     return {
-        "trials": n, "transitions": int(x[-1]),
+        "trials": n, "transitions": int(x[-1]), "reset": bullet.get("reset", "scene"),
+        "first_solve_km": {"median": km.median, "median_ci95": list(km.median_ci),
+                           "events": km.events, "censored": km.censored,
+                           "fraction_by_end": km.fraction_by(float(x[-1]))},
         "first_deposit": {"reached": int(np.sum(disc >= 0)),
                           "median_iqr": median_iqr(disc[disc >= 0])},
         "first_solve": {"reached": int(np.sum(first >= 0)),
@@ -404,7 +415,9 @@ def bullet_summary(run_dir: Path) -> dict[str, Any]:
 
 
 def _bullet_figure(run_dir: Path, fig_dir: Path) -> Path:
-    """Policy correctness over transitions, one line per trial (seed)."""
+    """Left: policy correctness over transitions, one line per trial (seed). Right: the
+    Kaplan–Meier estimate of the fraction of trials with a correct greedy policy by each
+    transition (trials not correct by the run's end censored there), with its 95 % band."""
     import h5py
 
     from dftseq.analysis.figures import PC_LABEL
@@ -416,23 +429,48 @@ def _bullet_figure(run_dir: Path, fig_dir: Path) -> Path:
         style,
         thousands,
     )
+    from dftseq.learn.metrics import first_correct_transition
 
     with h5py.File(run_dir / "data.h5", "r") as f:
         pc = f["curves/policy_correctness"][()]
         x = f["checkpoints/transition"][()]
-    fig = new_figure(7.2, 3.4)
+    km = kaplan_meier(*censor(first_correct_transition(pc, x), float(x[-1])))
+    fig = new_figure(10.0, 3.6)
     with style():
-        ax = fig.add_subplot()
+        ax, kx = fig.subplots(1, 2, width_ratios=(1.5, 1))
+        many = pc.shape[0] > 8
         for t in range(pc.shape[0]):
-            ax.plot(x, pc[t], lw=1.4, color=CONDITION_PALETTE[t % len(CONDITION_PALETTE)],
-                    label=f"trial {t} (seed stream {t})")
+            ax.plot(x, pc[t], lw=1.0 if many else 1.4, alpha=0.8,
+                    color=CONDITION_PALETTE[t % len(CONDITION_PALETTE)],
+                    label=None if many else f"trial {t} (seed stream {t})")
         ax.set_xlabel("behavioural transitions")
         ax.set_ylabel(PC_LABEL)
         ax.set_ylim(-0.02, 1.03)
         thousands(ax.xaxis)
-        ax.set_title("youBot in physics: greedy-policy correctness per trial")
-        fig.legend(loc="outside right upper", frameon=False, fontsize=7)
+        ax.set_title(f"greedy-policy correctness, {pc.shape[0]} trials (one line each)",
+                     fontsize=9)
+        if not many:
+            ax.legend(frameon=False, fontsize=6)
+        _km_panel(kx, km, float(x[-1]))
+        thousands(kx.xaxis)
     return save(fig, fig_dir, "curves", Output(("png",), 150))[0]
+
+
+def _km_panel(ax: Axes, km: KaplanMeier, end: float) -> None:
+    """1 - S(t) as a step function from 0 to ``end``, with its pointwise 95 % band."""
+    t = np.concatenate([[0.0], km.times, [end]])
+    f = 1.0 - np.concatenate([[1.0], km.survival, km.survival[-1:] if km.events else [1.0]])
+    lo = 1.0 - np.concatenate([[1.0], km.high, km.high[-1:] if km.events else [1.0]])
+    hi = 1.0 - np.concatenate([[1.0], km.low, km.low[-1:] if km.events else [1.0]])
+    ax.fill_between(t, lo, hi, step="post", color="0.8", label="95 % band (log-log)")
+    ax.step(t, f, where="post", color="0.1", lw=1.6, label="Kaplan–Meier")
+    ax.set_xlim(0, end)
+    ax.set_ylim(-0.02, 1.03)
+    ax.set_xlabel("behavioural transitions")
+    ax.set_ylabel("fraction of trials with a\ncorrect greedy policy")
+    ax.set_title(f"first correct policy ({km.censored} of {km.n} censored at the end)",
+                 fontsize=9)
+    ax.legend(frameon=False, fontsize=7, loc="upper left")
 
 
 def render_bullet(s: dict[str, Any], meta: dict[str, Any], sets: list[str],
@@ -446,7 +484,8 @@ def render_bullet(s: dict[str, Any], meta: dict[str, Any], sets: list[str],
     mode = " --quick" if meta["mode"] == "quick" else ""
     return "\n".join([
         "# The youBot task learned in physics", "",
-        f"Generated by `dftseq reproduce --level bullet{mode} --trials {s['trials']}` on "
+        f"Generated by `dftseq reproduce --level bullet{mode} --trials {s['trials']}"
+        f"{_reset_flag(s)}` on "
         f"{meta['utc']} (dftseq {meta['dftseq']}, git {(meta['git'] or 'unknown')[:10]}, "
         f"root seed {meta['seed']}, {meta['wall_s']:.0f} s on {meta['cpu_count']} cores"
         f"{_resumed(meta)}). "
@@ -456,6 +495,7 @@ def render_bullet(s: dict[str, Any], meta: dict[str, Any], sets: list[str],
         f"| first deposit (first completion of the sequence), transition | "
         f"{mi(s['first_deposit'])} |",
         f"| first correct greedy policy, transition | {mi(s['first_solve'])} |",
+        *_km_line(s),
         f"| learned at the end (fully correct policy) | {s['learned']['count']}/{s['trials']}"
         f" = {100 * s['learned']['fraction']:.0f} % (Wilson 95 %: {100 * lo:.0f}–"
         f"{100 * hi:.0f} %) |",
@@ -464,6 +504,27 @@ def render_bullet(s: dict[str, Any], meta: dict[str, Any], sets: list[str],
         "`SeedSequence(root, spawn_key=(trial, ...))`), learning from scratch (values 0).", "",
         *_per_trial_lines(s),
         *([f"![policy correctness per trial]({figure})", ""] if figure else [])])
+
+
+def _reset_flag(s: dict[str, Any]) -> str:
+    reset = s.get("reset", "scene")
+    return "" if reset == "scene" else f" --reset {reset}"
+
+
+def _km_line(s: dict[str, Any]) -> list[str]:
+    """The Kaplan–Meier row: trials without a correct policy are censored at the run's end,
+    not dropped (the median [IQR] row above counts only the trials that reached it)."""
+    km = s.get("first_solve_km")
+    if km is None:
+        return []
+
+    def v(t: float) -> str:
+        return "not reached" if t == float("inf") else f"{t:,.0f}"
+
+    lo, hi = km["median_ci95"]
+    return [f"| first correct greedy policy, Kaplan–Meier median [95 % CI] "
+            f"({km['censored']} censored at {s['transitions']:,}) | {v(km['median'])} "
+            f"[{v(lo)}, {v(hi)}]; correct by the end: {100 * km['fraction_by_end']:.0f} % |"]
 
 
 def _per_trial_lines(s: dict[str, Any]) -> list[str]:

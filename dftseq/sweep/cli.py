@@ -178,6 +178,9 @@ def reproduce(
         None, "--resume", metavar="RUN_DIR", help="--level bullet: continue the interrupted "
         "physics run RUN_DIR (the one an interrupted reproduce names), then write the "
         "report."),
+    reset: str | None = typer.Option(
+        None, "--reset", metavar="scene|robot|none", help="--level bullet: what a failure "
+        "puts back (bullet.reset) \\[default: the task's, scene]."),
 ) -> None:
     from dftseq.analysis import report_levels as RL
     from dftseq.analysis.report import reproduce as run_report
@@ -189,8 +192,11 @@ def reproduce(
             raise UserError(f"--level {level!r}: expected one of {', '.join(RL.LEVELS)}")
         if level != "bullet" and (workers is not None or scheduler is not None):
             raise UserError("--workers and --scheduler apply to --level bullet")
-        if resume is not None and (level != "bullet" or trials is not None):
-            raise UserError("--resume applies to --level bullet, without --trials",
+        if level != "bullet" and reset is not None:
+            raise UserError("--reset applies to --level bullet")
+        if resume is not None and (level != "bullet" or trials is not None
+                                   or reset is not None):
+            raise UserError("--resume applies to --level bullet, without --trials or --reset",
                             hint="the run directory holds its trials, seed and run length")
         cluster = scheduler_from(scheduler, tls_ca, tls_cert, tls_key, connect_timeout,
                                  verify=True)
@@ -203,7 +209,8 @@ def reproduce(
                 path = RL.reproduce_neural(out, quick, runs_dir, seed, trials, log)
             elif level == "bullet":
                 path = RL.reproduce_bullet(out, quick, runs_dir, seed, trials, workers,
-                                           cluster, log, resume=resume)
+                                           cluster, log, resume=resume,
+                                           reset=reset)
             else:
                 path = run_report(out=out, quick=quick, runs_dir=runs_dir, seed=seed,
                                   log=log, output=output)
