@@ -334,3 +334,129 @@ def test_a_unit_delta_kernel_is_the_identity_and_global_gain_one_is_added():
     np.testing.assert_allclose(delta.bind((5,)).apply(f), f, atol=1e-15)
     plus = Kernel(global_inhibition=1.0).bind((3,)).apply(np.array([1.0, 2.0, 3.0]))
     np.testing.assert_array_equal(plus, np.full(3, 6.0))
+
+
+# ---- the node vector and the simulator's bookkeeping (mutmut's survivors in nodes/simulator)
+def _logistic(u: float, beta: float, theta: float) -> float:
+    return 1.0 / (1.0 + math.exp(-beta * (u - theta)))
+
+
+def _abs(u: float, beta: float, theta: float) -> float:
+    x = beta * (u - theta)
+    return 0.5 * (1.0 + x / (1.0 + abs(x)))
+
+
+def test_node_outputs_use_each_nodes_own_kind_beta_and_theta():
+    """sigma_i(u_i) with per-node sigmoids: all logistic (the fast path) and mixed."""
+    g = NodeGroup()
+    g.add("a", 10.0, 0.5, Sigmoid("logistic", 4.0, 1.5), 0.0, 0.0)
+    g.add("b", 10.0, -0.25, Sigmoid("logistic", 2.0, -1.0), 0.0, 0.0)
+    np.testing.assert_allclose(g.compute_output(),
+                               [_logistic(0.5, 4.0, 1.5), _logistic(-0.25, 2.0, -1.0)],
+                               rtol=1e-15)
+    g.add("c", 10.0, 0.75, Sigmoid("abs", 3.0, 0.25), 0.0, 0.0)
+    np.testing.assert_allclose(g.compute_output(),
+                               [_logistic(0.5, 4.0, 1.5), _logistic(-0.25, 2.0, -1.0),
+                                _abs(0.75, 3.0, 0.25)], rtol=1e-15)
+    np.testing.assert_allclose(g.output, g.compute_output())  # add() refreshes the output
+
+
+def test_node_group_add_checks_tau_and_returns_the_named_handle():
+    g = NodeGroup()
+    with pytest.raises(ValueError, match=r"^node 'x': tau must be > 0$"):
+        g.add("x", 0.0, -5.0, Sigmoid(), 0.0, 0.0)
+    assert len(g) == 0
+    node = g.add("y", 1e-9, -5.0, Sigmoid(), 0.0, 0.0)
+    assert (node.name, node.index, node.shape) == ("y", 0, ())
+    assert g.add("z", 2.0, -5.0, Sigmoid(), 0.0, 0.0).index == 1
+
+
+def test_simulator_defaults_and_its_checks():
+    sim = Simulator()
+    assert (sim.dt, sim.time, sim.steps) == (1.0, 0.0, 0)
+    ref = np.random.Generator(np.random.SFC64(0))
+    assert sim.rng.standard_normal() == ref.standard_normal()  # default seed 0
+    for bad in (0.0, -1.0):
+        with pytest.raises(ValueError, match=r"^dt must be > 0$"):
+            Simulator(dt=bad)
+    assert sim.add_field("f", 4).name == "f" and sim.fields["f"].tau == 10.0
+    assert sim.add_node("n").name == "n" and sim.nodes.tau[0] == 10.0
+    with pytest.raises(ValueError, match="element 'n' already exists"):
+        sim.add_node("n")
+    with pytest.raises(ValueError, match="element 'f' already exists"):
+        sim.add_node("f")
+    with pytest.raises(ValueError, match=r"^connect 'f' \(4,\) -> 'n' \(\): give a projection "
+                       r"op \(e\.g\. Contract\(mode='max'\)\)$"):
+        sim.connect("f", "n")
+
+
+def test_steps_count_one_per_step_and_reset_clears_them():
+    sim = Simulator(dt=0.5)
+    sim.add_node("a")
+    sim.run(3)
+    assert sim.steps == 3 and sim.time == 1.5
+    sim.step()
+    assert sim.steps == 4
+    sim.reset()
+    assert (sim.steps, sim.time) == (0, 0.0)
+
+
+def test_connect_takes_handles_and_adds_node_weights():
+    """Handles work as names; a second connection of one pair adds to the first, and a
+    node's connection to itself adds to its self-excitation; the default weight is 1."""
+    sim = Simulator()
+    a = sim.add_node("a", self_excitation=2.0)
+    b = sim.add_node("b")
+    f = sim.add_field("f", 3)
+    sim.connect(a, b, 0.5)
+    sim.connect("a", "b", 0.25)
+    sim.connect(a, a)
+    sim.connect(b, f, 2.0)
+    W = sim.nodes.W
+    assert W[1, 0] == 0.75 and W[0, 0] == 3.0 and W[0, 1] == 0.0
+    sim.set_input("b", 3.0)
+    sim.step()  # f receives 2 * sigma(u_b) from b's output at rest (-5)
+    s_b = _logistic(-5.0, 4.0, 0.0)
+    np.testing.assert_allclose(sim.activation("f"), -5.0 + 0.1 * (2.0 * s_b), rtol=1e-12)
+
+
+def test_set_input_stores_a_float_copy():
+    sim = Simulator()
+    sim.add_field("f", 3)
+    value = np.array([1, 2, 3])
+    sim.set_input("f", value)
+    stim = sim.fields["f"].stimulus
+    assert stim.dtype == np.float64 and stim is not value
+    stim[0] = 0.5  # a float field keeps fractions written into it
+    assert stim[0] == 0.5 and value[0] == 1
+
+
+def test_noise_draws_follow_sorted_names_and_skip_noiseless_elements():
+    """Euler-Maruyama by hand: one step from rest adds sqrt(dt)/tau q xi, with xi from one
+    SFC64 stream: the noisy nodes (sorted by name, all drawn when any is noisy), then only
+    the noisy fields, in sorted order; noiseless elements draw nothing."""
+    dt, tau, q = 0.25, 5.0, 0.5
+    sim = Simulator(dt=dt, seed=11)
+    sim.add_node("zeta", tau=tau, h=0.0, noise=q)
+    sim.add_node("alpha", tau=tau, h=0.0, noise=0.25)
+    sim.add_field("b_noisy", 3, tau=tau, h=0.0, noise=q)
+    sim.add_field("a_quiet", 2, tau=tau, h=0.0)
+    sim.step()
+    rng = np.random.Generator(np.random.SFC64(11))
+    xi_nodes = rng.standard_normal(2)  # alpha, zeta
+    xi_field = rng.standard_normal(3)
+    c = math.sqrt(dt) / tau
+    # h = u = 0 and no couplings: no drift, only the noise term
+    np.testing.assert_allclose([sim.activation("alpha"), sim.activation("zeta")],
+                               [c * 0.25 * xi_nodes[0], c * q * xi_nodes[1]],
+                               rtol=1e-13)
+    np.testing.assert_allclose(sim.activation("b_noisy"), c * q * xi_field, rtol=1e-13)
+    np.testing.assert_array_equal(sim.activation("a_quiet"), np.zeros(2))
+    # without noisy nodes nothing is drawn for them: the field's draw comes first
+    sim2 = Simulator(dt=dt, seed=11)
+    sim2.add_node("n", tau=tau, h=0.0)
+    sim2.add_field("b_noisy", 3, tau=tau, h=0.0, noise=q)
+    sim2.step()
+    first = np.random.Generator(np.random.SFC64(11)).standard_normal(3)
+    np.testing.assert_allclose(sim2.activation("b_noisy"), c * q * first, rtol=1e-13)
+    assert sim2.activation("n") == 0.0
