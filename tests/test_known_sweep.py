@@ -1008,12 +1008,17 @@ def test_cli_commands_are_registered_with_their_help():
      ["error: --workers and --scheduler apply to --level bullet"]),
     (["--trials", "3"], ["error: --trials applies to --level neural and bullet",
                          "hint: the transition-level report uses the paper's trial counts"]),
-    (["--resume", "runs/x"], ["error: --resume applies to --level bullet, without --trials",
+    (["--resume", "runs/x"], ["error: --resume applies to --level bullet, without --trials or "
+                              "--reset",
                               "hint: the run directory holds its trials, seed and run length"]),
     (["--level", "bullet", "--trials", "3", "--resume", "runs/x"],
-     ["error: --resume applies to --level bullet, without --trials",
+     ["error: --resume applies to --level bullet, without --trials or --reset",
       "hint: the run directory holds its trials, seed and run length"]),
-], ids=[f"case{i}" for i in range(6)])
+    (["--level", "bullet", "--reset", "none", "--resume", "runs/x"],
+     ["error: --resume applies to --level bullet, without --trials or --reset",
+      "hint: the run directory holds its trials, seed and run length"]),
+    (["--reset", "none"], ["error: --reset applies to --level bullet"]),
+], ids=[f"case{i}" for i in range(8)])
 def test_cli_reproduce_bad_options(args, lines):
     res = _cli("reproduce", *args)
     assert res.exit_code == 2 and res.stderr.splitlines() == lines
@@ -1051,13 +1056,18 @@ def test_cli_reproduce_passes_its_options(tmp_path, monkeypatch):
                tmp_path / "b")
     assert res.exit_code == 0 and res.stdout == f"{tmp_path / 'bullet'}\n"
     assert calls == [("bullet", (tmp_path / "b", False, Path("runs"), 0, None, 2, None,
-                                 None), {"resume": None})]
+                                 None), {"resume": None, "reset": None})]
+    calls.clear()
+    res = _cli("--quiet", "reproduce", "--level", "bullet", "--reset", "none")
+    assert res.exit_code == 0
+    assert calls == [("bullet", (None, False, Path("runs"), 0, None, None, None, None),
+                      {"resume": None, "reset": "none"})]
     calls.clear()
     res = _cli("--quiet", "reproduce", "--level", "bullet", "--quick", "--resume",
                tmp_path / "run", "--out", tmp_path / "b")
     assert res.exit_code == 0
     assert calls == [("bullet", (tmp_path / "b", True, Path("runs"), 0, None, None, None,
-                                 None), {"resume": tmp_path / "run"})]
+                                 None), {"resume": tmp_path / "run", "reset": None})]
 
 
 def test_cli_reproduce_interrupted_exits_130_with_the_command_that_continues(monkeypatch):
