@@ -334,3 +334,43 @@ def test_frontier_share():
     f = Frontier(3, 4, e, e, e, e, e, e, e, e, e)
     assert f.share(np.array([True, False, True, True])) == 0.75
     assert math.isnan(f.share(np.zeros(0, bool)))
+
+
+def test_frontier_of_hand_made_tables():
+    """frontier() on four trials whose margins, values and ε are written out here: the
+    frontier position, the greedy choice among the B behaviours only (a larger value in a
+    column beyond B is ignored), the correct value and whether it is untried, and ε when the
+    prefix last grew."""
+    from types import SimpleNamespace
+
+    from dftseq.study.mechanism import frontier
+
+    world = SimpleNamespace(decision_states=[7, 0, 1], correct_choice=[0, 1, 2],
+                            n_behaviours=3, sequence=[0, 1, 2])
+    params = SimpleNamespace(initial_value=0.0)
+    P, N = 1.0, -1.0
+    margins = np.array([
+        [[N, N, N], [P, N, N], [P, P, N]],  # prefix 0, 1, 2: frontier 2, grew at the end
+        [[P, P, P]] * 3,  # learned
+        [[P, N, N], [P, N, N], [N, P, P]],  # prefix 1, 1, 0: frontier 0, never shorter
+        [[N, N, N], [P, P, N], [P, P, N]],  # prefix 0, 2, 2: frontier 2, grew at 200
+    ])
+    values = np.zeros((4, 3, 8, 4))
+    values[0, -1, 1] = [0.5, 0.2, 0.0, 9.0]  # frontier state dec[2] = 1; correct 2 untried
+    values[2, -1, 7] = [0.1, 0.3, 0.2, 5.0]  # dec[0] = 7; correct 0 valued 0.1
+    values[3, -1, 1] = [0.0, 0.7, 0.4, 0.0]
+    eps = np.array([[1.0, 0.5, 0.25], [1.0, 0.1, 0.01], [1.0, 0.6, 0.36],
+                    [1.0, 0.7, 0.49]])
+    res = SimpleNamespace(learned_transition=np.array([-1, 50, -1, -1]), margins=margins,
+                          values=values, epsilon=eps, transitions=np.array([100, 200, 300]))
+    f = frontier(world, params, res)
+    assert (f.n, f.trials) == (3, 4)
+    np.testing.assert_array_equal(f.unlearned, [0, 2, 3])
+    np.testing.assert_array_equal(f.position, [2, 0, 2])
+    np.testing.assert_array_equal(f.greedy, [0, 1, 1])
+    np.testing.assert_array_equal(f.greedy_value, [0.5, 0.3, 0.7])
+    np.testing.assert_array_equal(f.correct_value, [0.0, 0.1, 0.4])
+    np.testing.assert_array_equal(f.untried, [True, False, False])
+    np.testing.assert_array_equal(f.eps_final, [0.25, 0.36, 0.49])
+    np.testing.assert_array_equal(f.eps_stalled, [0.25, 1.0, 0.7])
+    np.testing.assert_array_equal(f.stalled_at, [300, 100, 200])
