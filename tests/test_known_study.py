@@ -351,7 +351,7 @@ def test_frontier_of_hand_made_tables():
     P, N = 1.0, -1.0
     margins = np.array([
         [[N, N, N], [P, N, N], [P, P, N]],  # prefix 0, 1, 2: frontier 2, grew at the end
-        [[P, P, P]] * 3,  # learned
+        [[P, P, P]] * 3,  # learned at transition 0 (a correct initial table)
         [[P, N, N], [P, N, N], [N, P, P]],  # prefix 1, 1, 0: frontier 0, never shorter
         [[N, N, N], [P, P, N], [P, P, N]],  # prefix 0, 2, 2: frontier 2, grew at 200
     ])
@@ -361,7 +361,7 @@ def test_frontier_of_hand_made_tables():
     values[3, -1, 1] = [0.0, 0.7, 0.4, 0.0]
     eps = np.array([[1.0, 0.5, 0.25], [1.0, 0.1, 0.01], [1.0, 0.6, 0.36],
                     [1.0, 0.7, 0.49]])
-    res = SimpleNamespace(learned_transition=np.array([-1, 50, -1, -1]), margins=margins,
+    res = SimpleNamespace(learned_transition=np.array([-1, 0, -1, -1]), margins=margins,
                           values=values, epsilon=eps, transitions=np.array([100, 200, 300]))
     f = frontier(world, params, res)
     assert (f.n, f.trials) == (3, 4)
