@@ -341,8 +341,6 @@ def test_frontier_of_hand_made_tables():
     frontier position, the greedy choice among the B behaviours only (a larger value in a
     column beyond B is ignored), the correct value and whether it is untried, and ε when the
     prefix last grew."""
-    from types import SimpleNamespace
-
     from dftseq.study.mechanism import frontier
 
     world = SimpleNamespace(decision_states=[7, 0, 1], correct_choice=[0, 1, 2],
@@ -374,3 +372,49 @@ def test_frontier_of_hand_made_tables():
     np.testing.assert_array_equal(f.eps_final, [0.25, 0.36, 0.49])
     np.testing.assert_array_equal(f.eps_stalled, [0.25, 1.0, 0.7])
     np.testing.assert_array_equal(f.stalled_at, [300, 100, 200])
+
+
+def test_growth_known_answers():
+    """growth(): a length whose trials learned exactly half counts (the inverted-CDF median
+    is the learned one); medians of 1 enter the bootstrap as 1 (constant samples: the CI is
+    the point); the bootstrap is seeded (two calls give the same interval)."""
+    half = growth({3: np.array([10, 12]), 4: np.array([20, -1]), 5: np.array([40, 44])},
+                  1000)
+    assert half is not None and half.ns == [3, 4, 5] and half.medians == [10.0, 20.0, 40.0]
+    assert half.factor == pytest.approx(2.0)
+    flat = growth({2: np.array([1, 1, 1]), 3: np.array([4, 4, 4]), 4: np.array([16, 16, 16])},
+                  1000)
+    assert flat.factor == pytest.approx(4.0)
+    assert flat.factor_ci == pytest.approx((4.0, 4.0), rel=1e-12)
+    data = {3: np.array([10, 12, 15, 9]), 4: np.array([20, 25, 30, -1]),
+            5: np.array([40, 44, 60, 35])}
+    first = growth(data, 1000)
+    assert first.factor_ci[0] < first.factor < first.factor_ci[1]
+    assert growth(data, 1000) == first
+    # 40 distinct times per length: every stream of resamples gives other percentiles, so
+    # only a seeded bootstrap repeats its interval
+    gen = np.random.default_rng(5)
+    spread = {n: np.round(100 * 2.0 ** n * gen.lognormal(0, 0.5, 40)) for n in (3, 4, 5, 6)}
+    assert growth(spread, 10**6) == growth(spread, 10**6)
+
+
+def test_km_of_a_cell_and_the_rate_text():
+    """measures.km on a hand-made cell (KM median = the first time S falls to 1/2), for
+    the transitions to learn and to discovery; fmt_rate's percentages."""
+    cell = SimpleNamespace(convergence=np.array([10, -1, 30, 20]),
+                           discovery=np.array([1, 2, 3, -1]), transitions=100)
+    k = M.km(cell)
+    assert (k.median, k.events, k.censored, k.n) == (20.0, 3, 1, 4)
+    d = M.km(cell, "discovery")
+    assert (d.median, d.events, d.censored) == (2.0, 3, 1)
+    assert M.fmt_rate((0.7, 0.6, 0.8)) == "70 % [60, 80]"
+
+
+def test_correct_is_greedy_needs_a_unique_maximum(monkeypatch):
+    """A tie with the correct choice is not greedy (the tie-break could pick the other)."""
+    world = SimpleNamespace(decision_states=[0, 2], correct_choice=[1, 0])
+    table = np.array([[0.4, 0.5], [9.0, 9.0], [0.7, 0.1]])
+    monkeypatch.setattr(expected, "q_values", lambda w, g, e: table)
+    assert expected.correct_is_greedy(world, 0.5, 0.0)  # row 1 (not a decision state) ties
+    table[0, 0] = 0.5
+    assert not expected.correct_is_greedy(world, 0.5, 0.0)
