@@ -1018,7 +1018,9 @@ def test_cli_commands_are_registered_with_their_help():
      ["error: --resume applies to --level bullet, without --trials or --reset",
       "hint: the run directory holds its trials, seed and run length"]),
     (["--reset", "none"], ["error: --reset applies to --level bullet"]),
-], ids=[f"case{i}" for i in range(8)])
+    (["--level", "bullet", "--reset", "sometimes"],
+     ["error: --reset 'sometimes': expected one of scene, robot, none"]),
+], ids=[f"case{i}" for i in range(9)])
 def test_cli_reproduce_bad_options(args, lines):
     res = _cli("reproduce", *args)
     assert res.exit_code == 2 and res.stderr.splitlines() == lines
@@ -1150,3 +1152,10 @@ def test_run_cell_times_itself_and_passes_the_overrides(tmp_path, monkeypatch):
     r = work.run_cell(bad)
     elapsed = time.perf_counter() - t0
     assert 0 <= r["wall_s"] <= elapsed
+
+
+def test_reproduce_resets_are_the_worlds():
+    from dftseq.bullet.resets import MODES
+    from dftseq.sweep.cli import RESETS
+
+    assert RESETS == MODES

@@ -147,6 +147,9 @@ def _run(plan, workers, scheduler, display):  # noqa: ANN001, ANN202 - thin glue
         display.close()
 
 
+RESETS = ("scene", "robot", "none")  # bullet.reset (dftseq.bullet.resets.MODES)
+
+
 def reproduce(
     quick: bool = typer.Option(False, "--quick", help="Fewer trials and shorter runs (< 1 min)."),
     out: Path | None = typer.Option(
@@ -194,6 +197,8 @@ def reproduce(
             raise UserError("--workers and --scheduler apply to --level bullet")
         if level != "bullet" and reset is not None:
             raise UserError("--reset applies to --level bullet")
+        if reset is not None and reset not in RESETS:
+            raise UserError(f"--reset {reset!r}: expected one of {', '.join(RESETS)}")
         if resume is not None and (level != "bullet" or trials is not None
                                    or reset is not None):
             raise UserError("--resume applies to --level bullet, without --trials or --reset",
