@@ -261,3 +261,71 @@ def test_scripted_policy_out_earns_the_loop_in_the_env() -> None:
     loop = {7: 0, 0: 1, 1: 2, 2: 0}
     assert mean_return(correct, "potential") > 95 > 0 > mean_return(loop, "potential")
     assert mean_return(loop, "task") > mean_return(correct, "task") + 10
+
+
+def test_adapter_checks_and_their_messages() -> None:
+    """Each refusal names what was given and what is expected; the discount's bounds are
+    allowed; a physics task is refused by the adapter."""
+    from dftseq.errors import UserError
+    from dftseq.worlds.abstract.mdp import REWARDS
+
+    with pytest.raises(UserError, match=r"^give the Gymnasium environment a world or a task, "
+                       r"not both$"):
+        gym_env.BehaviourSequenceEnv(world=pick_place(), task="pick_place")
+    with pytest.raises(UserError, match=rf"^reward='x': expected one of {', '.join(REWARDS)}$"):
+        gym_env.BehaviourSequenceEnv(reward="x")
+    for gamma in (0.0, 1.0):
+        assert gym_env.BehaviourSequenceEnv(gamma=gamma).gamma == gamma
+    for gamma in (-0.1, 1.5):
+        with pytest.raises(UserError, match=rf"^gamma={gamma!r}: expected a discount in "
+                           r"\[0, 1\]$"):
+            gym_env.BehaviourSequenceEnv(gamma=gamma)
+    with pytest.raises(UserError, match=r"world is 'bullet'; the Gymnasium adapter needs "
+                       r"world: abstract$"):
+        gym_env.BehaviourSequenceEnv(task="pick_place_bullet")
+    env = gym_env.BehaviourSequenceEnv(task="pick_place_high_failure")
+    assert not np.array_equal(env.world.fail_prob, pick_place().fail_prob)  # its own world
+
+
+def test_episode_bookkeeping() -> None:
+    """step before reset and after the episode's end is refused; reset's info; time steps
+    add up the attempts' durations; a bad action names the space."""
+    env = gym_env.BehaviourSequenceEnv(world=chain_world(3, 0.0))
+    with pytest.raises(RuntimeError, match=r"^call reset\(\) before step\(\) \(and after an "
+                       r"episode ends\)$"):
+        env.step(0)
+    assert env.reset(seed=1) == (env.world.failure_state, {"time_steps": 0, "progress": 0})
+    with pytest.raises(ValueError, match=r"^action 99 not in Discrete\(3\)$"):
+        env.step(99)
+    total, terminal = 0, False
+    for b in env.world.sequence:
+        _, _, terminal, truncated, info = env.step(int(b))
+        total += info["duration"]
+        assert info["time_steps"] == total and not truncated
+    assert terminal and total > 0
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(0)
+
+
+def test_reset_seeds_the_attempts_from_the_gymnasium_stream() -> None:
+    """The attempt outcomes use the first four raw words of Gymnasium's seeded generator
+    (an independent replay through dynamics.attempt gives the same transitions)."""
+    from gymnasium.utils import seeding
+
+    from dftseq.worlds.abstract import dynamics
+
+    world = pick_place()
+    env = gym_env.BehaviourSequenceEnv(world=world)
+    env.reset(seed=123)
+    gen, _ = seeding.np_random(123)
+    words = np.array(gen.bit_generator.random_raw(4), dtype=np.uint64)
+    arrays = dynamics.world_arrays(world)
+    state, progress = world.failure_state, 0
+    for b in [0, 1, 2, 3, 4, 5, 6, 0, 1, 2]:
+        s2, prog, _, duration, outcome, terminal = dynamics.attempt(*arrays, words, state,
+                                                                     progress, b)
+        obs, _, term, _, info = env.step(b)
+        assert (obs, info["duration"], info["progress"]) == (int(s2), int(duration), int(prog))
+        state, progress = int(s2), int(prog)
+        if term:
+            break
