@@ -394,7 +394,7 @@ def bullet_summary(run_dir: Path) -> dict[str, Any]:
     tick_s = bullet["substeps"] / bullet["physics_hz"]
     learned = int(np.sum(pc[:, -1] >= 1.0))
     n = pc.shape[0]
-    km = kaplan_meier(*censor(first, float(x[-1])))
+    km = first_solve_km(pc, x)
     return {
         "trials": n, "transitions": int(x[-1]), "reset": bullet.get("reset", "scene"),
         "first_solve_km": {"median": km.median, "median_ci95": list(km.median_ci),
@@ -429,12 +429,10 @@ def _bullet_figure(run_dir: Path, fig_dir: Path) -> Path:
         style,
         thousands,
     )
-    from dftseq.learn.metrics import first_correct_transition
-
     with h5py.File(run_dir / "data.h5", "r") as f:
         pc = f["curves/policy_correctness"][()]
         x = f["checkpoints/transition"][()]
-    km = kaplan_meier(*censor(first_correct_transition(pc, x), float(x[-1])))
+    km = first_solve_km(pc, x)
     fig = new_figure(10.0, 3.6)
     with style():
         ax, kx = fig.subplots(1, 2, width_ratios=(1.5, 1))
@@ -456,12 +454,21 @@ def _bullet_figure(run_dir: Path, fig_dir: Path) -> Path:
     return save(fig, fig_dir, "curves", Output(("png",), 150))[0]
 
 
+def first_solve_km(pc: np.ndarray, x: np.ndarray) -> KaplanMeier:
+    """Kaplan–Meier of the first checkpoint with a fully correct greedy policy, the trials
+    never correct censored at the run's last checkpoint."""
+    from dftseq.learn.metrics import first_correct_transition
+
+    return kaplan_meier(*censor(first_correct_transition(pc, x), float(x[-1])))
+
+
 def _km_panel(ax: Axes, km: KaplanMeier, end: float) -> None:
     """1 - S(t) as a step function from 0 to ``end``, with its pointwise 95 % band."""
+    def steps(s: np.ndarray) -> np.ndarray:  # S = 1 before the first time, held to the end
+        return 1.0 - np.concatenate([[1.0], s, s[-1:] if s.size else [1.0]])
+
     t = np.concatenate([[0.0], km.times, [end]])
-    f = 1.0 - np.concatenate([[1.0], km.survival, km.survival[-1:] if km.events else [1.0]])
-    lo = 1.0 - np.concatenate([[1.0], km.high, km.high[-1:] if km.events else [1.0]])
-    hi = 1.0 - np.concatenate([[1.0], km.low, km.low[-1:] if km.events else [1.0]])
+    f, lo, hi = steps(km.survival), steps(km.high), steps(km.low)
     ax.fill_between(t, lo, hi, step="post", color="0.8", label="95 % band (log-log)")
     ax.step(t, f, where="post", color="0.1", lw=1.6, label="Kaplan–Meier")
     ax.set_xlim(0, end)
