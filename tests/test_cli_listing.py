@@ -208,3 +208,36 @@ def test_shorthand_errors_name_the_shorthand():
 def test_plot_output_options_are_checked(tmp_path, args, words):
     res = cli("plot", tmp_path, *args)
     assert res.exit_code == 2 and words in res.stderr
+
+
+def _summary_text(result: dict) -> str:
+    console = Console(width=200, record=True)
+    console.print(tables.run_summary("r", "completed", result, 1.0))
+    return console.export_text()
+
+
+def test_run_summary_rates_carry_their_wilson_interval_and_medians_say_whom_they_cover():
+    # 3 of 8 trials converged: Wilson 95 % of 3/8 is [13.7 %, 69.4 %] (by hand:
+    # (p + z²/2n ± z·sqrt(p(1-p)/n + z²/4n²)) / (1 + z²/n), z = 1.96)
+    result = {"trials": 8, "transitions_done": 9000, "final_policy_correctness_mean": 0.9,
+              "final_policy_correctness_perfect_rate": 3 / 8, "discovery_rate": 1.0,
+              "discovery_transition_median": 700.0, "discovery_transition_iqr": [600, 800],
+              "convergence_rate": 3 / 8, "convergence_transition_median": 8000.0,
+              "convergence_transition_iqr": [7500, 8500]}
+    text = _summary_text(result)
+    assert "38 % [14, 69] (3/8)" in text
+    assert "8,000 [7,500, 8,500] (3 trials)" in text
+    assert "100 % [68, 100] (8/8)" in text            # Wilson of 8/8: [67.6 %, 100 %]
+    assert "700 [600, 800] │" in text or "700 [600, 800] " in text
+    assert "(8 trials)" not in text                    # a median over all trials says nothing
+
+
+def test_run_summary_with_no_trial_converged_prints_a_dash_not_a_median():
+    result = {"trials": 4, "transitions_done": 100, "final_policy_correctness_mean": 0.2,
+              "final_policy_correctness_perfect_rate": 0.0, "discovery_rate": 0.0,
+              "discovery_transition_median": None, "discovery_transition_iqr": None,
+              "convergence_rate": 0.0, "convergence_transition_median": None,
+              "convergence_transition_iqr": None}
+    text = _summary_text(result)
+    assert "0 % [0, 49] (0/4)" in text                 # Wilson of 0/4: [0, 48.99 %]
+    assert "trials)" not in text

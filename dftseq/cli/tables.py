@@ -28,6 +28,25 @@ def _iqr(q: Sequence[float] | None) -> str:
     return "" if not q else f" [{q[0]:,.0f}, {q[1]:,.0f}]"
 
 
+def _rate(rate: float | None, trials: int) -> str:
+    """A fraction of the trials with its Wilson 95 % interval: ``89 % [81, 94] (89/100)``."""
+    if rate is None or trials <= 0:
+        return _pct(rate)
+    from dftseq.analysis.stats import wilson_interval  # scipy: only once a run has ended
+
+    k = round(rate * trials)
+    lo, hi = wilson_interval(k, trials)
+    return f"{100 * rate:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] ({k}/{trials})"
+
+
+def _over(rate: float | None, trials: int) -> str:
+    """Which trials a median covers: the others reached no event (censored at the end)."""
+    if rate is None or trials <= 0:
+        return ""
+    k = round(rate * trials)
+    return "" if k in (0, trials) else f" ({k} trials)"
+
+
 def status_text(status: str) -> str:
     label = "dead?" if status == "dead" else status
     return f"[{STATUS_STYLE.get(status, 'white')}]{label}[/]"
@@ -48,16 +67,17 @@ def run_summary(run_id: str | None, status: str, result: dict[str, Any] | None,
                       f"{r['trials']} × {r['transitions_done']:,}")
         table.add_row("final policy correctness (mean)", _num(
             r["final_policy_correctness_mean"], ".3f"))
-        table.add_row("trials with a fully correct policy",
-                      _pct(r.get("final_policy_correctness_perfect_rate")))
-        table.add_row("discovery rate", _pct(r["discovery_rate"]))
+        n = int(r["trials"])
+        table.add_row("trials with a fully correct policy (Wilson 95 %)",
+                      _rate(r.get("final_policy_correctness_perfect_rate"), n))
+        table.add_row("discovery rate (Wilson 95 %)", _rate(r["discovery_rate"], n))
         table.add_row("transitions to discovery (median [IQR])",
                       _num(r["discovery_transition_median"]) + _iqr(
-                          r.get("discovery_transition_iqr")))
-        table.add_row("convergence rate", _pct(r["convergence_rate"]))
+                          r.get("discovery_transition_iqr")) + _over(r["discovery_rate"], n))
+        table.add_row("convergence rate (Wilson 95 %)", _rate(r["convergence_rate"], n))
         table.add_row("transitions to convergence (median [IQR])",
                       _num(r["convergence_transition_median"]) + _iqr(
-                          r.get("convergence_transition_iqr")))
+                          r.get("convergence_transition_iqr")) + _over(r["convergence_rate"], n))
     if elapsed_s is not None:
         table.add_row("wall time", f"{elapsed_s:,.{digits}f} s")
     return table
