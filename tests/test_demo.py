@@ -269,7 +269,7 @@ def test_demo_perturbs_the_blocks_the_bound_behaviours_act_on(tmp_path: Path, mo
         seen.update(kinds=kinds, objects=objects)
         raise Stop
 
-    monkeypatch.setattr(replay, "load_demo", lambda run_dir: (spec, None))
+    monkeypatch.setattr(replay, "load_demo", lambda run_dir, trial=0: (spec, None))
     monkeypatch.setattr(replay, "BulletWorld", World)
     monkeypatch.setattr(pt, "attach", attach)
     with pytest.raises(Stop):

@@ -156,6 +156,31 @@ def test_results_never_replace_an_older_evaluation(tmp_path: Path) -> None:
 
 
 # ----- end to end (physics) ---------------------------------------------------------------
+def test_trial_values_picks_one_trial_and_names_trial_when_there_is_none() -> None:
+    from dftseq.bullet.runner import trial_values
+    from dftseq.errors import UserError
+
+    values = np.arange(3 * 2 * 4, dtype=float).reshape(3, 2, 4)
+    assert np.array_equal(trial_values(values, 2, "r"), values[2])
+    assert np.array_equal(trial_values(values[1], 0, "r"), values[1])  # one (S, B) table
+    for bad, n in ((values, 3), (values[0], 1)):
+        with pytest.raises(UserError) as e:
+            trial_values(bad, n, "runs/x")
+        assert str(e.value) == f"--trial {n}: runs/x has {n} trial{'s' if n > 1 else ''}"
+
+
+@pytest.mark.slow
+def test_a_trial_the_run_does_not_have_is_bad_input_for_evaluate_and_demo(
+        physics_run: Path) -> None:
+    before = sorted(p.name for p in physics_run.iterdir())
+    assert_bad(invoke(str(physics_run), "--trial", "1", "--out", str(physics_run / "e1")),
+               "--trial 1: ")
+    r = CliRunner().invoke(app, ["demo", str(physics_run), "--trial", "1", "--no-video",
+                                 "--out", str(physics_run / "d1")])
+    assert_bad(r, "--trial 1: ")
+    assert sorted(p.name for p in physics_run.iterdir()) == before  # nothing written
+
+
 @pytest.mark.slow
 def test_evaluate_a_physics_run_end_to_end(physics_run: Path) -> None:
     r = invoke(str(physics_run), "--episodes", "2", "--seed", "4")

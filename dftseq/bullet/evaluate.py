@@ -106,9 +106,10 @@ class Episode:
 
 
 # ----- input ------------------------------------------------------------------------------
-def load_subject(path: str | Path, scripted: bool) -> Subject:
-    """A physics run directory (greedy policy, or ``scripted``) or, with ``scripted``, a task
-    file. Every problem is a UserError raised before anything is written."""
+def load_subject(path: str | Path, scripted: bool, trial: int = 0) -> Subject:
+    """A physics run directory (the greedy policy of its ``trial``, or ``scripted``) or, with
+    ``scripted``, a task file. Every problem is a UserError raised before anything is
+    written."""
     from dftseq.spec import load_task
 
     path = Path(path)
@@ -139,10 +140,9 @@ def load_subject(path: str | Path, scripted: bool) -> Subject:
     if scripted:
         policy: Policy = Scripted([spec.behaviours.index(b) for b in spec.sequence])
     else:
-        from dftseq.bullet.runner import load_values
+        from dftseq.bullet.runner import load_values, trial_values
 
-        values = load_values(path)
-        policy = Greedy(values[0] if values.ndim == 3 else values, len(spec.behaviours))
+        policy = Greedy(trial_values(load_values(path), trial, path), len(spec.behaviours))
     return Subject(spec, policy, path, out)
 
 
@@ -353,11 +353,12 @@ def evaluate(path: str | Path, episodes: int = 50, perturb: str = "none", seed: 
              scripted: bool = False, out: str | Path | None = None,
              max_restarts: int = MAX_RESTARTS,
              progress: Callable[[Episode], None] | None = None,
-             reset: str | None = None) -> tuple[Path, dict[str, Any]]:
+             reset: str | None = None, trial: int = 0) -> tuple[Path, dict[str, Any]]:
     """Evaluate a run (or a task's script); returns the result directory and the summary.
-    ``reset``: what a failure puts back (``bullet.reset``; None: the task's)."""
+    ``reset``: what a failure puts back (``bullet.reset``; None: the task's); ``trial``: whose
+    learned values the greedy policy uses."""
     kinds = check_request(episodes, perturb)
-    subject = load_subject(path, scripted)
+    subject = load_subject(path, scripted, trial)
     spec = with_reset(subject.spec, reset)
     done: list[Episode] = []
     c0 = time.process_time()
@@ -367,6 +368,7 @@ def evaluate(path: str | Path, episodes: int = 50, perturb: str = "none", seed: 
             progress(done[-1])
     tick_dt = spec.bullet.substeps / spec.bullet.physics_hz
     summary = {"source": str(subject.source), "policy": subject.policy.label,
+               **({} if scripted else {"trial": int(trial)}),
                "perturb": perturb, "reset": spec.bullet.reset,
                "sensed_deposit": spec.bullet.deposit_sensed,
                "seed": int(seed), "episodes": int(episodes),

@@ -31,7 +31,7 @@ from dftseq.bullet import panels, resets
 from dftseq.bullet import perturb as pt
 from dftseq.bullet.attempt import outcome_of
 from dftseq.bullet.evaluate import check_reset, with_reset
-from dftseq.bullet.runner import load_values, trial_seeds
+from dftseq.bullet.runner import load_values, trial_seeds, trial_values
 from dftseq.bullet.task import Task
 from dftseq.bullet.world import BulletWorld
 from dftseq.errors import UserError
@@ -337,8 +337,9 @@ def gif_path(run_dir: Path, out: str | Path | None) -> Path:
     return out
 
 
-def load_demo(run_dir: str | Path):
-    """The run's physics spec and trial-0 values (UserError if it is not a run)."""
+def load_demo(run_dir: str | Path, trial: int = 0):
+    """The run's physics spec and the final values of one of its trials (UserError if it is
+    not a run or has no such trial)."""
     from dftseq.spec import load_task
 
     run_dir = Path(run_dir)
@@ -348,20 +349,20 @@ def load_demo(run_dir: str | Path):
     spec = load_task(spec_path).spec
     if spec.world != "bullet":
         spec = spec.model_copy(update={"world": "bullet"})
-    values = load_values(run_dir)
-    return spec, values[0] if values.ndim == 3 else values
+    return spec, trial_values(load_values(run_dir), trial, run_dir)
 
 
 def demo(run_dir: str | Path, out: str | Path | None = None, seed: int = 0,
-         video: bool = True, perturb: str = "none", reset: str | None = None) -> Path:
-    """Replay the run's learned policy in physics; returns the GIF's path (see :func:`gif_path`
-    for ``out``). With ``video`` an MP4 is written beside it where an encoder exists;
-    ``perturb`` applies :mod:`perturb`'s perturbations as ``dftseq evaluate`` does; ``reset``
-    overrides ``bullet.reset`` (scene, robot or none; None: the run's)."""
+         video: bool = True, perturb: str = "none", reset: str | None = None,
+         trial: int = 0) -> Path:
+    """Replay the learned policy of the run's ``trial`` in physics; returns the GIF's path
+    (see :func:`gif_path` for ``out``). With ``video`` an MP4 is written beside it where an
+    encoder exists; ``perturb`` applies :mod:`perturb`'s perturbations as ``dftseq evaluate``
+    does; ``reset`` overrides ``bullet.reset`` (scene, robot or none; None: the run's)."""
     kinds = pt.kinds_of(perturb)
     check_reset(reset)
     run_dir = Path(run_dir)
-    spec, values = load_demo(run_dir)
+    spec, values = load_demo(run_dir, trial)
     spec = with_reset(spec, reset)
     gif = gif_path(run_dir, out)
     _, ws, ns = trial_seeds(seed, 0)
@@ -392,10 +393,11 @@ def check_display() -> None:
                         hint="run `dftseq demo RUN_DIR` without --gui to write the GIF")
 
 
-def gui(run_dir: str | Path, seed: int = 0) -> bool:
-    """Replay the run's policy in pybullet's GUI window at real time; True if deposited."""
+def gui(run_dir: str | Path, seed: int = 0, trial: int = 0) -> bool:
+    """Replay the policy of the run's ``trial`` in pybullet's GUI window at real time; True
+    if deposited."""
     check_display()
-    spec, values = load_demo(run_dir)
+    spec, values = load_demo(run_dir, trial)
     _, ws, ns = trial_seeds(seed, 0)
     world = BulletWorld(spec, ws, ns, gui=True)
     pace = RealTime(world.tick_dt)

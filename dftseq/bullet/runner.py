@@ -249,6 +249,16 @@ def load_values(path: str | Path) -> np.ndarray:
     return np.asarray(values)
 
 
+def trial_values(values: np.ndarray, trial: int, source: str | Path) -> np.ndarray:
+    """One trial's value table of a run's ``(trials, S, B)`` values (a ``(S, B)`` table is
+    a single trial's); UserError naming ``--trial`` when the run has no such trial."""
+    n = values.shape[0] if values.ndim == 3 else 1
+    if not 0 <= trial < n:
+        raise UserError(f"--trial {trial}: {source} has {n} trial{'s' if n > 1 else ''}",
+                        hint=f"give a trial from 0 to {n - 1}")
+    return values[trial] if values.ndim == 3 else values
+
+
 def make_bullet_runner(spec: TaskSpec, trial_ids: np.ndarray,
                        init_values: np.ndarray | None = None) -> BulletRunner:
     """The Runner for ``world: bullet`` (called by :func:`dftseq.build.make_runner`)."""

@@ -47,6 +47,8 @@ def demo(
     reset: Annotated[str | None, typer.Option(
         help="What a failure puts back: scene (the paper's), robot or none \\[default: the "
         "run's bullet.reset].")] = None,
+    trial: Annotated[int, typer.Option(min=0, help="Whose learned values: the run's trial N "
+                                       "(its seed stream N).")] = 0,
 ) -> None:
     """Replay the run's learned policy in the youBot world: a multi-panel GIF (scene, robot
     camera with the perceptual peak, perceptual field, EB node outputs), MP4, timeline and
@@ -59,13 +61,13 @@ def demo(
                                 "write the GIF")
             from dftseq.bullet.replay import gui as run_gui
 
-            deposited = run_gui(run_dir, seed=seed)
+            deposited = run_gui(run_dir, seed=seed, trial=trial)
             print_note("target deposited" if deposited else "no deposit")
             return
         from dftseq.bullet import demo as run_demo
 
         gif = run_demo(run_dir, out=out, seed=seed, video=video, perturb=perturb,
-                       reset=reset)
+                       reset=reset, trial=trial)
         mp4 = gif.with_suffix(".mp4")
         print_note(f"wrote {gif}" + (f" and {mp4.name}" if video and mp4.is_file() else ""))
         if video and not mp4.is_file():
@@ -94,6 +96,8 @@ def evaluate(
     out_dir: Annotated[Path | None, typer.Option(
         "--out", help="Where the evaluate/ results go (default: RUN_DIR/evaluate, or "
         "./evaluate for a task file).")] = None,
+    trial: Annotated[int, typer.Option(min=0, help="Whose learned values: the run's trial N "
+                                       "(its seed stream N).")] = 0,
 ) -> None:
     """Measure a policy's robustness in physics: deposit rate, episode time, failures and
     recoveries, with Wilson 95 % intervals; writes summary.json and events.h5."""
@@ -102,7 +106,8 @@ def evaluate(
 
         with EpisodeProgress(episodes) as bar:
             path, summary = run_evaluation(run_dir, episodes, perturb, seed, scripted,
-                                           out_dir, max_restarts, progress=bar, reset=reset)
+                                           out_dir, max_restarts, progress=bar, reset=reset,
+                                           trial=trial)
         out().print(evaluation_table(summary))
         print_note(f"wrote {path}")
         typer.echo(str(path))
@@ -149,7 +154,8 @@ def _rate(r: dict) -> str:
 
 def evaluation_table(s: dict) -> Table:
     """The figures of one evaluation (rates with Wilson 95 % intervals)."""
-    title = (f"evaluate {s['policy']} policy, perturb {s['perturb']}, reset "
+    whose = f" (trial {s['trial']})" if s.get("trial") else ""
+    title = (f"evaluate {s['policy']} policy{whose}, perturb {s['perturb']}, reset "
              f"{s.get('reset', 'scene')}, {s['episodes']} episodes, seed {s['seed']}")
     table = Table(title=title, show_header=False, title_justify="left")
     table.add_column("", style="bold")
