@@ -490,11 +490,12 @@ def render_bullet(s: dict[str, Any], meta: dict[str, Any], sets: list[str],
     lo, hi = s["learned"]["wilson95"]
     return "\n".join([
         *_bullet_header(s, meta, sets), "",
-        "| measure | median [IQR] over trials that reached it |", "|---|---|",
-        f"| first deposit (first completion of the sequence), transition | "
-        f"{mi(s['first_deposit'])} |",
-        f"| first correct greedy policy, transition | {mi(s['first_solve'])} |",
+        "| measure | value |", "|---|---|",
         *_km_line(s),
+        f"| first correct greedy policy, transition: median [IQR] over the trials that "
+        f"reached it | {mi(s['first_solve'])} |",
+        f"| first deposit (first completion of the sequence), transition: median [IQR] over "
+        f"the trials that reached it | {mi(s['first_deposit'])} |",
         f"| learned at the end (fully correct policy) | {s['learned']['count']}/{s['trials']}"
         f" = {100 * s['learned']['fraction']:.0f} % (Wilson 95 %: {100 * lo:.0f}–"
         f"{100 * hi:.0f} %) |",
