@@ -91,18 +91,21 @@ learner:
   gamma: 0.2
   lambda: 0.95
 
-# Exploration: epsilon per state, decaying 0.998 with each visit of that state (the
-# long-sequence configuration of docs/reproduction/beyond.md section 4, with this file's
-# alpha 0.3). Measured 2026-12-20, 100 trials x 100,000 transitions: root seed 0 100/100
-# learned (Wilson 95 % [96, 100]), KM median 30,191 [29,464, 30,559] transitions; seed 1
-# 100/100, 30,317 [29,623, 30,963]. With one global epsilon decaying 0.9999 per transition
-# instead (--set exploration.per_state=false --set exploration.decay=0.9999), seed 0 learns
-# in 36/100 [27, 46], the rest right-censored at 100,000; with 0.999, 0 of 4 found the
-# sequence within 20,000.
+# Exploration: epsilon per state, decaying 0.99 with each visit of that state down to a
+# floor of 0.05 (the long-sequence configuration of docs/reproduction/beyond.md section 4,
+# faster, with a floor that keeps the frontier explored). Measured 2026-12-21, 100 trials x
+# 100,000 transitions, checkpoints every 25: root seed 0 100/100 learned (Wilson 95 %
+# [96, 100]), first correct policy KM median 8,325 [8,125, 8,725] transitions; seed 1
+# 100/100, 8,225 [7,575, 8,575]. Within 9,000 transitions (the physics file's budget):
+# 66/100 [56, 75] and 71/100 [61, 79]. Without the floor 89/100 [81, 94] (seed 0, the
+# rest never correct: epsilon ran out first); decay 0.998 without a floor learns in 100/100
+# too, but with a KM median of 30,191 [29,464, 30,559]; one global epsilon decaying 0.9999
+# per transition in 36/100.
 exploration:
   epsilon0: 1.0
   per_state: true
-  decay: 0.998
+  decay: 0.99
+  epsilon_min: 0.05
 
 run:
   trials: 20

@@ -52,14 +52,15 @@ learner:             # pick_place_bullet's physics settings
   gamma: 0.2
   lambda: 0.95
 
-exploration:         # epsilon per state, 0.998 per visit: the long-sequence configuration
-  epsilon0: 1.0      # (docs/reproduction/beyond.md section 4; the abstract twin
-  per_state: true    # tasks/sort_two.yaml learns with it in 100 of 100 trials, median
-  decay: 0.998       # ~30,000 transitions, and in 36 of 100 with a global decay 0.9999)
+exploration:         # epsilon per state, 0.99 per visit, floor 0.05: the long-sequence
+  epsilon0: 1.0      # remedy (docs/reproduction/beyond.md section 4); the abstract twin
+  per_state: true    # tasks/sort_two.yaml learns with it in 100 of 100 trials (KM median
+  decay: 0.99        # 8,325 transitions), 66 of 100 within this file's 9,000
+  epsilon_min: 0.05
 
 run:
   trials: 1
-  transitions: 6000
+  transitions: 9000
   seed: 0
   checkpoint_every: 25
 

@@ -349,7 +349,8 @@ def test_calibrated_task_keeps_the_bullet_tasks_learner_options():
     from dftseq.spec import load_task
 
     sort = _learning_lines(load_task(SORT).spec)
-    assert "  per_state: true" in sort and "  decay: 0.998" in sort
+    assert "  per_state: true" in sort and "  decay: 0.99" in sort
+    assert "  epsilon_min: 0.05" in sort  # a floor other than the default is copied too
     tuned = load_task(SORT, ["learner.initial_value=2.0", "learner.ties=first"]).spec
     lines = _learning_lines(tuned)
     assert "  initial_value: 2.0" in lines and "  ties: first" in lines
