@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import TASKS
 from rich.console import Console
@@ -241,3 +243,44 @@ def test_run_summary_with_no_trial_converged_prints_a_dash_not_a_median():
     text = _summary_text(result)
     assert "0 % [0, 49] (0/4)" in text                 # Wilson of 0/4: [0, 48.99 %]
     assert "trials)" not in text
+
+
+def test_ls_json_row_and_line_are_exactly_the_runs_fields(tmp_path):
+    """Every field of one listed run, and its printed line, known from the fake run."""
+    name = "20261214-101010_pick_place_tlearn_abcdef"
+    fake_run(tmp_path, name, "failed", "2026-12-14T10:10:10Z", "pick_place")
+    [row] = rows(tmp_path)
+    assert row == {"id": "abcdef", "run": name, "path": str(tmp_path / name),
+                   "status": "failed", "problem": None, "started_utc": "2026-12-14T10:10:10Z",
+                   "task": "pick_place", "learner": "sarsa", "trials": 100,
+                   "transitions_done": 150000, "transitions": 150000,
+                   "final_policy_correctness_mean": float(np.float32(0.824)),  # data.h5's
+                   "discovery_rate": 0.74}
+    lines = tables.runs_lines([row])
+    assert re.split(r" {2,}", lines[0]) == ["run", "started (UTC)", "status", "task", "learner",
+                                    "trials", "transitions", "final pc", "discovered"]
+    assert lines[2].split() == [name, "2026-12-14", "10:10", "failed", "pick_place", "sarsa",
+                                "100", "150,000/150,000", "0.824", "74", "%"]
+    assert set(lines[1]) == {"─"} and len(lines[1]) == len(lines[2])
+
+
+def test_ls_cells_of_a_run_with_missing_fields():
+    row = {"run": "r_000001", "status": "dead", "started_utc": None, "task": None,
+           "learner": None, "trials": None, "transitions_done": None, "transitions": None,
+           "final_policy_correctness_mean": None, "discovery_rate": None}
+    assert tables._listing_cells(row) == ["r_000001", "r_000001", "-", "dead?", "?", "?", "-",
+                                          "-/-", "-", "-"]
+    assert tables.started_text("2026-12-15T00:42:18Z") == "2026-12-15 00:42"
+    assert tables.started_text("") == "-" and tables.started_text(None) == "-"
+
+
+def test_ls_styles_the_status_cell_only(tmp_path):
+    fake_run(tmp_path, "20261214-101010_pick_place_tlearn_abcdef", "failed",
+             "2026-12-14T10:10:10Z", "pick_place")
+    text = tables.runs_table(rows(tmp_path))
+    plain = text.plain.splitlines()
+    header, rule, line = plain
+    assert text.spans[0].style == "bold" and text.spans[0].end == len(header)
+    [status] = [s for s in text.spans[1:]]
+    start = len(header) + len(rule) + 2 + line.index("failed")  # the cell, not its gap
+    assert (status.start, status.end, status.style) == (start, start + len("failed"), "red")

@@ -262,8 +262,10 @@ def runs_table(rows: Sequence[dict[str, Any]], width: int | None = None) -> Text
     for r, row in zip(rows, grid[1:], strict=True):
         line = Text(end="")
         for n, cell in enumerate(row):
-            text = ("   " if n else "") + (cell.rstrip() if n == len(row) - 1 else cell)
-            line.append(text, style=STATUS_STYLE.get(r["status"]) if n == status else None)
+            if n:
+                line.append("   ")
+            line.append(cell.rstrip() if n == len(row) - 1 else cell,
+                        style=STATUS_STYLE.get(r["status"]) if n == status else None)
         lines.append(line)
     return Text("\n", no_wrap=True, overflow="ignore").join(lines)
 
