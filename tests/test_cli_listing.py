@@ -284,3 +284,47 @@ def test_ls_styles_the_status_cell_only(tmp_path):
     [status] = [s for s in text.spans[1:]]
     start = len(header) + len(rule) + 2 + line.index("failed")  # the cell, not its gap
     assert (status.start, status.end, status.style) == (start, start + len("failed"), "red")
+
+
+def test_clip_keeps_what_fits_and_marks_the_cut():
+    assert tables._clip("abcdef", 6) == "abcdef"
+    assert tables._clip("abcdef", 4) == "abc…"
+    assert tables._clip("abcdef", 1) == "…" and tables._clip("abcdef", 0) == "…"
+
+
+def _listed(task: str = "pick_place", trials: int = 100, run: str = "20261214-101010_x_abcdef",
+            status: str = "completed") -> dict:
+    return {"run": run, "status": status, "started_utc": "2026-12-14T10:10:10Z",
+            "task": task, "learner": "tlearn", "trials": trials, "transitions_done": 5,
+            "transitions": 5, "final_policy_correctness_mean": 1.0, "discovery_rate": 1.0}
+
+
+def test_numbers_are_right_aligned_and_text_left_aligned():
+    lines = tables.runs_lines([_listed(trials=5, task="a"),
+                               _listed(trials=100, task="long_task", run="r2_123456")])
+    head, _, one, two = lines
+    col = head.index("trials") + len("trials")          # right edge of the column
+    assert one[col - 1] == "5" and two[col - 3:col] == "100"
+    task = head.index("task")
+    assert one[task] == "a" and two[task:task + 9] == "long_task"
+
+
+def test_the_full_names_stay_while_the_table_fits_exactly():
+    rows = [_listed()]
+    full = tables.runs_lines(rows)
+    width = max(len(line) for line in full)
+    assert tables.runs_lines(rows, width) == full           # fits exactly: unchanged
+    narrower = tables.runs_lines(rows, width - 1)           # the task is at its minimum:
+    assert "transitions" not in narrower[0]                 # the first column to go
+    assert narrower[2].split()[0] == rows[0]["run"]
+
+
+def test_a_long_task_is_shortened_to_exactly_the_width():
+    rows = [_listed(task="t" * 60)]
+    full = tables.runs_lines(rows)
+    width = max(len(line) for line in full)
+    for cut in (5, 20):
+        lines = tables.runs_lines(rows, width - cut)
+        assert max(len(line) for line in lines) == width - cut
+        assert "t" * (60 - cut - 1) + "…" in lines[2]      # the task lost just enough
+        assert lines[0].startswith("run ")                 # full names, nothing dropped
