@@ -328,3 +328,13 @@ def test_a_long_task_is_shortened_to_exactly_the_width():
         assert max(len(line) for line in lines) == width - cut
         assert "t" * (60 - cut - 1) + "…" in lines[2]      # the task lost just enough
         assert lines[0].startswith("run ")                 # full names, nothing dropped
+
+
+def test_ls_json_names_what_is_wrong_with_a_damaged_run(tmp_path):
+    run = fake_run(tmp_path, "20261214-101010_pick_place_tlearn_abcdef", "completed",
+                   "2026-12-14T10:10:10Z", "pick_place")
+    (run / "data.h5").write_bytes(b"not an hdf5 file")
+    [row] = rows(tmp_path)
+    assert row["status"] == "damaged" and row["problem"]          # the reason, not None
+    assert "not a readable HDF5 file" in row["problem"]
+
