@@ -255,7 +255,7 @@ def trial_values(values: np.ndarray, trial: int, source: str | Path) -> np.ndarr
     n = values.shape[0] if values.ndim == 3 else 1
     if not 0 <= trial < n:
         raise UserError(f"--trial {trial}: {source} has {n} trial{'s' if n > 1 else ''}",
-                        hint=f"give a trial from 0 to {n - 1}")
+                        hint="give --trial 0" if n == 1 else f"give a trial from 0 to {n - 1}")
     return values[trial] if values.ndim == 3 else values
 
 
