@@ -438,8 +438,9 @@ def _bullet_figure(run_dir: Path, fig_dir: Path) -> Path:
         ax, kx = fig.subplots(1, 2, width_ratios=(1.5, 1))
         many = pc.shape[0] > 8
         for t in range(pc.shape[0]):
-            ax.plot(x, pc[t], lw=1.0 if many else 1.4, alpha=0.8,
-                    color=CONDITION_PALETTE[t % len(CONDITION_PALETTE)],
+            cycle, k = divmod(t, len(CONDITION_PALETTE))  # colours repeat: dashed then
+            ax.plot(x, pc[t], lw=1.0 if many else 1.4, alpha=0.8, color=CONDITION_PALETTE[k],
+                    ls=("-", "--", ":")[cycle % 3],
                     label=None if many else f"trial {t} (seed stream {t})")
         ax.set_xlabel("behavioural transitions")
         ax.set_ylabel(PC_LABEL)
