@@ -276,3 +276,20 @@ def test_demo_perturbs_the_blocks_the_bound_behaviours_act_on(tmp_path: Path, mo
         replay.demo(tmp_path, out=tmp_path / "d", perturb="push")
     assert seen["objects"] == pt.acted_on(spec)
     assert seen["objects"]["approach_target_red_block"].block == "red_block"
+
+
+def test_status_box_counts_the_transition_under_way_and_the_done_ones_at_the_end():
+    from types import SimpleNamespace
+
+    from dftseq.bullet import replay
+
+    world = SimpleNamespace(behaviours=["visual_search", "approach_target"], tick_dt=0.1)
+    rows = [(0, 0, 0, 0, 0, 5, 0), (0, 1, 1, 1, 5, 9, 0)]   # two successes
+    rec = SimpleNamespace(timeline=rows, causes=["", ""], perturbed=[], reset="scene",
+                          deposited=False)
+    assert replay.status_lines(world, rec)[0] == "transition 3 of the greedy policy"
+    rec.deposited = True
+    lines = replay.status_lines(world, rec)
+    assert lines[0] == "2 transitions of the greedy policy, done"
+    assert lines[1] == "last: approach target -> CoS"
+    assert lines[2] == "failures 0 (reset: scene), block deposited"

@@ -127,7 +127,8 @@ def record_tick(world: BulletWorld, rec: Recording, camera: SceneCamera,
 def status_lines(world: BulletWorld, rec: Recording) -> list[str]:
     """The status box: transition count, the last event, failures (and perturbations)."""
     rows = rec.timeline
-    lines = [f"transition {len(rows) + 1} of the greedy policy"]
+    lines = [f"{len(rows)} transitions of the greedy policy, done" if rec.deposited
+             else f"transition {len(rows) + 1} of the greedy policy"]  # the one under way
     if rows:
         b, out = rows[-1][3], rows[-1][6]
         cause = (rec.causes[-1] if len(rec.causes) == len(rows) else "") or OUTCOMES[out]

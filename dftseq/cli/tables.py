@@ -34,7 +34,7 @@ def _rate(rate: float | None, trials: int) -> str:
         return _pct(rate)
     from dftseq.analysis.stats import wilson_interval  # scipy: only once a run has ended
 
-    k = round(rate * trials)
+    k = _count(rate, trials)
     lo, hi = wilson_interval(k, trials)
     return f"{100 * rate:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] ({k}/{trials})"
 
@@ -43,8 +43,13 @@ def _over(rate: float | None, trials: int) -> str:
     """Which trials a median covers: the others reached no event (censored at the end)."""
     if rate is None or trials <= 0:
         return ""
-    k = round(rate * trials)
+    k = _count(rate, trials)
     return "" if k in (0, trials) else f" ({k} trials)"
+
+
+def _count(rate: float, trials: int) -> int:
+    """The number of trials behind a recorded fraction of them."""
+    return round(rate * trials)
 
 
 def status_text(status: str) -> str:
