@@ -15,7 +15,15 @@
   physics steps (``stepSimulation`` only: no camera, no DFT, no control), measured in the same
   run; ``loop_over_physics_default`` / ``loop_over_physics_camera`` = the full loop's RTF
   divided by it (CPU time). Absolute RTFs do not travel between machines, these ratios do.
-  Targets (issue 19): >= 0.60 and >= 0.45.
+  Targets (issue 19): >= 0.60 and >= 0.45. The robot stands there, so this physics is
+  cheaper than an episode's (no driving, no grasp contacts).
+* ``rtf_physics_replay``: the physics engine alone on exactly the episodes' physics: every
+  state-changing pybullet call of each episode (motor commands, resets, ``stepSimulation``)
+  recorded in a separate run of the same seed and replayed into a fresh world with nothing
+  in between (``dftseq.bullet.physics_log``); ``replay_identical`` says the replay ended in
+  the recorded joint state bit for bit. ``loop_over_physics_replay_*`` = the full loop's
+  RTF divided by its own episodes' replay RTF (CPU time): the share of the loop's time that
+  is physics.
 
 ``--hz``, ``--substeps`` and ``--solver-iterations`` measure other physics settings (issue 19
 item 4: the rate chosen against the real-time factor), e.g. ``--hz 240 --substeps 8``.
@@ -30,6 +38,7 @@ import time
 
 import numpy as np
 
+from dftseq.bullet.physics_log import joint_state, record, replay, stop_recording
 from dftseq.bullet.runner import trial_seeds
 from dftseq.bullet.world import KNOWN, BulletWorld
 from dftseq.spec.model import TaskSpec
@@ -51,6 +60,27 @@ def episode(idle_every: int, seed: int, physics: dict[str, int]) -> dict[str, fl
     sim_s = (world.ticks - k0) * world.tick_dt
     world.close()
     return {"wall": wall, "cpu": cpu, "sim": sim_s, "deposited": bool(ok and a.deposited)}
+
+
+def replayed(idle_every: int, seed: int, physics: dict[str, int]) -> dict[str, float]:
+    """The physics of :func:`episode`'s run of ``seed`` alone: recorded, then replayed."""
+    spec = TaskSpec(name="bench", world="bullet", behaviours=SEQ, sequence=SEQ,
+                    bullet={"camera": {"idle_every": idle_every}, **physics})
+    _, ws, ns = trial_seeds(seed, 0)
+    world = BulletWorld(spec, ws, ns)
+    log = record(world.sim)
+    for b in range(len(SEQ)):
+        world.attempt(b)
+    stop_recording(world.sim)
+    end = joint_state(world.sim, world.bot.uid)
+    world.close()
+    fresh = BulletWorld(spec, ws, ns)
+    t0, c0 = time.perf_counter(), time.process_time()
+    replay(fresh.sim, log)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    same = bool(np.array_equal(joint_state(fresh.sim, fresh.bot.uid), end))
+    fresh.close()
+    return {"wall": wall, "cpu": cpu, "sim": log.steps / fresh.cfg.physics_hz, "same": same}
 
 
 def physics_only(seed: int, steps: int, physics: dict[str, int]) -> dict[str, float]:
@@ -84,6 +114,9 @@ def main() -> None:
     bare = [physics_only(s, int(round(r["sim"] * hz)), physics)
             for s, r in zip(seeds, default, strict=True)]
 
+    full_replay = [replayed(1, s, physics) for s in seeds]
+    default_replay = [replayed(4, s, physics) for s in seeds]
+
     def rtf(runs: list[dict], key: str) -> float:
         return round(sum(r["sim"] for r in runs) / sum(r[key] for r in runs), 2)
 
@@ -101,6 +134,13 @@ def main() -> None:
         "loop_over_physics_default": round(rtf(default, "cpu") / rtf(bare, "cpu"), 3),
         "loop_over_physics_camera": round(rtf(full, "cpu") / rtf(bare, "cpu"), 3),
         "loop_over_physics_targets": [0.60, 0.45],
+        "rtf_physics_replay_default_cpu": rtf(default_replay, "cpu"),
+        "rtf_physics_replay_camera_cpu": rtf(full_replay, "cpu"),
+        "loop_over_physics_replay_default": round(rtf(default, "cpu")
+                                                  / rtf(default_replay, "cpu"), 3),
+        "loop_over_physics_replay_camera": round(rtf(full, "cpu")
+                                                 / rtf(full_replay, "cpu"), 3),
+        "replay_identical": all(r["same"] for r in full_replay + default_replay),
         "episode_wall_s": round(float(np.median([r["wall"] for r in default])), 3),
         "episode_cpu_s": round(float(np.median([r["cpu"] for r in default])), 3),
         "episode_sim_s": round(float(np.median([r["sim"] for r in default])), 2),
