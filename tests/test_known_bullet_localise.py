@@ -142,6 +142,10 @@ def test_near_edges_by_hand():
     np.testing.assert_allclose(e[1], [3.2, 1.8, 0.13])
     # eye exactly on the slab's edge counts as inside; inside the box: no edge
     assert loc.near_edges(c, np.array([2.75, 2.0, 0.5]), 0.25, 0.13) == []
+    # inside the slab on x, outside on y: the y face only (x is skipped, not the end)
+    e = loc.near_edges(c, np.array([3.1, 5.0, 0.5]), 0.2, 0.13)
+    assert len(e) == 1
+    np.testing.assert_allclose(e[0], [3.1, 2.2, 0.13])
     assert loc.near_edges(c, np.array([3.0, 2.0, 0.5]), 0.2, 0.13) == []
 
 
@@ -174,12 +178,42 @@ def test_locate_box_from_its_near_extent_and_from_the_middle():
     assert got[0] == pytest.approx(pts[:, 0].min() + 0.2, abs=1e-9)  # eye below lo in x
     assert got[1] == pytest.approx(0.5 * (pts[:, 1].min() + pts[:, 1].max()), abs=1e-9)
     assert got[2] == pytest.approx(np.median(pts[:, 2]), abs=1e-9)
-    # seen from the other side (eye beyond hi in x): the centre is half a box before it
-    back = EYE + [3.0, 0.0, 0.0]
+    # the eye beyond hi in x (the face seen from behind): the centre is half a box before
+    # it, and that box's near top edge (x = hi, in front of the camera) is in view
+    back = EYE + [1.6, 0.0, 0.0]
     got = loc.locate_box(f, mask, np.arange(W), back, 0.2, 0.3, depth=depth, quantile=0.0)
-    assert got is None or got[0] == pytest.approx(pts[:, 0].max() - 0.2, abs=1e-9)
+    assert got[0] == pytest.approx(pts[:, 0].max() - 0.2, abs=1e-9)
     assert loc.locate_box(f, mask, np.arange(W), EYE, 0.2, 0.3, depth=depth,
                           min_pixels=100) is None
+
+
+def test_locate_box_pixel_count_columns_and_depth_override():
+    f, mask, depth = box_frame(np.full(2, EYE[0] + 1.5), np.array([1.95, 2.05]), 0.4)
+    cols = np.arange(W)
+    assert loc.locate_box(f, mask, cols, EYE, 0.2, 0.3, depth=depth) is not None  # 2 pixels
+    assert loc.locate_box(f, mask, cols, EYE, 0.2, 0.3, depth=depth, min_pixels=3) is None
+    left = np.nonzero(mask.any(axis=0))[0].min()
+    assert loc.locate_box(f, mask, np.array([left]), EYE, 0.2, 0.3, depth=depth) is None
+    # the metric depth given overrides the depth buffer (e.g. the noisy depth)
+    nearer = depth - 0.3
+    got = loc.locate_box(f, mask, cols, EYE, 0.2, 0.3, depth=nearer, quantile=0.0)
+    buf = loc.locate_box(f, mask, cols, EYE, 0.2, 0.3, quantile=0.0)
+    assert got[0] == pytest.approx(buf[0] - 0.3, abs=1e-6)
+
+
+def test_locate_box_checks_the_prior_estimates_edge_as_well():
+    ys = np.linspace(1.85, 2.15, 15)
+    f, mask, depth = box_frame(np.full(15, EYE[0] + 1.5), ys, 0.4)
+    cols = np.arange(W)
+    ok = loc.locate_box(f, mask, cols, EYE, 0.2, 0.3, depth=depth, quantile=0.0)
+    # a prior far to the side: its near edge is outside the image, so the estimate is refused
+    prior = np.array([EYE[0] + 1.7, EYE[1] + 3.0, 0.4])
+    assert loc.in_view(f, np.array([ok[0] - 0.2, EYE[1], 0.3]))
+    assert loc.locate_box(f, mask, cols, EYE, 0.2, 0.3, prior=prior, depth=depth) is None
+    near_prior = ok.copy()
+    got = loc.locate_box(f, mask, cols, EYE, 0.2, 0.3, prior=near_prior, depth=depth,
+                         quantile=0.0)
+    np.testing.assert_allclose(got, ok)
 
 
 def test_locate_box_refuses_when_its_near_wall_is_out_of_view():
