@@ -293,3 +293,9 @@ def test_status_box_counts_the_transition_under_way_and_the_done_ones_at_the_end
     assert lines[0] == "2 transitions of the greedy policy, done"
     assert lines[1] == "last: approach target -> CoS"
     assert lines[2] == "failures 0 (reset: scene), block deposited"
+    # with bullet.deliver of two blocks the end says both were delivered
+    world.task = SimpleNamespace(deliveries=(("yellow_block", "c"), ("red_block", "c")))
+    assert replay.status_lines(world, rec)[2] == \
+        "failures 0 (reset: scene), 2 blocks delivered in order"
+    world.task = SimpleNamespace(deliveries=(("yellow_block", "c"),))
+    assert replay.status_lines(world, rec)[2].endswith(", block deposited")

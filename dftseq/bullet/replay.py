@@ -138,8 +138,16 @@ def status_lines(world: BulletWorld, rec: Recording) -> list[str]:
     acts = [p for p in rec.perturbed if p.kind != "noise"]
     extra = f", {acts[-1].kind} at {acts[-1].tick * world.tick_dt:.1f} s" if acts else ""
     lines.append(f"failures {fails} (reset: {rec.reset})"
-                 + (", block deposited" if rec.deposited else extra))
+                 + (f", {goal_reached(world)}" if rec.deposited else extra))
     return lines
+
+
+def goal_reached(world: BulletWorld) -> str:
+    """What the end of a successful replay says: the block deposited, or with
+    ``bullet.deliver`` of several blocks, all of them delivered in order."""
+    task = getattr(world, "task", None)
+    n = len(task.deliveries) if task is not None else 0
+    return f"{n} blocks delivered in order" if n > 1 else "block deposited"
 
 
 def run_greedy(world: BulletWorld, values: np.ndarray, task: Task,
@@ -288,7 +296,8 @@ def timeline_png(world: BulletWorld, rec: Recording, path: Path) -> None:
                         (b - 0.38, 0.76), facecolors=colours[OUTCOMES[out]])
     ax1.set_yticks(range(len(names)), [n.replace("_", " ") for n in names])
     ax1.set_ylim(len(names) - 0.5, -0.5)
-    ax1.set_title("greedy policy in physics" + (": target deposited" if rec.deposited else ""))
+    ax1.set_title("greedy policy in physics" + (f": {goal_reached(world)}" if rec.deposited
+                                                else ""))
     nodes = np.array(rec.nodes)
     for i, n in enumerate(names):  # past the 10 default colours (bound EBs): dashed
         j = world.arch.node_names.index(f"{n}.intention")

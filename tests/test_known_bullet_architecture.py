@@ -1,0 +1,262 @@
+"""Known answers for the youBot's neural architecture (``dftseq.bullet.architecture``) on
+hand-made percepts, without physics: what each field and node must do, stated from the
+wiring's design (module docstring) rather than from an earlier run."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dftseq.bullet import architecture as ar
+from dftseq.bullet import behaviours as bh
+from dftseq.bullet.perception import colour_input
+from dftseq.bullet.scene import hue_of
+from dftseq.spec.bullet_section import BulletSection
+
+CFG = BulletSection()
+P = CFG.perception
+WIDTH = CFG.camera.width
+BEHAVIOURS = tuple(bh.controllers())
+HUE = hue_of(CFG.target_colour)
+TIMEOUT = 120
+
+
+def build(needs: bool = True, hues: dict[str, float] | None = None) -> ar.Architecture:
+    hues = hues or {}
+    wiring = [ar.EBWiring(b, b, hues.get(b, HUE),
+                          ("visual_search",) if needs and b in bh.NEEDS_TARGET else ())
+              for b in BEHAVIOURS]
+    return ar.Architecture(wiring, WIDTH, P, TIMEOUT, np.random.SeedSequence(0))
+
+
+def seen(columns: slice, hue: float = HUE, count: float = 12.0) -> np.ndarray:
+    counts = np.zeros((P.hue_bins, WIDTH))
+    counts[int(round(hue * P.hue_bins)) % P.hue_bins, columns] = count
+    return colour_input(counts, P.input_gain, P.saturation_count)
+
+
+def run(arch: ar.Architecture, behaviour: str, ticks: int, percept: np.ndarray | None = None,
+        cos: float = 0.0, failure: float = 0.0) -> tuple[int | None, ar.Event | None]:
+    """Start ``behaviour`` and step until a stable state; (tick, event) or (None, None)."""
+    arch.start(behaviour)
+    for t in range(ticks):
+        if percept is not None:
+            arch.set_percept(percept)
+        event = arch.step(cos, failure)
+        if event is not None:
+            return t, event
+    return None, None
+
+
+def test_heading_angles_are_bin_centres_over_the_circle():
+    a = ar.heading_angles()
+    assert a.size == ar.HEADING_SAMPLES == 72
+    np.testing.assert_allclose(a[0], -math.pi + math.pi / 72)
+    np.testing.assert_allclose(np.diff(a), 2 * math.pi / 72)
+    np.testing.assert_allclose(ar.heading_angles(4), [-0.75 * math.pi, -0.25 * math.pi,
+                                                      0.25 * math.pi, 0.75 * math.pi])
+
+
+def test_eb_params_are_fast_nodes_with_the_tasks_timer():
+    p = ar.eb_params(77.9)
+    assert (p.tau, p.precondition_tau, p.memory_tau, p.timeout) == (2.0, 1.0, 1.0, 77)
+
+
+def test_the_memory_span_constant_is_tau_ln_7_over_2():
+    span = ar.MEMORY_SPAN_TICKS
+    assert span == pytest.approx(25.0 * math.log(7.0 / 2.0))
+    # the design inequalities of the memory node (h = -5): sustained only while intended
+    h = -5.0
+    assert h + ar.MEMORY_INTENTION + ar.MEMORY_SELF > 0 > h + ar.MEMORY_SELF
+    assert h + ar.MEMORY_INTENTION + ar.MEMORY_INPUT > 0
+
+
+def test_visual_search_is_satisfied_by_a_centred_target_only():
+    t, event = run(build(), "visual_search", 100, seen(slice(37, 43)))
+    assert event is not None and event.success and not event.precondition
+    # the same target at the image's edge: the CoS field's central preshape keeps it off
+    t_edge, event_edge = run(build(), "visual_search", 100, seen(slice(0, 6)))
+    assert event_edge is None or not event_edge.success
+    # and no target at all: no CoS either (the timer is longer than these ticks)
+    assert run(build(), "visual_search", 100)[1] is None
+
+
+def test_the_ridge_selects_the_target_colour():
+    # a block of another hue in the centre is not the target: no CoS
+    other = (HUE + 0.5) % 1.0
+    assert run(build(), "visual_search", 100, seen(slice(37, 43), hue=other))[1] is None
+    # an EB bound to that hue takes its ridge when started, and finds it
+    arch = build(hues={"visual_search": other})
+    assert arch.ridge is arch.ridges[other]
+    t, event = run(arch, "visual_search", 100, seen(slice(37, 43), hue=other))
+    assert event is not None and event.success
+
+
+def test_start_sets_the_ridge_of_the_selected_ebs_block():
+    other = (HUE + 0.3) % 1.0
+    arch = build(hues={"approach_target": other})
+    assert arch.ridge is arch.ridges[HUE]  # the first EB's
+    arch.start("approach_target")
+    assert arch.ridge is arch.ridges[other] and arch.active == BEHAVIOURS.index(
+        "approach_target")
+    arch.start("visual_search")
+    assert arch.ridge is arch.ridges[HUE]
+
+
+def test_the_heading_field_peaks_at_the_targets_bearing():
+    arch = build()
+    bearings = np.linspace(0.6, -0.6, WIDTH)  # left of the image = positive bearing
+    arch.start("visual_search")
+    for _ in range(40):
+        arch.set_percept(seen(slice(10, 14)))
+        arch.set_heading_input(bearings)
+        arch.step(0.0)
+    out = arch.heading_output()
+    peak = ar.heading_angles()[int(np.argmax(out))]
+    assert out.max() > 0.5
+    assert peak == pytest.approx(bearings[12], abs=2 * math.pi / 72)
+
+
+def test_set_heading_input_projects_the_column_profile_onto_the_bearings():
+    arch = build()
+    for _ in range(20):
+        arch.set_percept(seen(slice(10, 14)))
+        arch.step(0.0)
+    prof = arch.column_profile()
+    bearings = np.linspace(0.6, -0.6, WIDTH)
+    arch.set_heading_input(bearings)
+    eb = arch.system.eb("visual_search")
+    got = arch.sim.fields[eb.intention_field].stimulus
+    ang = ar.heading_angles()
+    want = np.zeros(ang.size)
+    for c in range(WIDTH):  # by hand: each column to the first sample at or above it
+        i = min(int(np.searchsorted(ang, bearings[c])), ang.size - 1)
+        want[i] = max(want[i], prof[c])
+    np.testing.assert_allclose(got, ar.HEADING_INPUT * want)
+
+
+def test_failure_evidence_ends_the_active_eb_long_before_its_timer():
+    arch = build()
+    arch.remember_target()
+    t, event = run(arch, "approach_target", TIMEOUT + 30, failure=1.0)
+    assert event is not None and not event.success and not event.precondition
+    assert t < TIMEOUT / 2
+    assert arch.loss_active()
+    # without evidence the same EB runs until its timer
+    arch = build()
+    arch.remember_target()
+    t, event = run(arch, "approach_target", TIMEOUT + 30)
+    assert event is not None and not event.success and t >= TIMEOUT - 5
+    assert not arch.loss_active()
+
+
+def test_the_loss_needs_the_intention_too():
+    arch = build()
+    arch.remember_target()
+    for _ in range(60):  # evidence with no EB selected: every loss input stays 0
+        arch.step(0.0, 1.0)
+    assert all(arch.sim.activation(n) < 0 for n in arch._loss_nodes)
+    assert not arch.loss_active()
+
+
+def test_cos_evidence_satisfies_an_approach():
+    arch = build()
+    arch.remember_target()
+    t, event = run(arch, "approach_target", 60, cos=1.0)
+    assert event is not None and event.success
+
+
+def test_a_missing_precondition_is_a_cod_with_the_precondition_flag():
+    t, event = run(build(), "approach_target", 60, cos=1.0)
+    assert event is not None and not event.success and event.precondition
+    # without the precondition wiring the same CoS evidence satisfies it
+    t, event = run(build(needs=False), "approach_target", 60, cos=1.0)
+    assert event is not None and event.success
+
+
+def test_motor_gate_is_the_rectified_intention_output():
+    arch = build()
+    assert arch.motor_gate() == 0.0  # nothing selected
+    arch.remember_target()
+    arch.start("approach_target")
+    gates = []
+    for _ in range(30):
+        arch.step(0.0)
+        eb = arch.system.ebs[arch.active]
+        f = float(eb.params.node_sigmoid(arch.sim.activation(eb.intention)))
+        gates.append(arch.motor_gate())
+        assert gates[-1] == pytest.approx(max(0.0, 2 * f - 1))
+    assert gates[0] < 0.5 < gates[-1] <= 1.0
+    arch.release()
+    for _ in range(30):
+        arch.step(0.0)
+    assert arch.motor_gate() == 0.0  # below threshold it is exactly zero
+
+
+def test_forget_clears_the_found_target_and_restores_the_memory_biases():
+    arch = build()
+    assert not arch.found
+    arch.remember_target()
+    assert arch.found
+    arch.set_deposit_percept(np.full(WIDTH, P.input_gain))
+    assert arch.container_seen == 1.0
+    arch.start("visual_search")
+    arch.forget()
+    assert not arch.found and arch.container_seen == 0.0 and arch.active is None
+    for eb in arch.system.ebs:
+        assert eb.timer == 0.0
+        if eb.memory is not None:
+            i = arch.sim.element(eb.memory).index
+            assert arch.sim.nodes.stimulus[i] == eb.params.memory_bias
+
+
+def test_container_seen_and_percept_peak():
+    arch = build()
+    arch.set_deposit_percept(np.r_[np.zeros(WIDTH - 1), 0.25 * P.input_gain])
+    assert arch.container_seen == pytest.approx(0.25)
+    assert arch.percept_peak(ar.DEPOSIT_PERCEPT) == pytest.approx(0.25)
+    arch.set_deposit_percept(np.full(WIDTH, 3 * P.input_gain))
+    assert arch.container_seen == 1.0  # capped
+    stim = arch.sim.fields[ar.DEPOSIT_PERCEPT].stimulus
+    np.testing.assert_allclose(stim, 3 * P.input_gain + ar.DEPOSIT_BOOST)
+    for _ in range(20):
+        arch.set_percept(seen(slice(37, 43)))
+        arch.step(0.0)
+    prof = arch.column_profile()
+    assert arch.percept_peak(ar.PERCEPT) == pytest.approx(min(1.0, prof.max()))
+    assert prof.shape == (WIDTH,)
+    np.testing.assert_array_equal(prof, arch.sim.fields[ar.PERCEPT].output.max(axis=0))
+
+
+def test_memories_exist_for_the_approaches_only():
+    arch = build()
+    assert set(arch.memories) == {"approach_target", "approach_deposit"}
+    assert arch.memories["approach_target"] == ar.PERCEPT
+    assert arch.memories["approach_deposit"] == ar.DEPOSIT_PERCEPT
+    assert arch.memory("reach") == 0.0
+    assert 0.0 <= arch.memory("approach_target") < 0.5
+
+
+def test_approach_deposits_intention_boosts_the_container_field():
+    def container_output(intended: bool) -> float:
+        arch = build()
+        if intended:
+            arch.start("approach_deposit")
+        weak = np.zeros(WIDTH)
+        weak[38:42] = 0.5
+        for _ in range(40):
+            arch.set_deposit_percept(weak)
+            arch.step(0.0)
+        return float(arch.deposit_profile().max())
+
+    assert container_output(True) > container_output(False)
+
+
+def test_heading_output_is_the_active_searchs_or_else_the_firsts():
+    arch = build()
+    first = arch.system.eb(arch.searches[0]).intention_field
+    np.testing.assert_array_equal(arch.heading_output(), arch.sim.fields[first].output)
+    arch.start("reach")  # not a search: still the first search's field
+    assert arch.heading_output() is arch.sim.fields[first].output
