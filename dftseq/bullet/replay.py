@@ -305,6 +305,8 @@ def timeline_png(world: BulletWorld, rec: Recording, path: Path) -> None:
                  label=n.replace("_", " "))
     ax2.axhline(0.0, color="k", linewidth=0.5, linestyle=":")
     ax2.set_ylabel("intention u")
+    lo, hi = ax2.get_ylim()  # room above the traces for the legend's rows (4 per row)
+    ax2.set_ylim(lo, hi + 0.2 * (hi - lo) * -(-len(names) // 4))
     ax2.legend(fontsize=6, ncol=4, frameon=False, loc="upper right")
     prof = np.array(rec.profile)
     ax3.imshow(prof.T, aspect="auto", origin="lower", cmap="viridis",
