@@ -746,3 +746,27 @@ def test_visual_search_fails_after_a_full_turn_without_a_target_peak():
     assert evidence[99] < 1e-6  # seen: restarted
     assert np.all(evidence[100:][turned[100:] < bh.FULL_TURN] < 0.5)
     assert np.all(evidence[100:][turned[100:] > bh.FULL_TURN + 0.1] > 0.75)
+
+
+# ----- the carry from the floor (issue 19 item 1) -----------------------------------------
+def test_the_carry_lift_clears_the_walls_from_the_floor_and_keeps_motion_lift_otherwise():
+    w = FakeSenses()  # shoulder 0.3 m above the floor
+    m, k = CFG.motion, CFG.container
+    half = 0.5 * CFG.block_size
+    # grasped on a default pedestal (TCP at the block centre, 0.12 m): motion.lift, exactly
+    z0 = 0.10 + half - 0.3
+    assert bh.carry_lift(w, z0) == m.lift
+    assert z0 + m.lift + 0.3 - half > k.wall_height + bh.WALL_CLEARANCE
+    # grasped from the floor: lifted until the underside clears the walls by the margin
+    z0 = half - 0.3
+    lift = bh.carry_lift(w, z0)
+    assert lift > m.lift
+    assert z0 + lift + 0.3 - half == pytest.approx(k.wall_height + bh.WALL_CLEARANCE)
+
+
+def test_approach_deposit_lifts_a_floor_block_by_the_carry_lift():
+    w = FakeSenses()
+    w.tcp = np.array([0.62, 0.0, 0.3 - 0.28])  # far below the shoulder: a floor grasp
+    ctrl = bh.Approach(deposit=True)
+    ctrl.start(w)
+    assert ctrl.lift == bh.carry_lift(w, ctrl.z0) > CFG.motion.lift

@@ -48,6 +48,7 @@ STOP_WITHIN = 0.8
 # from the base): the base front then clears the near wall by 5.5 cm instead of 1.5 cm (an
 # oblique approach hit the wall with a base corner), and the block still drops >= 5 cm inside
 DEPOSIT_SHORT = 0.04
+WALL_CLEARANCE = 0.03  # m between the carried block's underside and the highest wall top
 OPEN_GAP = 0.0008  # m short of the finger limit that counts as open
 DEPOSIT_BACK_OFF = 0.30  # m the base backs off after release before looking (sensed deposit)
 DEPOSIT_BACK_SPEED = 0.25  # m/s
@@ -183,6 +184,19 @@ def arm_plane(w: Senses) -> tuple[float, float]:
     return float(d @ u), float(d[2])
 
 
+def carry_lift(w: Senses, z0: float) -> float:
+    """How far approach deposit lifts the TCP above the grasp height ``z0`` (shoulder frame):
+    ``motion.lift``, or more if that would leave the block's underside less than
+    :data:`WALL_CLEARANCE` above the highest container wall (a block grasped from the floor;
+    from the default pedestals ``motion.lift`` clears the walls by 2 cm more than that)."""
+    shoulder_z = float(w.shoulder_frame()[0][2])
+    scene = w.cfg.resolved_scene()
+    wall = max(c.wall_height for c in scene.containers)
+    half = 0.5 * max(b.size for b in scene.blocks)
+    needed = wall + WALL_CLEARANCE + half - shoulder_z - z0
+    return max(float(w.cfg.motion.lift), needed)
+
+
 def plane_rates(w: Senses, dr: float, dz: float) -> np.ndarray:
     """Resolved rates of joints 2-4 for a TCP error (dr, dz) in the arm plane, pointing down."""
     m = w.cfg.motion
@@ -224,6 +238,7 @@ class Approach:
         if self.deposit:  # the carry posture: the grasp's reach, lifted
             self.point = dyn.world_to_body(w.pose, w.tcp_position())
             self.r0, self.z0 = arm_plane(w)
+            self.lift = carry_lift(w, self.z0)
         else:
             self.point = np.array([w.cfg.motion.grasp_distance, 0.0])
 
@@ -245,7 +260,7 @@ class Approach:
         lifted = 1.0
         if self.deposit:
             r, z = arm_plane(w)
-            arm[1:] = plane_rates(w, self.r0 - r, self.z0 + m.lift - z)
+            arm[1:] = plane_rates(w, self.r0 - r, self.z0 + self.lift - z)
             lifted = float(np.clip((z - self.z0 - m.lift_clearance) / 0.01, 0.0, 1.0))
         goal, radius = self.goal(w)
         failure, cause = self.failure(w)
