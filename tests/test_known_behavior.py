@@ -349,3 +349,186 @@ def test_empty_timeline_columns():
     )
     for v in t.values():
         assert v.shape == (0,) and v.dtype == np.int64
+
+
+# ---- the neural runner's Python bookkeeping --------------------------------------------
+def _section(**kw):
+    from dftseq.spec.neural_section import NeuralSection
+
+    return NeuralSection.model_validate(kw)
+
+
+def _neural(trials=(0,), section=None, total=None, seed=3):
+    from dftseq import build
+    from dftseq.behavior.neural_agent import NeuralRunner
+    from dftseq.spec import load_task
+
+    spec = load_task("tasks/pick_place.yaml").spec
+    world, params = build.world_model(spec), build.learner_params(spec)
+    return NeuralRunner(world, params, seed, list(trials), section or _section(), total)
+
+
+def test_eb_params_and_competition_from_the_section():
+    from dftseq.behavior.neural_agent import competition, eb_params
+    from dftseq.behavior.organiser import Competition
+
+    s = _section(
+        tau=7.0,
+        resting_level=-3.0,
+        beta=2.0,
+        sigmoid="abs",
+        noise=0.25,
+        nodes={"go": 9.0, "cod_to_failure": 6.05, "precondition_tau": 4.5},
+        competition={
+            "tau": 4.0,
+            "bias": 5.25,
+            "gain": 2.5,
+            "self_excitation": 1.5,
+            "inhibition": 6.5,
+            "noise": 7.0,
+            "noise_floor": 0.25,
+            "max_steps": 123,
+        },
+    )
+    p = eb_params(s, 77)
+    assert (p.tau, p.h, p.beta, p.sigmoid, p.noise, p.timeout) == (7.0, -3.0, 2.0, "abs", 0.25, 77)
+    assert (p.go, p.cod_to_failure, p.precondition_tau, p.cos_self) == (9.0, 6.05, 4.5, 5.0)
+    assert eb_params(_section(timer=50), 77).timeout == 50
+    assert competition(s) == Competition(
+        tau=4.0,
+        h=-3.0,
+        bias=5.25,
+        gain=2.5,
+        self_excitation=1.5,
+        inhibition=6.5,
+        noise=7.0,
+        noise_floor=0.25,
+        beta=2.0,
+        max_steps=123,
+    )
+
+
+def test_neural_runner_refuses_bad_trials_and_counts():
+    with pytest.raises(ValueError, match=r"^trial_ids must be a non-empty 1-D sequence$"):
+        _neural(trials=())
+    r = _neural(trials=(4, 9))
+    with pytest.raises(ValueError, match=r"^n must be >= 0$"):
+        r.advance(-1)
+    from dftseq.behavior import neural_agent as na
+
+    F = r.world.failure_state
+    np.testing.assert_array_equal(r.counters[:, na.C_STATE], [F, F])
+    for c in (na.C_PREV, na.C_DISC_TR, na.C_DISC_T, na.C_LEARN_TR, na.C_LEARN_T):
+        np.testing.assert_array_equal(r.counters[:, c], [-1, -1])
+    for c in (na.C_PROGRESS, na.C_TRANSITIONS, na.C_TICKS, na.C_EPISODES):
+        np.testing.assert_array_equal(r.counters[:, c], [0, 0])
+    assert r.transitions_done == 0 and r.n_trials == 2
+    s = r.summary()
+    np.testing.assert_array_equal(s.discovery_transition, [-1, -1])
+    np.testing.assert_array_equal(s.learned_time_step, [-1, -1])
+    r.advance(0)
+    assert r.drain_field_log() is None  # nothing ran, nothing logged
+
+
+def test_node_logging_windows_by_transition():
+    """window 3 of a 10-transition run: the first three and the last three; without the
+    run's length only the first three; a trial not in the log never."""
+    r = _neural(trials=(0, 5), section=_section(log={"trials": [0], "window": 3}), total=10)
+    assert [r._logging_nodes(0, k) for k in range(1, 11)] == [True] * 3 + [False] * 4 + [True] * 3
+    assert not any(r._logging_nodes(1, k) for k in range(1, 11))
+    r = _neural(section=_section(log={"trials": [0], "window": 3}))
+    assert [r._logging_nodes(0, k) for k in range(1, 11)] == [True] * 3 + [False] * 7
+
+
+def test_times_are_rounded_ticks_times_dt():
+    r = _neural(section=_section(dt=0.5))
+    assert [r._time(k) for k in (0, 1, 3, 4, 7)] == [0, 0, 2, 2, 4]  # round half to even
+    assert type(r._time(3)) is int
+
+
+def test_a_stuck_attempt_is_an_error_with_the_trial_and_behaviour():
+    """Attempts need >= 20 steps to succeed or the 200-step timer: 10 steps are too few."""
+    r = _neural(trials=(7,), section=_section(max_attempt_steps=10))
+    with pytest.raises(
+        RuntimeError,
+        match=r"^trial 7: behaviour \d reached neither CoS nor "
+        r"CoD in 10 steps$",
+    ):
+        r.advance(1)
+
+
+def test_timeline_only_log_and_its_columns():
+    """window 0: no node samples, but the timeline of every attempt of logged trial 2."""
+    r = _neural(trials=(1, 2), section=_section(log={"trials": [2], "window": 0}))
+    r.advance(5)
+    log = r.drain_field_log()
+    assert log.time.shape == (0,) and log.trial.shape == (0,)
+    assert log.time.dtype == np.int64 and log.trial.dtype == np.int64
+    assert set(log.nodes) == set(r.node_names)
+    assert all(v.shape == (0,) for v in log.nodes.values())
+    np.testing.assert_array_equal(log.timeline["trial"], [2] * 5)
+    np.testing.assert_array_equal(log.timeline["transition"], [1, 2, 3, 4, 5])
+    assert log.timeline["start"][0] >= 0
+    assert (log.timeline["end"] > log.timeline["start"]).all()
+    assert (log.timeline["start"][1:] >= log.timeline["end"][:-1]).all()
+    assert log.behaviours == tuple(r.world.behaviours)
+    assert log.states == tuple(r.world.state_names)
+    assert log.decimation == 1
+    from dftseq.behavior import neural_agent as na
+
+    assert log.timeline["end"][-1] == r.counters[1, na.C_TICKS]
+    assert r.drain_field_log() is None
+    quiet = _neural(
+        trials=(1,), section=_section(log={"trials": [1], "window": 0, "timeline": False})
+    )
+    quiet.advance(3)
+    assert quiet.drain_field_log() is None
+
+
+def test_node_samples_are_tagged_with_their_trial_and_decimated():
+    """decimation 4 over both transitions of a 2-transition run (window 2): every 4th time
+    step of logged trial 3 from its start to its last tick, nothing of trial 0."""
+    from dftseq.behavior import neural_agent as na
+
+    r = _neural(
+        trials=(0, 3),
+        section=_section(log={"trials": [3], "window": 2, "decimation": 4}),
+        total=2,
+    )
+    r.advance(2)
+    log = r.drain_field_log()
+    ticks = int(r.counters[1, na.C_TICKS])
+    np.testing.assert_array_equal(log.time, np.arange(4, ticks + 1, 4))
+    np.testing.assert_array_equal(log.trial, np.full(log.time.size, 3))
+    assert log.decimation == 4
+    for name in r.node_names:
+        assert log.nodes[name].shape == log.time.shape
+
+
+def test_a_neural_state_of_another_shape_is_refused():
+    r = _neural(trials=(0, 1))
+    d = r.state_dict()
+    d["timers"] = d["timers"][:, :-1]
+    B = r.n_behaviours
+    with pytest.raises(
+        ValueError,
+        match=rf"^state_dict\['timers'\] has shape \(2, {B - 1}\), "
+        rf"expected \(2, {B}\)$",
+    ):
+        _neural(trials=(0, 1)).load_state_dict(d)
+    with pytest.raises(ValueError, match="another root seed"):
+        _neural(trials=(0, 1), seed=4).load_state_dict(r.state_dict())
+
+
+def test_snapshot_times_are_the_ticks_in_time_steps():
+    r = _neural(trials=(0, 1), section=_section(dt=0.5))
+    r.advance(3)
+    snap = r.snapshot()
+    from dftseq.behavior import neural_agent as na
+
+    np.testing.assert_array_equal(
+        snap.time_steps, [int(round(k * 0.5)) for k in r.counters[:, na.C_TICKS]]
+    )
+    assert snap.time_steps.dtype == np.int64
+    assert snap.transition == 3
+    np.testing.assert_array_equal(snap.episodes, r.counters[:, na.C_EPISODES])
