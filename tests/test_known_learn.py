@@ -575,3 +575,35 @@ def test_reference_trial_counts_every_episode_of_a_one_step_task():
     assert trial.discovery_time_step == trial.events[0][1]
     assert 20 <= trial.discovery_time_step <= 120
     assert trial.reward == 5 * 100.0
+
+
+def test_resume_state_layout_by_hand():
+    """chain_world(2), SARSA: S = 3, K = 2, so tables of 6; D = 2 decision rows."""
+    from dftseq.learn import batch as kernel
+    from dftseq.learn import rules
+
+    batch = TrialBatch(chain_world(2), LearnerParams(kind=SARSA), 1, [0, 4, 5])
+    batch.advance(0)  # nothing to do, allowed
+    assert batch.transitions_done == 0
+    batch.advance(30)
+    d = batch.state_dict()
+    layout = {
+        "rng": ((3, 4), np.uint64),
+        "values": ((3, 6), np.float64),
+        "traces": ((3, 6), np.float64),
+        "active": ((3, 6), np.uint64),
+        "ivars": ((3, rules.N_IVARS), np.int64),
+        "fvars": ((3, rules.N_FVARS), np.float64),
+        "wvars": ((3, kernel.N_WVARS), np.int64),
+        "creward": ((3,), np.float64),
+        "trk": ((3, tracking.N_HEAD + 2), np.int64),
+        "trkf": ((3, 2), np.float64),
+        "trial_ids": ((3,), np.int64),
+        "root_seed": ((), np.int64),
+    }
+    assert set(d) == set(layout)
+    for key, (shape, dtype) in layout.items():
+        assert d[key].shape == shape, key
+        assert d[key].dtype == dtype, key
+    assert int(d["root_seed"]) == 1
+    np.testing.assert_array_equal(d["trial_ids"], [0, 4, 5])
