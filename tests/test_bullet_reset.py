@@ -99,8 +99,12 @@ def test_none_puts_nothing_back_robot_only_the_robot_scene_everything():
     assert w.calls[0] == "forget" and "scene" not in w.calls
     assert w.calls[1] == ("bot", (1.0, 2.0, 0.5), tuple(BulletSection().motion.rest_arm))
     assert w.calls[-1] == ("sense", True) and w.estimates == {}
-    with pytest.raises(ValueError):
+    assert w.calls[2] == ("step", resets.SETTLE_STEPS) and resets.SETTLE_STEPS == 24
+    assert isinstance(w.command, bh.Command) and w.command.base == (0.0, 0.0, 0.0)
+    assert not w.command.arm.any() and w.command.fingers == 0.0 and w.command.cos == 0.0
+    with pytest.raises(ValueError) as e:
         resets.put_back(w, "half")
+    assert str(e.value) == "unknown reset 'half': one of ('scene', 'robot', 'none')"
 
 
 class StubWorld:

@@ -353,3 +353,52 @@ def test_drop_direction_is_from_the_base_to_the_block():
     pt.Drop(np.random.default_rng(0), (1, 1), log)(w)
     place = np.array([1.0, 1.0]) + pt.DROP_RADIUS * np.array([0.6, 0.8])
     assert w.scene.sim.moves == [("target", pytest.approx((*place, 0.022)))]
+
+
+def test_run_episode_hands_its_streams_spec_and_states_on(stub, monkeypatch):
+    """The world gets the spec and the first two of the episode's three streams, the
+    perturbations the third (as a generator) with the episode's log and the spec's bound
+    objects; the policy sees the stable state; the task is asked what to put back with the
+    attempt's terminal flag."""
+    got = {}
+    inits = []
+
+    class Recording(StubWorld):
+        def __init__(self, spec, ws, ns) -> None:
+            inits.append((spec, ws, ns))
+            super().__init__(spec, ws, ns)
+
+    monkeypatch.setattr(bw, "BulletWorld", Recording)
+
+    def attach(world, kinds, rng, log, objects):
+        got.update(kinds=kinds, draw=rng.random(), log=log, objects=objects)
+
+    monkeypatch.setattr(pt, "attach", attach)
+    states = []
+
+    class Watching(Scripted):
+        def choose(self, state, progress):
+            states.append(state)
+            return super().choose(state, progress)
+
+    from dftseq.bullet.task import Task
+
+    terminals = []
+    real = Task.reset_after
+    monkeypatch.setattr(Task, "reset_after",
+                        lambda self, a, terminal: terminals.append(terminal) or real(
+                            self, a, terminal))
+    StubWorld.script = [ok(), fail(), ok(), ok(deposited=True)]
+    seeds = np.random.SeedSequence(9)
+    ws, ns, ps = np.random.SeedSequence(9).spawn(3)
+    ep = run_episode(SPEC, Watching(SEQ), 2, seeds, ("push",))
+    spec, w_s, n_s = inits[0]
+    assert spec is SPEC
+    assert w_s.generate_state(2).tolist() == ws.generate_state(2).tolist()
+    assert n_s.generate_state(2).tolist() == ns.generate_state(2).tolist()
+    assert got["kinds"] == ("push",) and got["log"] is ep.perturbed
+    assert got["draw"] == np.random.default_rng(ps).random()
+    assert got["objects"] == pt.acted_on(SPEC)
+    assert states == [N, SEQ[0], N, SEQ[0]]  # start, after step 1, after the failure, ...
+    assert terminals == [False, False, False]  # the deposit ends the loop before asking
+    assert 0.0 <= ep.wall_s < 5.0
