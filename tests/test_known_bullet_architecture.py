@@ -254,6 +254,21 @@ def test_approach_deposits_intention_boosts_the_container_field():
     assert container_output(True) > container_output(False)
 
 
+def test_with_two_searches_the_heading_output_is_the_active_ones():
+    wiring = [ar.EBWiring("search_a", "visual_search", HUE),
+              ar.EBWiring("search_b", "visual_search", HUE),
+              ar.EBWiring("reach", "reach", HUE)]
+    arch = ar.Architecture(wiring, WIDTH, P, TIMEOUT, np.random.SeedSequence(0))
+    fields = arch.sim.fields
+    b_field = fields[arch.system.eb("search_b").intention_field]
+    a_field = fields[arch.system.eb("search_a").intention_field]
+    assert a_field is not b_field
+    arch.start("search_b")
+    assert arch.heading_output() is b_field.output
+    arch.start("reach")
+    assert arch.heading_output() is a_field.output
+
+
 def test_heading_output_is_the_active_searchs_or_else_the_firsts():
     arch = build()
     first = arch.system.eb(arch.searches[0]).intention_field

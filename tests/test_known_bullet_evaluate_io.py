@@ -206,3 +206,28 @@ def test_with_reset_and_check_reset():
     assert "--reset 'everything': unknown reset" in str(e.value)
     assert "scene" in e.value.hint and "none" in e.value.hint
     ev.check_reset(None)
+
+
+def test_result_dir_is_stamped_in_utc(tmp_path, monkeypatch):
+    import datetime as dt
+    import re
+    import time
+
+    monkeypatch.setenv("TZ", "Asia/Kolkata")  # UTC + 5:30: local time is not UTC
+    time.tzset()
+    try:
+        name = ev.result_dir(tmp_path, 3, "none", "greedy").name
+    finally:
+        monkeypatch.delenv("TZ")
+        time.tzset()
+    m = re.fullmatch(r"(\d{8}-\d{6})_seed3_none", name)
+    assert m, name
+    stamp = dt.datetime.strptime(m.group(1), "%Y%m%d-%H%M%S").replace(tzinfo=dt.UTC)
+    assert abs((dt.datetime.now(dt.UTC) - stamp).total_seconds()) < 60
+
+
+def test_write_results_makes_missing_parents(tmp_path):
+    summary = {"seed": 2, "perturb": "none", "policy": "scripted"}
+    final = ev.write_results(tmp_path / "a" / "b", summary, [ev.Episode(0)], SPEC, 0.1)
+    assert final.parent == tmp_path / "a" / "b" and (final / "events.h5").is_file()
+    assert json.loads((final / "summary.json").read_text()) == summary

@@ -125,3 +125,13 @@ def test_truncated_and_resets_after_each_case():
         assert t.resets_after(failed, terminal=False) is (reset != "none")
         assert t.resets_after(ok, terminal=True) is True
         assert t.resets_after(ok, terminal=False) is False
+
+
+def test_a_later_delivery_done_before_an_earlier_one_is_misplaced():
+    from types import SimpleNamespace
+
+    task = SimpleNamespace(deliveries=(("a", "c"), ("b", "c"), ("d", "c")),
+                           blocks=("a", "b", "d"), containers=("c",))
+    assert Task.misplaced(task, Scene(("a", "c"), ("d", "c")))  # d before b
+    assert not Task.misplaced(task, Scene(("a", "c"), ("b", "c"), ("d", "c")))
+    assert not Task.misplaced(task, Scene(("a", "c"), ("b", "c")))
