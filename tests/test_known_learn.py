@@ -380,6 +380,8 @@ def test_logged_events_of_the_deterministic_loop():
     np.testing.assert_array_equal(ev["behaviour"], [0] * 6)
     np.testing.assert_array_equal(ev["next_state"], [0, 0, 2, 2, 0, 0])
     np.testing.assert_array_equal(ev["reward"], np.zeros(6))
+    for k, v in ev.items():
+        assert v.dtype == (np.float64 if k == "reward" else np.int64), k
     assert batch.events()["trial"].shape == (0,)  # drained
 
 
@@ -607,3 +609,15 @@ def test_resume_state_layout_by_hand():
         assert d[key].dtype == dtype, key
     assert int(d["root_seed"]) == 1
     np.testing.assert_array_equal(d["trial_ids"], [0, 4, 5])
+
+
+def test_a_batch_logs_events_only_when_asked_and_keeps_integer_ids_and_counts():
+    w = chain_world(2)
+    quiet = TrialBatch(w, LearnerParams(), 0, np.array([0, 4], dtype=np.int32))
+    quiet.advance(5)
+    assert quiet.events()["trial"].shape == (0,)
+    assert quiet.trial_ids.dtype == np.int64
+    assert quiet.state_dict()["trial_ids"].dtype == np.int64
+    res = run_trials(w, LearnerParams(), 0, 2, 20, 10)
+    assert res.episodes.dtype == np.int64 and res.time_steps.dtype == np.int64
+    assert res.policy_correctness.dtype == np.float64
