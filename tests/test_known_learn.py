@@ -621,3 +621,41 @@ def test_a_batch_logs_events_only_when_asked_and_keeps_integer_ids_and_counts():
     res = run_trials(w, LearnerParams(), 0, 2, 20, 10)
     assert res.episodes.dtype == np.int64 and res.time_steps.dtype == np.int64
     assert res.policy_correctness.dtype == np.float64
+
+
+def test_logged_chunks_with_a_checkpoint_after_every_transition_and_none():
+    """Logged runs go in chunks of 4096 transitions: every checkpoint of a 4100-transition
+    run recorded every transition lands in its own column, as without the log; and a logged
+    run of 4100 transitions without checkpoints records none and logs every transition."""
+    w, p = chain_world(2), LearnerParams(kind=SARSA)
+    plain = TrialBatch(w, p, 4, [0, 1]).advance_recording(4100, 1)
+    logged = TrialBatch(w, p, 4, [0, 1], log_events=True).advance_recording(4100, 1)
+    np.testing.assert_array_equal(plain.transitions, np.arange(1, 4101))
+    for name in (
+        "policy_correctness",
+        "margins",
+        "cumulative_reward",
+        "epsilon",
+        "episodes",
+        "time_steps",
+        "values",
+    ):
+        np.testing.assert_array_equal(getattr(logged, name), getattr(plain, name), err_msg=name)
+    assert plain.time_steps[:, -1].min() > plain.time_steps[:, 0].max()  # columns filled
+    batch = TrialBatch(w, p, 4, [0, 1], log_events=True)
+    res = batch.advance_recording(4100, 0)
+    assert res.transitions.shape == (0,) and res.values.shape[1] == 0
+    ev = batch.events()
+    np.testing.assert_array_equal(ev["transition"], np.repeat(np.arange(1, 4101), 2))
+
+
+def test_trials_helpers_for_a_single_learner():
+    lr = _shaped_learner()
+    cp = trials.checkpoint(
+        [lr], 3, np.array([F]), np.array([1]), [2.5], [1], np.array([40], dtype=np.int32)
+    )
+    np.testing.assert_array_equal(cp.policy_correctness, [1.0])
+    np.testing.assert_array_equal(cp.margins, [[1.0]])
+    assert cp.time_steps.dtype == np.int64
+    d = trials.learner_states([lr])
+    assert d["learner.values"].shape == (1, 6)
