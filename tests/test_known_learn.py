@@ -659,3 +659,17 @@ def test_trials_helpers_for_a_single_learner():
     assert cp.time_steps.dtype == np.int64
     d = trials.learner_states([lr])
     assert d["learner.values"].shape == (1, 6)
+
+
+def test_window_of_accumulating_traces_that_never_decay_and_the_longest_wrong_witness():
+    """γλ = 1 accumulating: traces never fall below the cutoff (no 1/(1 − γλ) to take).
+    Two wrong rows, margins −1 (row F, d = 0) and −3 (row 1, d = 1), both just credited:
+    the witness is the row whose sign lasts longest, the larger |margin|: d = 1."""
+    p = LearnerParams(gamma=1.0, lam=1.0, trace=ACCUMULATING)
+    assert tracking.window(p) == 2**62
+    dec, corr = np.array([F, 1]), np.array([1, 0])
+    values = np.array([0, 0, 0, 3, 1, 0], dtype=float)  # Q(1) = [0, 3], Q(F) = [1, 0]
+    q = LearnerParams(kind=QLAMBDA, gamma=0.5, lam=1.0, trace_cutoff=1e-3)
+    trk, _ = tracking.new_trackers(values[None], np.zeros((1, 3)), 2, 2, dec, corr, q, 5)
+    assert trk[0, tracking.TK_WITNESS] == 1
+    assert trk[0, tracking.TK_LEARNED_TR] == -1
