@@ -532,3 +532,42 @@ def test_snapshot_times_are_the_ticks_in_time_steps():
     assert snap.time_steps.dtype == np.int64
     assert snap.transition == 3
     np.testing.assert_array_equal(snap.episodes, r.counters[:, na.C_EPISODES])
+
+
+def test_field_kernel_and_noise_and_the_precondition_nodes_sigmoid():
+    from dftseq.dft import Gauss, Kernel
+
+    sim = Simulator()
+    kern = Kernel((Gauss(6.0, 2.0),), -0.2)
+    build_eb(sim, "a", P, intention_field=FieldSpec(shape=(9,), kernel=kern, noise=0.25))
+    f = sim.fields["a.intention_field"]
+    assert f.kernel is kern and f.noise == 0.25 and f.h == -5.0
+    system = BehaviourSystem.build(["a", "b"], P)
+    add_precondition(system.sim, system.ebs[1], system.ebs[0], system.failure)
+    ix = _index(system.sim)
+    for name in ("a.memory", "b.needs.a"):
+        assert system.sim.nodes.beta[ix[name]] == 2.0, name  # P's beta, not the default 4
+
+
+def test_make_neural_runner_takes_the_section_and_the_length_of_the_run():
+    from dftseq import build
+    from dftseq.behavior.neural_agent import make_neural_runner
+    from dftseq.spec import load_task
+
+    spec = load_task("tasks/pick_place_neural.yaml").spec
+    r = make_neural_runner(spec, build.world_model(spec), build.learner_params(spec), np.array([0]))
+    assert r.section is spec.neural
+    assert r.total_transitions == spec.run.transitions
+    assert r.root_seed == spec.run.seed
+
+
+def test_a_neural_state_without_noise_lanes_is_refused_with_the_reason():
+    r = _neural(trials=(0,))
+    d = r.state_dict()
+    del d["noise_lanes"]
+    with pytest.raises(ValueError) as err:
+        _neural(trials=(0,)).load_state_dict(d)
+    assert str(err.value) == (
+        "this neural state has no 'noise_lanes': it was saved before the SIMD node kernel "
+        "(another node noise and node order), so it cannot be resumed exactly; start a new run"
+    )
