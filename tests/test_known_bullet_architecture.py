@@ -275,3 +275,104 @@ def test_heading_output_is_the_active_searchs_or_else_the_firsts():
     np.testing.assert_array_equal(arch.heading_output(), arch.sim.fields[first].output)
     arch.start("reach")  # not a search: still the first search's field
     assert arch.heading_output() is arch.sim.fields[first].output
+
+
+# ----- the wiring, as the design states it --------------------------------------------------
+def _couplings(arch: ar.Architecture, target: str) -> dict[str, tuple[float, object]]:
+    return {c.source: (c.weight, c.op) for c in arch.sim._couplings if c.target == target}
+
+
+def _w(arch: ar.Architecture, target: str, source: str) -> float:
+    idx = arch.sim._node_index
+    return float(arch.sim.nodes.W[idx[target].index, idx[source].index])
+
+
+def test_the_fields_are_as_designed():
+    from dftseq.dft import Gauss, Kernel
+
+    arch = build()
+    f = arch.sim.fields
+    percept = f[ar.PERCEPT]
+    assert (percept.shape, percept.tau, percept.h) == ((P.hue_bins, WIDTH), P.tau, P.h)
+    assert percept.kernel == Kernel(
+        (Gauss(P.excitation, (P.excitation_sigma, P.excitation_sigma)),),
+        global_inhibition=P.global_inhibition)
+    deposit = f[ar.DEPOSIT_PERCEPT]
+    assert (deposit.shape, deposit.tau, deposit.h) == ((WIDTH,), P.tau, P.h)
+    assert deposit.kernel == Kernel((Gauss(4.0, 1.5),), global_inhibition=-0.05)
+    eb = arch.system.eb("visual_search")
+    heading = f[eb.intention_field]
+    assert (heading.shape, heading.tau, heading.h) == ((ar.HEADING_SAMPLES,), P.tau, P.h)
+    assert heading.kernel == Kernel((Gauss(4.0, 2.0),), global_inhibition=-0.3)
+    cos = f[eb.cos_field]
+    assert (cos.shape, cos.tau, cos.h, cos.kernel) == ((WIDTH,), P.tau, P.h, None)
+
+
+def test_the_couplings_are_as_designed():
+    from dftseq.dft import Contract
+
+    arch = build()
+    eb = arch.system.eb("visual_search")
+    into_cos = _couplings(arch, eb.cos_field)
+    weight, op = into_cos[ar.PERCEPT]
+    assert weight == ar.PERCEPT_TO_COS_FIELD and op == Contract(axes=(0,), mode="max")
+    # the CoS field's preshape: the intention times a Gaussian over the central columns
+    pre = [c for c in arch.sim._couplings if c.target == eb.cos_field and c.source != ar.PERCEPT]
+    assert pre and all(c.source == eb.intention for c in pre)
+    into_heading = _couplings(arch, eb.intention_field)
+    assert into_heading[eb.intention][0] == 3.0  # the intention boosts its heading field
+    into_deposit = _couplings(arch, ar.DEPOSIT_PERCEPT)
+    assert into_deposit[arch.system.eb("approach_deposit").intention][0] == 1.5
+    for name in BEHAVIOURS:
+        e = arch.system.eb(name)
+        assert _w(arch, f"{name}.loss", e.intention) == 2.0
+        assert _w(arch, e.cod, f"{name}.loss") == ar.LOSS_TO_COD
+    for name in ("approach_target", "approach_deposit"):
+        e = arch.system.eb(name)
+        mem, gone = f"{name}.memory", f"{name}.absence"
+        assert _w(arch, mem, e.intention) == ar.MEMORY_INTENTION
+        assert _w(arch, mem, mem) == ar.MEMORY_SELF
+        assert _w(arch, gone, mem) == ar.ABSENCE_INPUT
+        assert _w(arch, mem, gone) == ar.ABSENCE_TO_MEMORY
+
+
+def test_the_nodes_are_as_designed():
+    arch = build()
+    nodes, idx = arch.sim.nodes, arch.sim._node_index
+    params = ar.eb_params(TIMEOUT)
+    sig = params.node_sigmoid
+    for name in BEHAVIOURS:
+        i = idx[f"{name}.loss"].index
+        assert (nodes.tau[i], nodes.h[i]) == (params.tau, params.h)
+        assert (nodes.beta[i], nodes.theta[i], nodes.kind[i]) == (sig.beta, sig.theta,
+                                                                   sig.code)
+    for name in ("approach_target", "approach_deposit"):
+        for node, tau in ((f"{name}.memory", params.tau), (f"{name}.absence", ar.ABSENCE_TAU)):
+            i = idx[node].index
+            assert (nodes.tau[i], nodes.h[i], nodes.beta[i], nodes.kind[i]) == (
+                tau, params.h, sig.beta, sig.code)
+    # one failure node, driven by every EB's CoD
+    fail = arch.system.failure
+    assert fail in arch.sim.node_names
+    assert all(_w(arch, fail, e.cod) > 0 for e in arch.system.ebs)
+    assert arch.sim.dt == 1.0 and arch.container_seen == 0.0
+
+
+def test_the_simulators_stream_is_the_seed_given():
+    wiring = [ar.EBWiring(b, b, HUE) for b in BEHAVIOURS]
+    arch = ar.Architecture(wiring, WIDTH, P, TIMEOUT, np.random.SeedSequence(5))
+    want = np.random.Generator(np.random.SFC64(np.random.SeedSequence(5)))
+    assert arch.sim.rng.random() == want.random()
+
+
+def test_loss_active_is_strictly_above_threshold_and_settled():
+    arch = build()
+    assert arch.settled()  # nothing selected
+    arch.remember_target()
+    arch.start("approach_target")
+    i = arch.sim._node_index["approach_target.loss"].index
+    arch.sim.nodes.u[i] = 0.0
+    assert not arch.loss_active()  # exactly at threshold: not active
+    arch.sim.nodes.u[i] = 1e-9
+    assert arch.loss_active()
+    assert arch.settled() == arch.system.settled(arch.active)
