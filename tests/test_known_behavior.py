@@ -424,8 +424,13 @@ def test_neural_runner_refuses_bad_trials_and_counts():
         np.testing.assert_array_equal(r.counters[:, c], [0, 0])
     assert r.transitions_done == 0 and r.n_trials == 2
     s = r.summary()
-    np.testing.assert_array_equal(s.discovery_transition, [-1, -1])
-    np.testing.assert_array_equal(s.learned_time_step, [-1, -1])
+    for v in (
+        s.discovery_transition,
+        s.discovery_time_step,
+        s.learned_transition,
+        s.learned_time_step,
+    ):
+        np.testing.assert_array_equal(v, [-1, -1])
     r.advance(0)
     assert r.drain_field_log() is None  # nothing ran, nothing logged
 
