@@ -576,3 +576,30 @@ def test_a_neural_state_without_noise_lanes_is_refused_with_the_reason():
         "this neural state has no 'noise_lanes': it was saved before the SIMD node kernel "
         "(another node noise and node order), so it cannot be resumed exactly; start a new run"
     )
+
+
+def test_field_log_mapping_keeps_the_fields_and_one_log_concatenates_to_itself():
+    d = _log(10).to_dict()
+    np.testing.assert_array_equal(d["fields"]["f"], np.full((2, 3), 10.0))
+    np.testing.assert_array_equal(d["timeline"]["trial"], [10])
+    one = FieldLog.concat([_log(7)])
+    np.testing.assert_array_equal(one.time, [7, 8])
+    assert one.decimation == 3 and one.behaviours == ("a", "b")
+
+
+def test_a_system_is_seeded_with_0_by_default():
+    """Noisy nodes: the default seed is 0, so two default systems (and one seeded with 0)
+    integrate the same noise; seed 1 another."""
+    noisy = EBParams(noise=0.5)
+
+    def trace(**kw):
+        system = BehaviourSystem.build(["a"], noisy, **kw)
+        system.select(0)
+        for _ in range(20):
+            system.step()
+        return system.sim.nodes.u.copy()
+
+    a, b, zero, one = trace(), trace(), trace(seed=0), trace(seed=1)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(a, zero)
+    assert not np.array_equal(a, one)
