@@ -376,3 +376,45 @@ def test_loss_active_is_strictly_above_threshold_and_settled():
     arch.sim.nodes.u[i] = 1e-9
     assert arch.loss_active()
     assert arch.settled() == arch.system.settled(arch.active)
+
+
+def test_the_resting_level_comes_from_the_perception_section():
+    p = P.model_copy(update={"h": -4.0})
+    wiring = [ar.EBWiring(b, b, HUE) for b in BEHAVIOURS]
+    arch = ar.Architecture(wiring, WIDTH, p, TIMEOUT, np.random.SeedSequence(0))
+    eb = arch.system.eb("visual_search")
+    f = arch.sim.fields
+    assert f[ar.PERCEPT].h == f[ar.DEPOSIT_PERCEPT].h == -4.0
+    assert f[eb.cos_field].h == f[eb.intention_field].h == -4.0
+    # the CoS field drives the CoS node with weight 2
+    assert _couplings(arch, eb.cos)[eb.cos_field][0] == 2.0
+
+
+def test_bearings_beyond_the_heading_samples_go_to_the_end_samples():
+    arch = build()
+    for _ in range(20):
+        arch.set_percept(seen(slice(0, 3)) + seen(slice(77, 80)))
+        arch.step(0.0)
+    prof = arch.column_profile()
+    bearings = np.zeros(WIDTH)
+    bearings[:3], bearings[77:] = math.pi, -math.pi  # beyond the last, before the first
+    arch.set_heading_input(bearings)
+    stim = arch.sim.fields[arch.system.eb("visual_search").intention_field].stimulus
+    assert stim[-1] == pytest.approx(ar.HEADING_INPUT * prof[:3].max())
+    assert stim[0] == pytest.approx(ar.HEADING_INPUT * prof[77:].max())
+    assert stim[-1] > 0 and stim[0] > 0
+
+
+def test_only_the_active_ebs_loss_node_gets_the_failure_evidence():
+    arch = build()
+    idx = arch.sim._node_index
+    arch.remember_target()
+    arch.start("approach_target")
+    arch.step(0.0, 0.5)
+    for name in BEHAVIOURS:
+        s = arch.sim.nodes.stimulus[idx[f"{name}.loss"].index]
+        assert s == (ar.LOSS_INPUT * 0.5 if name == "approach_target" else 0.0), name
+    arch.release()
+    arch.active = None
+    arch.step(0.0, 1.0)
+    assert all(arch.sim.nodes.stimulus[idx[f"{n}.loss"].index] == 0.0 for n in BEHAVIOURS)

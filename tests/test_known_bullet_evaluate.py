@@ -109,3 +109,11 @@ def test_ended_by_cod_needs_a_cause_and_a_failed_last_attempt():
 def test_failure_causes_count_and_sort_and_skip_empty():
     eps = [Episode(0, causes=["timer", "", "collision"]), Episode(1, causes=["timer"])]
     assert list(failure_causes(eps).items()) == [("collision", 1), ("timer", 2)]
+
+
+def test_a_deposit_after_resets_is_not_a_recovery_without_reset():
+    eps = [Episode(0, deposited=True, failures=2, restarts=2, ticks=10,
+                   attempts=[_attempt(SUCCESS)], causes=[""])]
+    s = summarise(eps, 0.1)
+    assert s["deposit_recovered_without_reset"]["count"] == 0
+    assert s["deposit_after_reset"]["count"] == 1

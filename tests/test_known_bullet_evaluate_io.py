@@ -72,7 +72,7 @@ def test_evaluate_writes_the_summary_of_its_episodes(tmp_path, stubbed):
     assert s["max_transitions"] == ev.MAX_TRANSITIONS
     assert s["deposit"]["count"] == 1 and s["failures"]["occurred"] == 1
     assert s["episode_time_s"]["mean"] == pytest.approx(175 * tick)
-    assert s["cpu_s"] >= 0.0
+    assert 0.0 <= s["cpu_s"] < 60.0
     assert not list(tmp_path.glob(".tmp-*"))  # assembled, then renamed into place
 
 
@@ -103,6 +103,7 @@ def test_events_file_holds_every_episode_attempt_and_perturbation(tmp_path, stub
         assert p["tick"][:].tolist() == [12, 70, 99]
         assert p["dx"][:].tolist() == [0.05, 0.0, 0.1]
         assert p["dy"][:].tolist() == [-0.02, 0.3, 0.0]
+        assert all(p[k].dtype == np.int64 for k in ("episode", "kind", "tick"))
 
 
 def test_events_of_episodes_without_attempts_or_perturbations(tmp_path):
@@ -180,11 +181,13 @@ def test_load_subject_refuses_a_task_file_without_scripted_and_a_non_physics_tas
     with pytest.raises(UserError) as e:
         ev.load_subject(TASK, scripted=False)
     assert "a task file has no learned policy" in str(e.value)
-    assert "--scripted" in e.value.hint
+    assert e.value.hint == ("evaluate a run directory, or pass --scripted for the task's "
+                            "sequence")
     with pytest.raises(UserError) as e:
         ev.load_subject(ROOT / "tasks/pick_place.yaml", scripted=True)
     assert "not a physics run (world: abstract)" in str(e.value)
-    assert "world: bullet" in e.value.hint
+    assert e.value.hint == ("dftseq evaluate runs the youBot world: a run or task with "
+                            "world: bullet")
 
 
 def test_check_request_episodes_and_kinds():
@@ -204,7 +207,7 @@ def test_with_reset_and_check_reset():
     with pytest.raises(UserError) as e:
         ev.with_reset(SPEC, "everything")
     assert "--reset 'everything': unknown reset" in str(e.value)
-    assert "scene" in e.value.hint and "none" in e.value.hint
+    assert e.value.hint == "choose one of: scene, robot, none"
     ev.check_reset(None)
 
 
@@ -231,3 +234,13 @@ def test_write_results_makes_missing_parents(tmp_path):
     final = ev.write_results(tmp_path / "a" / "b", summary, [ev.Episode(0)], SPEC, 0.1)
     assert final.parent == tmp_path / "a" / "b" and (final / "events.h5").is_file()
     assert json.loads((final / "summary.json").read_text()) == summary
+
+
+def test_a_run_directory_needs_both_its_manifest_and_its_resolved_spec(tmp_path):
+    for present in ("spec.resolved.yaml", "manifest.json"):
+        run = tmp_path / present.split(".")[0]
+        run.mkdir()
+        (run / present).write_text("{}")
+        with pytest.raises(UserError) as e:
+            ev.load_subject(run, scripted=True)
+        assert "not a run directory" in str(e.value)

@@ -38,7 +38,7 @@ def test_exact_odometry_is_the_truth():
     odo = Odometry(np.random.default_rng(0))
     odo.home(np.zeros(3))
     for p in PATH:
-        assert odo.update(p) is p and odo.estimate is p
+        assert odo.update(p) is p and odo.estimate is p and odo.truth is p
     q = np.array([0.3, -0.1, 0.2])
     assert odo.to_estimate(q) is q and odo.rotate(q) is q
     view = np.eye(4)

@@ -39,6 +39,14 @@ def test_pixel_noise_is_rounded_clipped_and_uint8():
     assert got[0, 0, 0] == want[0, 0, 0] and not np.array_equal(got, img)
 
 
+def test_pixel_noise_below_one_grey_level_is_still_drawn():
+    rng, twin = _twins(5)
+    img = np.full((4, 4, 3), 100, dtype=np.uint8)
+    got = SensorNoise(pixel_std=0.8).rgb(img, rng)
+    want = np.clip(np.rint(img + twin.normal(0.0, 0.8, img.shape)), 0, 255).astype(np.uint8)
+    assert np.array_equal(got, want) and not np.array_equal(got, img)
+
+
 def test_depth_noise_is_floored_at_zero():
     rng, twin = _twins(9)
     z = np.array([0.01, 0.02, 2.0, 3.0])
