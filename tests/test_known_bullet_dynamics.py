@@ -145,19 +145,13 @@ def test_body_and_world_frames_by_hand_and_inverse():
                                    atol=1e-12)
 
 
-def test_planar_fk_and_jacobian_by_hand():
+def test_planar_fk_by_hand():
     q = np.array([0.3, -0.5, 0.9])
     theta = [-0.3, 0.2, -0.7]
     r = sum(L * math.sin(t) for L, t in zip(dyn.L_ARM, theta, strict=True))
     z = sum(L * math.cos(t) for L, t in zip(dyn.L_ARM, theta, strict=True))
     assert dyn.planar_fk(q) == pytest.approx((r, z, -0.7), rel=1e-12)
-    J = dyn.planar_jacobian(q)
-    h = 1e-6
-    for j in range(3):
-        dq = np.zeros(3)
-        dq[j] = h
-        num = (np.array(dyn.planar_fk(q + dq)) - np.array(dyn.planar_fk(q - dq))) / (2 * h)
-        np.testing.assert_allclose(J[:, j], num, atol=1e-8)
+    # (the Jacobian against finite differences: test_bullet_units.py)
 
 
 def test_dls_rates_is_the_damped_pseudo_inverse():
