@@ -54,9 +54,7 @@ def test_replay_into_a_fresh_world_ends_in_the_recorded_state_bit_for_bit(record
     assert not np.array_equal(start, end)  # the robot did move
     fresh = _world()
     assert np.array_equal(joint_state(fresh.sim, fresh.bot.uid), start)
-    ticks = [0.0, 1.0]
-    took = replay(fresh.sim, log, clock=lambda: ticks.pop(0))
-    assert took == 1.0
+    replay(fresh.sim, log)
     assert np.array_equal(joint_state(fresh.sim, fresh.bot.uid), end)
     fresh.close()
 

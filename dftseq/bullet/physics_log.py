@@ -11,7 +11,6 @@ camera, DFT or control code in between.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -68,16 +67,11 @@ def stop_recording(sim: Sim) -> None:
         sim.client = sim.client._client
 
 
-def replay(sim: Sim, log: PhysicsLog,
-           clock: Callable[[], float] | None = None) -> float:
-    """Issue ``log``'s calls, in order, to ``sim`` (a world built as the recorded one was);
-    returns the ``clock`` time they took (0.0 without a clock)."""
+def replay(sim: Sim, log: PhysicsLog) -> None:
+    """Issue ``log``'s calls, in order, to ``sim`` (a world built as the recorded one was)."""
     c = sim.client
-    bound = [(getattr(c, name), args, kwargs) for name, args, kwargs in log.calls]
-    start = clock() if clock else 0.0
-    for fn, args, kwargs in bound:
-        fn(*args, **kwargs)
-    return clock() - start if clock else 0.0
+    for name, args, kwargs in log.calls:
+        getattr(c, name)(*args, **kwargs)
 
 
 def joint_state(sim: Sim, uid: int) -> np.ndarray:
