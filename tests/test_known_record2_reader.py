@@ -531,3 +531,45 @@ def test_node_log_of_an_unreadable_file(tmp_path):
     assert info.value.message.startswith(f"{tmp_path / S.FILENAME}: not a readable HDF5 "
                                           "file: corrupt or truncated (")
     assert node_log(SimpleNamespace(field_names=["time"], path=tmp_path)) is None
+
+
+def test_labelled_to_dataframe_gives_the_curves_unless_told(tmp_path):
+    from dftseq.record.labelled import to_dataframe
+
+    rec = R.read_run(_run(tmp_path))
+    df = to_dataframe(rec)
+    assert list(df.index.names) == ["trial", "checkpoint"] and len(df) == 6
+    assert df["time_steps"].tolist() == [0, 10, 20, 0, 20, 40]
+
+
+def test_a_running_run_is_never_called_damaged(tmp_path):
+    import os
+    import socket
+
+    run = _run(tmp_path)
+    m = json.loads((run / M.FILENAME).read_text())
+    live = {**m, "status": "running", "heartbeat_utc": M.utc_now(),
+            "progress": {"checkpoints": 9},
+            "host": {"hostname": socket.gethostname(), "pid": os.getpid()}}
+    data, problem = R.recorded_state(run, live)
+    assert problem is None and data["progress"] == {"transitions_done": 20, "checkpoints": 3}
+    assert R.damage_of(live, data["progress"]) == ("data.h5 holds 3 checkpoints, the manifest "
+                                                   "records 9")
+
+
+def test_to_dataset_names_are_object_strings_and_missing_lists_are_empty(tmp_path):
+    rec = R.read_run(_run(tmp_path))
+    ds = rec.to_xarray()
+    for name in ("state", "target", "decision_state"):
+        assert ds[name].dtype == object
+    rec.names = {}
+    rec.margins = rec.margins[:, :, :0]
+    rec.values = rec.values[:, :, :0, :0]
+    ds = rec.to_xarray()
+    assert ds.sizes["decision_state"] == 0 and ds.sizes["state"] == 0
+    assert ds.sizes["target"] == 0 and ds["values"].shape == (2, 3, 0, 0)
+    _nodes(rec.path, trial=False)
+    rec.field_names = ["nodes"]
+    ds = rec.to_xarray()
+    for name in ("node", "behaviour", "node_kind"):
+        assert ds[name].dtype == object

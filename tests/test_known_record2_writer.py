@@ -342,3 +342,11 @@ def test_quiet_excepthook_passes_other_errors_on_unchanged(monkeypatch):
         other, tb = exc, exc.__traceback__
     sys.excepthook(OSError, other, tb)
     assert seen[-1] == ("e", OSError, other, tb)
+
+
+def test_label_field_log_registers_under_a_root_whose_name_starts_with_x(tmp_path):
+    with _create(tmp_path / "x.h5", events=False) as w:
+        w.append_series("time", np.arange(2.0), group="Xlog")
+        w.append_series("timeline/trial", np.arange(3), group="Xlog")
+        w.label_field_log("Xlog")
+        assert w.lengths()["Xlog/attempt"] == 3 and "log/attempt" not in w.lengths()
