@@ -573,3 +573,84 @@ def test_to_dataset_names_are_object_strings_and_missing_lists_are_empty(tmp_pat
     ds = rec.to_xarray()
     for name in ("node", "behaviour", "node_kind"):
         assert ds[name].dtype == object
+
+
+# ------------------------------------------- errors name the file (third pass)
+
+
+def _chunk_offset(path: Path, name: str) -> int:
+    with h5py.File(path) as f:
+        return f[name].id.get_chunk_info(0).byte_offset
+
+
+def _flip(path: Path, offset: int) -> None:
+    with open(path, "r+b") as fh:
+        fh.seek(offset)
+        byte = fh.read(1)
+        fh.seek(offset)
+        fh.write(bytes([byte[0] ^ 0xFF]))
+
+
+def test_verify_names_the_file_of_every_problem(tmp_path):
+    run = _run(tmp_path)
+    path = run / S.FILENAME
+    with h5py.File(path) as f:
+        lengths = RunWriter(f).lengths()
+    with RunWriter.reopen(path, lengths) as w:
+        w.append_series("u", np.arange(8.0))
+    with h5py.File(path, "r+") as f:
+        f.attrs["n_checkpoints"] = 7
+    with pytest.raises(UserError) as info:
+        R.verify_run(run)
+    assert info.value.message == (f"{path}: damaged: n_checkpoints is 7 but "
+                                  "checkpoints/transition holds 3")
+    with h5py.File(path, "r+") as f:
+        f.attrs["n_checkpoints"] = 3
+        f["trial"][0] = 99
+    with pytest.raises(UserError) as info:
+        R.verify_run(run)
+    assert info.value.message == f"{path}: damaged: the coordinate trial differs from trials/index"
+    with h5py.File(path, "r+") as f:
+        f["trial"][0] = 2
+    assert R.verify_run(run) == 3
+    _flip(path, _chunk_offset(path, "fields/u"))  # a series: read whole
+    with pytest.raises(UserError) as info:
+        R.verify_run(run)
+    assert info.value.message.startswith(f"{path}: damaged: dataset fields/u cannot be read (")
+
+
+def test_verify_names_the_file_of_a_damaged_curve_chunk(tmp_path):
+    run = _run(tmp_path)
+    path = run / S.FILENAME
+    _flip(path, _chunk_offset(path, "curves/epsilon"))  # along the checkpoints: sliced
+    with pytest.raises(UserError) as info:
+        R.verify_run(run)
+    assert info.value.message.startswith(f"{path}: damaged: dataset curves/epsilon cannot be "
+                                         "read (")
+
+
+def test_checkpoints_one_transition_apart_increase(tmp_path):
+    run = _run(tmp_path, transitions=(0, 1, 2))
+    assert R.verify_run(run) == 3
+    assert R.recorded_result(run)[0] == {"transitions_done": 2, "checkpoints": 3}
+    assert R.read_run(run).transitions.tolist() == [0, 1, 2]
+
+
+def test_read_events_of_a_run_without_an_event_log(tmp_path):
+    assert R.read_events(_run(tmp_path)) is None
+
+
+@pytest.mark.parametrize("name, value", [("checkpoints/transition", -3),
+                                         ("trials/discovery_transition", -5),
+                                         ("trials/learned_transition", -5)])
+def test_recorded_result_names_the_file_of_a_value_out_of_its_domain(tmp_path, monkeypatch,
+                                                                     name, value):
+    run = _run(tmp_path)
+    path = run / S.FILENAME
+    with h5py.File(path, "r+") as f:
+        f[name][0] = value
+    if name == "trials/learned_transition":  # no domain of its own: given one here
+        monkeypatch.setitem(I.DOMAINS, name, I.Domain(-1))
+    with pytest.raises(UserError) as info:
+        R.recorded_result(run)
+    assert info.value.message.startswith(f"{path}: damaged: {name} holds {float(value)!r}")
