@@ -654,3 +654,17 @@ def test_recorded_result_names_the_file_of_a_value_out_of_its_domain(tmp_path, m
     with pytest.raises(UserError) as info:
         R.recorded_result(run)
     assert info.value.message.startswith(f"{path}: damaged: {name} holds {float(value)!r}")
+
+
+def test_recorded_result_reads_trial_transitions_as_integers(tmp_path):
+    """A file whose trial summaries are stored as floats (another writer): read as int64,
+    as the writer stores them."""
+    run = _run(tmp_path)
+    with h5py.File(run / S.FILENAME, "r+") as f:
+        for name, values in (("discovery_transition", [10.0, 19.9]),
+                             ("learned_transition", [-0.5, 3.7])):
+            del f[f"trials/{name}"]
+            f[f"trials/{name}"] = np.array(values)
+    progress, result = R.recorded_result(run)
+    assert result["discovery_transition_median"] == 14.5  # 10 and 19
+    assert result["learned_rate"] == 1.0  # -0.5 reads as 0: learned at transition 0
