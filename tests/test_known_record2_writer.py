@@ -350,3 +350,9 @@ def test_label_field_log_registers_under_a_root_whose_name_starts_with_x(tmp_pat
         w.append_series("timeline/trial", np.arange(3), group="Xlog")
         w.label_field_log("Xlog")
         assert w.lengths()["Xlog/attempt"] == 3 and "log/attempt" not in w.lengths()
+
+
+def test_a_series_without_a_time_axis_is_refused_with_its_message(tmp_path):
+    with _create(tmp_path / "t.h5", events=False) as w, pytest.raises(ValueError) as info:
+        w.append_series("v", np.float64(1))
+    assert str(info.value) == "a field series needs a leading time axis"
