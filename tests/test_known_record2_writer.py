@@ -30,6 +30,8 @@ def _text(values):
 def test_every_group_and_dataset_describes_itself(tmp_path):
     with _create(tmp_path / "d.h5", attrs={"run_id": "r", "n": 3}) as w:
         f = w.f
+        assert w.n_trials == 2 and w.n_checkpoints == 0
+        assert f.libver == ("earliest", "v110")  # readable by HDF5 1.10 tools
         assert f.attrs["dftseq_schema"] == S.SCHEMA and f.attrs["n_checkpoints"] == 0
         assert f.attrs["run_id"] == "r" and f.attrs["n"] == 3
         for key, attr in (("states", "state_names"), ("targets", "target_names"),
