@@ -668,3 +668,16 @@ def test_recorded_result_reads_trial_transitions_as_integers(tmp_path):
     progress, result = R.recorded_result(run)
     assert result["discovery_transition_median"] == 14.5  # 10 and 19
     assert result["learned_rate"] == 1.0  # -0.5 reads as 0: learned at transition 0
+
+
+def test_recorded_result_hands_convergence_integer_transitions(tmp_path, monkeypatch):
+    from dftseq.record import result
+
+    run = _run(tmp_path)
+    with h5py.File(run / S.FILENAME, "r+") as f:
+        del f["checkpoints/transition"]
+        f["checkpoints/transition"] = np.array([0.0, 10.5, 20.0])  # another writer's floats
+    seen = []
+    monkeypatch.setattr(result, "convergence", lambda pc, x: seen.append(x) or np.array([-1, -1]))
+    R.recorded_result(run)
+    assert seen[0].dtype == np.int64 and seen[0].tolist() == [0, 10, 20]
