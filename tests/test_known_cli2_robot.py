@@ -5,12 +5,13 @@ their arguments, and every cell of the evaluation table."""
 from __future__ import annotations
 
 import importlib
+import sys
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 import typer
-from rich.progress import TextColumn
+from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
 
 from dftseq.cli import robot
 from dftseq.cli.console import State
@@ -195,6 +196,9 @@ def test_episode_progress_counts_deposits(monkeypatch):
     assert [c.text_format for c in bar.bar.columns if isinstance(c, TextColumn)] == [
         "[bold]evaluate", "deposits [bold]{task.fields[dep]}"]
     assert bar.bar.columns[1].bar_width == 24
+    assert [type(c) for c in bar.bar.columns] == [TextColumn, BarColumn, MofNCompleteColumn,
+                                                  TimeElapsedColumn, TextColumn]
+    assert bar.bar.console.file is sys.stderr
     [task] = bar.bar.tasks
     assert (task.description, task.total, task.completed, task.fields) == ("evaluate", 5, 0,
                                                                            {"dep": 0})
