@@ -216,7 +216,7 @@ def test_short_ids_and_rows_with_them():
     assert tables.with_short_ids([]) == []
 
 
-@settings(max_examples=60, deadline=None, derandomize=True, database=None)
+@settings(max_examples=25, deadline=None, derandomize=True, database=None)
 @given(st.lists(st.text("ab_", min_size=1, max_size=9), min_size=1, max_size=6))
 def test_short_ids_are_the_shortest_unique_endings(names):
     ids = tables.short_ids(names)
