@@ -205,8 +205,13 @@ def test_reflow_help_flows_docstrings_and_helps():
         "One two.\n\nExamples\n\n  x y", "Given help.", None]
 
 
+def _no_hard_exit(code):
+    raise AssertionError(f"os._exit({code}) although DFTSEQ_SLOW_EXIT is set")
+
+
 def _main(monkeypatch, argv: list[str], slow: bool = True) -> int:
     monkeypatch.setattr(sys, "argv", ["dftseq", *argv])
+    monkeypatch.setattr(M.os, "_exit", _no_hard_exit)
     if slow:
         monkeypatch.setenv("DFTSEQ_SLOW_EXIT", "1")
     else:
