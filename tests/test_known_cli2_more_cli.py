@@ -8,6 +8,7 @@ import io
 import sys
 
 import pytest
+from rich.console import Console
 
 from dftseq.cli import console as C
 
@@ -76,3 +77,25 @@ def test_error_lines_are_never_wrapped(capsys, hint):
     lines = capsys.readouterr().err.splitlines()
     assert lines == ["error: " + "m" * 150, *(["hint: " + "h" * 150] if hint else []),
                      "n" * 150]
+
+
+def test_sim_text_at_the_unit_boundaries():
+    from dftseq.cli.progress import sim_text
+
+    assert sim_text(lambda: 1_000_000) == "sim 1.0M steps"
+    assert sim_text(lambda: 1_000_000_000) == "sim 1.0G steps"
+    assert sim_text(lambda: 999_999_999) == "sim 1000.0M steps"
+
+
+def test_plain_progress_rate_over_less_than_a_second(monkeypatch):
+    from dftseq.cli import progress as P
+    from dftseq.run.events import ProgressEvent
+
+    now = [10.0]
+    monkeypatch.setattr(P.time, "perf_counter", lambda: now[0])
+    buf = io.StringIO()
+    bar = P.PlainProgress(Console(file=buf, width=200), "x", 0.0)
+    bar(ProgressEvent(0, 100, 1, None, False))
+    now[0] += 0.25
+    bar(ProgressEvent(50, 100, 1, None, False))        # 50 transitions in a quarter second
+    assert buf.getvalue().splitlines()[1] == "x: 50/100 transitions x 1 trials, 200 tr/s, pc -, 0 s"
