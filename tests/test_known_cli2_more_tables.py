@@ -71,3 +71,10 @@ def test_runs_table_ending_in_a_left_justified_column_has_no_trailing_spaces():
     assert lines[0] == "id" + " " * 38 + "status      task"       # ids of 37: no short id
     assert lines[3].endswith("completed   four")
     assert tables.runs_table(rows, 60).plain.split("\n") == lines
+
+
+def test_sort_by_task_puts_runs_without_a_task_first():
+    rows = [{"run": "b", "status": "completed", "started_utc": "2", "task": "A"},
+            {"run": "a", "status": "completed", "started_utc": "1", "task": None},
+            {"run": "c", "status": "completed", "started_utc": "0", "task": "0"}]
+    assert [r["run"] for r in tables.sort_listing(rows, "task")] == ["a", "c", "b"]
