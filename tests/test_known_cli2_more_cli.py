@@ -104,7 +104,7 @@ def test_plain_progress_rate_over_less_than_a_second(monkeypatch):
 def test_evaluation_rate_rounds_each_bound_of_its_interval():
     from dftseq.cli import robot
 
-    # Wilson 95 % of 10/10 is [0.7225, 1]; a lower bound of 0.9641 prints as 96, not 97
+    # the interval is printed as given: a lower bound of 0.9641 is 96 %, not 97 %
     assert robot._rate({"count": 10, "of": 10, "rate": 1.0, "ci95": [0.9641, 1.0]}) == \
         "10/10 = 100 %  [96, 100]"
     assert robot._rate({"count": 1, "of": 3, "rate": 1 / 3, "ci95": [0.0615, 0.7923]}) == \
