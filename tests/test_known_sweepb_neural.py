@@ -152,3 +152,24 @@ def test_every_transition_equals_the_compiled_kernel(case, monkeypatch):
         for k in la.timeline:
             np.testing.assert_array_equal(la.timeline[k], lb.timeline[k], err_msg=k)
         assert la.time.size > 0
+
+
+def test_a_loaded_state_resumes_exactly_and_is_a_copy():
+    spec = _spec(overrides=["neural.log.trials=[]"])
+    a = _runner(spec, trials=(0, 1))
+    a.advance(6)
+    d = a.state_dict()
+    assert set(d) >= {*na.NeuralRunner._ARRAYS, "trial_ids", "root_seed"}
+    assert d["root_seed"].dtype == np.int64 and int(d["root_seed"]) == 5
+    np.testing.assert_array_equal(d["trial_ids"], [0, 1])
+    for k in na.NeuralRunner._ARRAYS:
+        np.testing.assert_array_equal(d[k], getattr(a, k), err_msg=k)
+        assert not np.shares_memory(d[k], getattr(a, k)), k
+    b = _runner(spec, trials=(0, 1))
+    b.load_state_dict(d)
+    assert b.transitions_done == 6
+    d["u"][:] = 99.0  # the runner holds its own arrays
+    assert not np.any(b.u == 99.0)
+    a.advance(5)
+    b.advance(5)
+    _assert_same(a, b)
