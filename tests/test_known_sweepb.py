@@ -339,3 +339,16 @@ def test_cli_reproduce_logs_to_stderr_unless_quiet(tmp_path, monkeypatch):
     from dftseq.analysis.style import Output
 
     assert logs == [("neural", None), ("transition", Output.parse(None, None))]
+
+
+def test_cli_sweep_refused_by_the_driver_is_no_interruption(tmp_path, monkeypatch):
+    from dftseq.sweep import runner
+
+    def run_sweep(*args):
+        raise UserError("the sweep is locked", hint="wait")
+
+    monkeypatch.setattr(runner, "run_sweep", run_sweep)
+    res = _cli("sweep", TASK, "--grid", "learner.alpha=0.1,0.2", "--sweeps-dir", tmp_path)
+    assert res.exit_code == 2
+    assert res.stderr.splitlines() == ["error: the sweep is locked", "hint: wait"]
+

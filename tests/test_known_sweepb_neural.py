@@ -173,3 +173,14 @@ def test_a_loaded_state_resumes_exactly_and_is_a_copy():
     a.advance(5)
     b.advance(5)
     _assert_same(a, b)
+
+
+def test_defaults_and_refused_trial_ids():
+    from dftseq.spec.neural_section import NeuralSection
+
+    spec = _spec()
+    world, params = build.world_model(spec), build.learner_params(spec)
+    r = na.NeuralRunner(world, params, 0, [0])
+    assert r.section == NeuralSection() and r.total_transitions is None
+    with pytest.raises(ValueError, match=r"^trial_ids must be a non-empty 1-D sequence$"):
+        na.NeuralRunner(world, params, 0, [[0, 1]])
