@@ -184,3 +184,17 @@ def test_defaults_and_refused_trial_ids():
     assert r.section == NeuralSection() and r.total_transitions is None
     with pytest.raises(ValueError, match=r"^trial_ids must be a non-empty 1-D sequence$"):
         na.NeuralRunner(world, params, 0, [[0, 1]])
+
+
+def test_a_log_without_timeline_keeps_int64_empty_columns():
+    from dftseq.behavior.fieldlog import TIMELINE_COLUMNS
+
+    spec = _spec(overrides=["neural.log.trials=[0]", "neural.log.window=2",
+                            "neural.log.timeline=false"])
+    r = _runner(spec, trials=(0,), total=50)
+    r.advance(1)
+    log = r.drain_field_log()
+    assert log.time.size > 0 and log.trial.dtype == np.int64
+    assert list(log.timeline) == list(TIMELINE_COLUMNS)
+    for k, v in log.timeline.items():
+        assert v.shape == (0,) and v.dtype == np.int64, k
