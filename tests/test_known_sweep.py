@@ -1021,7 +1021,19 @@ def test_cli_commands_are_registered_with_their_help():
     (["--level", "bullet", "--reset", "sometimes"],
      ["error: --reset 'sometimes': expected one of scene, robot, none"]),
 ], ids=[f"case{i}" for i in range(9)])
-def test_cli_reproduce_bad_options(args, lines):
+def test_cli_reproduce_bad_options(args, lines, monkeypatch):
+    from dftseq.analysis import report
+    from dftseq.analysis import report_levels as RL
+    from dftseq.sweep import cli as C
+
+    def ran(*args, **kwargs):  # a refused command runs nothing (and a mutant fails fast)
+        raise AssertionError("the command ran")
+
+    for module, name in ((report, "reproduce"), (RL, "reproduce_neural"),
+                         (RL, "reproduce_bullet")):
+        monkeypatch.setattr(module, name, ran)
+    monkeypatch.setattr(C, "scheduler_from",
+                        lambda address, *a, **k: ran() if address else None)
     res = _cli("reproduce", *args)
     assert res.exit_code == 2 and res.stderr.splitlines() == lines
 
