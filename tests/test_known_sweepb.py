@@ -72,9 +72,20 @@ def test_has_runs(tmp_path):
     assert not _has_runs(tmp_path / "other")
 
 
-def test_a_scheduler_gets_the_cluster_executor_and_no_warm_up(tmp_path, inline):  # noqa: F811
+def _quick_cells(monkeypatch):
+    """Cells that finish at once (the driver's bookkeeping, not the training, is tested)."""
+    from dftseq.sweep import runner
+
+    monkeypatch.setattr(runner, "run_cell", lambda job: {
+        "index": job.index, "label": job.label, "key": job.key, "values": dict(job.values),
+        "status": "completed", "run_dir": None, "error": None})
+
+
+def test_a_scheduler_gets_the_cluster_executor_and_no_warm_up(tmp_path, inline,  # noqa: F811
+                                                              monkeypatch):
     from dftseq.sweep.runner import plan_sweep, run_sweep
 
+    _quick_cells(monkeypatch)
     plan = plan_sweep(TASK, ["learner.alpha=0.1,0.2"], SHORT, trials=1, sweeps_dir=tmp_path)
     cluster = object()
     out = run_sweep(plan, workers=5, scheduler=cluster)
@@ -82,9 +93,10 @@ def test_a_scheduler_gets_the_cluster_executor_and_no_warm_up(tmp_path, inline):
     assert out.path == plan.path and out.ran == [0, 1]
 
 
-def test_more_workers_than_cells_start_one_per_cell(tmp_path, inline):  # noqa: F811
+def test_more_workers_than_cells_start_one_per_cell(tmp_path, inline, monkeypatch):  # noqa: F811
     from dftseq.sweep.runner import plan_sweep, run_sweep
 
+    _quick_cells(monkeypatch)
     plan = plan_sweep(TASK, ["learner.alpha=0.1,0.2"], SHORT, trials=1, sweeps_dir=tmp_path)
     run_sweep(plan, workers=5)
     assert inline.asked == [(2, None)] and inline.warmed == [2]
@@ -93,6 +105,7 @@ def test_more_workers_than_cells_start_one_per_cell(tmp_path, inline):  # noqa: 
 def test_a_lost_worker_is_a_failed_cell_and_the_others_run(tmp_path, inline, monkeypatch):  # noqa: F811
     from dftseq.sweep import runner
 
+    _quick_cells(monkeypatch)
     real = runner.run_cell
 
     def run_cell(job):
@@ -225,6 +238,7 @@ def test_cli_sweep_checks_the_cluster_options_and_runs_on_the_cluster(tmp_path, 
 
     calls = []
     cluster = object()
+    _quick_cells(monkeypatch)
     monkeypatch.setattr(C, "scheduler_from", _fake_scheduler_from(calls, cluster))
     res = _cli("sweep", TASK, "--grid", "learner.alpha=0.1,0.2", "--trials", "1",
                "--transitions", "100", "--scheduler", "tls://h:1", "--tls-ca", "ca.pem",
