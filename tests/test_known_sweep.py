@@ -620,6 +620,9 @@ def test_run_sweep_inline_then_reuse(tmp_path, inline):
     assert planned[-1] == (2, 2) and again.ran == [] and again.reused == [0, 1]
     assert len(inline.asked) == 1  # nothing to run: no executor
     assert again.results == [{**r, "reused": True} for r in out.results]
+    assert layout.read_results(plan.path) == again.results  # written with nothing to run
+    for r in again.results:  # the reused runs stay where they are
+        assert (plan.path / layout.RUNS / r["run_dir"]).is_dir()
 
 
 def test_workers_and_warm_up(tmp_path, inline, monkeypatch):
