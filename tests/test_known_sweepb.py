@@ -366,3 +366,10 @@ def test_cli_sweep_refused_by_the_driver_is_no_interruption(tmp_path, monkeypatc
     assert res.exit_code == 2
     assert res.stderr.splitlines() == ["error: the sweep is locked", "hint: wait"]
 
+
+
+def test_an_interval_without_its_lower_bound_is_not_shown():
+    from dftseq.sweep.display import _ci
+
+    assert _ci(0.5, [None, 0.9]) == "0.50"
+    assert _ci(0.5, [0.25, 0.75]) == "0.50 [0.25, 0.75]"
