@@ -147,10 +147,14 @@ def security(s: Scheduler) -> Security | None:
     if s.tls_ca is None and s.tls_cert is None:
         return Security()  # Dask's configuration: distributed.comm.tls.*
     try:
-        return Security(tls_ca_file=str(s.tls_ca) if s.tls_ca else None,
-                        tls_client_cert=str(s.tls_cert) if s.tls_cert else None,
-                        tls_client_key=str(s.tls_key) if s.tls_key else None,
-                        require_encryption=True)
+        sec = Security(tls_ca_file=str(s.tls_ca) if s.tls_ca else None,
+                       tls_client_cert=str(s.tls_cert) if s.tls_cert else None,
+                       tls_client_key=str(s.tls_key) if s.tls_key else None,
+                       require_encryption=True)
+        # Security reads the files only when asked for a context: a file that is not a
+        # certificate (or key) is refused here, not as an internal error later
+        sec.get_connection_args("client")
+        return sec
     except (OSError, ValueError, ssl.SSLError) as exc:
         raise UserError(f"--tls-ca/--tls-cert/--tls-key: {exc}") from None
 
