@@ -8,7 +8,7 @@ from __future__ import annotations
 import socket
 import ssl
 import threading
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 import pytest
@@ -263,10 +263,8 @@ def _peer(answer: bytes | None):
                 continue
             conns.append(c)
             if answer is not None:
-                try:
+                with suppress(OSError):
                     c.sendall(answer)
-                except OSError:
-                    pass
 
     t = threading.Thread(target=serve, daemon=True)
     t.start()
