@@ -8,6 +8,7 @@ from __future__ import annotations
 import socket
 import ssl
 import threading
+import types
 from contextlib import contextmanager, suppress
 from pathlib import Path
 
@@ -466,3 +467,83 @@ def test_scheduler_paths_are_paths(tmp_path):
     s = C.Scheduler("tls://h:1", Path("a"))
     assert s.tls_ca == Path("a") and s.tls_cert is None and s.timeout_s == 10.0
     assert C.SCHEMES == ("tcp", "tls")
+
+
+# ------------------------------------------------------------------------ the handshake
+class _Comm:
+    def __init__(self, log, reply):
+        self.log, self.reply = log, reply
+
+    async def write(self, msg):
+        self.log.append(("write", msg))
+
+    async def read(self):
+        self.log.append("read")
+        return self.reply
+
+    def abort(self):
+        self.log.append("abort")
+
+
+def _identify_with(monkeypatch, connect, timeout_s):
+    import asyncio
+
+    import distributed.comm
+
+    waits = []
+
+    async def wait_for(aw, left):
+        waits.append(left)
+        return await aw
+
+    monkeypatch.setattr(distributed.comm, "connect", connect)
+    monkeypatch.setattr(C, "asyncio", types.SimpleNamespace(
+        get_running_loop=asyncio.get_running_loop, wait_for=wait_for, run=asyncio.run))
+    out = asyncio.run(C._identify("tcp://h:1", timeout_s, {"ssl_context": "CTX"}))
+    return out, waits
+
+
+def test_identify_asks_for_the_identity_within_what_is_left(monkeypatch):
+    log, seen = [], {}
+
+    async def connect(address, **kw):
+        seen.update(kw, address=address)
+        return _Comm(log, {"type": "Scheduler"})
+
+    out, waits = _identify_with(monkeypatch, connect, 4.0)
+    assert out == {"type": "Scheduler"}
+    assert seen == {"address": "tcp://h:1", "timeout": 0.9 * 4.0, "deserialize": True,
+                    "ssl_context": "CTX"}
+    assert log == [("write", {"op": "identity", "reply": True}), "read", "abort"]
+    assert len(waits) == 2 and all(3.0 < w <= 4.0 for w in waits)
+    _, waits = _identify_with(monkeypatch, connect, 0.001)
+    assert waits == [0.01, 0.01]  # never less than 10 ms
+
+
+def test_identify_aborts_the_connection_when_reading_fails(monkeypatch):
+    log = []
+
+    class Broken(_Comm):
+        async def read(self):
+            raise EOFError("closed")
+
+    async def connect(address, **kw):
+        return Broken(log, None)
+
+    with pytest.raises(EOFError):
+        _identify_with(monkeypatch, connect, 1.0)
+    assert log[-1] == "abort"
+
+
+@pytest.mark.parametrize("exc", ["os", "fatal"])
+def test_identify_tells_a_failed_connection_apart(monkeypatch, exc):
+    from distributed.comm.core import FatalCommClosedError
+
+    cause = OSError("no route") if exc == "os" else FatalCommClosedError("tls refused")
+
+    async def connect(address, **kw):
+        raise cause
+
+    with pytest.raises(C._Unreachable) as info:
+        _identify_with(monkeypatch, connect, 1.0)
+    assert info.value.__cause__ is cause

@@ -107,6 +107,12 @@ def test_a_run_records_every_checkpoint_and_reports_every_call(tmp_path, steady_
     np.testing.assert_array_equal(data["curves/policy_correctness"], np.stack(pcs, axis=1))
     np.testing.assert_array_equal(data["trials/discovery_transition"], ref.discovery)
     np.testing.assert_array_equal(data["trials/learned_time_step"], [-1, -1, -1])
+    from dftseq.record.result import convergence, result_summary
+
+    conv = convergence(np.stack(pcs, axis=1), np.array([0, 100, 200, 250]))
+    np.testing.assert_array_equal(data["trials/convergence_transition"], conv)
+    np.testing.assert_array_equal(data["trials/learned_transition"], conv)
+    assert out.result == result_summary(pcs[-1], ref.discovery, conv, 250, 4, conv)
     m = _manifest(out.path)
     assert m["status"] == "completed" and m["command"] == ["a", "b"]
     assert m["progress"] == {"transitions_done": 250, "checkpoints": 4}
@@ -178,9 +184,18 @@ def test_a_stop_between_checkpoints_then_resume_equals_the_uninterrupted_run(
     assert m["status"] == "interrupted"
     assert m["progress"] == {"transitions_done": 100, "checkpoints": 2}
     assert not L.is_locked(cut.path)
-    events = []
-    again = lifecycle.resume(cut.path, argv=["r"], progress=events.append,
+    events, during = [], []
+
+    def progress(e):
+        events.append(e)
+        during.append(_manifest(cut.path))
+
+    again = lifecycle.resume(cut.path, argv=["r"], progress=progress,
                              handle_signals=False, runner_factory=fake_factory())
+    first = during[0]
+    assert first["status"] == "running" and first["error"] is None
+    assert first["stopped_utc"] is None and first["duration_s"] is None
+    assert first["heartbeat_utc"] >= m["stopped_utc"]
     assert again.status == "completed"
     assert events[0].transitions_done == 100
     m = _manifest(cut.path)
@@ -664,3 +679,61 @@ def test_check_resumable_refuses_a_file_without_the_run_attributes(tmp_path, ste
         del f.attrs["spec_resolved"]
     # no recorded spec: nothing to compare against
     assert validate.check_resumable(run, manifest, point, "anything")[1] == 100
+
+
+def test_defaults_runs_dir_name_and_signal_handlers(tmp_path, monkeypatch, steady_clock):
+    """By default a run goes to ./runs under the task's name and handles SIGINT/SIGTERM
+    itself (a first signal stops it at the next call: interrupted, not an exception)."""
+    import signal
+
+    monkeypatch.chdir(tmp_path)
+    handlers, sent = [], []
+
+    def progress(e):
+        handlers.append(signal.getsignal(signal.SIGINT))
+        if e.transitions_done == 150 and not sent:
+            sent.append(1)
+            signal.raise_signal(signal.SIGTERM)
+
+    before = signal.getsignal(signal.SIGINT)
+    out = lifecycle.train(_load(), progress=progress, runner_factory=fake_factory())
+    assert out.status == "interrupted"
+    assert out.path.parent == Path("runs") and (tmp_path / out.path).is_dir()
+    assert out.path.name.split("_")[1:3] == ["pick", "place"]
+    assert before not in handlers and len(set(handlers)) == 1
+    assert signal.getsignal(signal.SIGINT) is before
+    assert _manifest(out.path)["progress"] == {"transitions_done": 100, "checkpoints": 2}
+    handlers.clear()
+    again = lifecycle.resume(out.path, progress=progress, runner_factory=fake_factory())
+    assert again.status == "completed"
+    assert before not in handlers and signal.getsignal(signal.SIGINT) is before
+
+
+def test_a_failed_run_keeps_its_error_over_later_ones(tmp_path, steady_clock, monkeypatch):
+    """The runner's error stays the run's error when data.h5 then cannot be closed; a
+    manifest that cannot be finished for another reason (not the disk) replaces it."""
+    made = []
+    real_run = driver.Driver.run
+
+    def run(self, stop_event, handle_signals):
+        made.append(self)
+
+        def close():
+            raise RuntimeError("close failed (errno = 28)")
+
+        monkeypatch.setattr(self.writer, "close", close)
+        return real_run(self, stop_event, handle_signals)
+
+    monkeypatch.setattr(driver.Driver, "run", run)
+    out = lifecycle.train(_load(), tmp_path / "a", handle_signals=False, runner_factory=Boom)
+    assert out.status == "failed" and out.error["type"] == "ValueError"
+    made[0].writer.f.close()
+    monkeypatch.setattr(driver.Driver, "run", real_run)
+
+    def finish(self, status, error=None, **fields):
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(M.Manifest, "finish", finish)
+    out = lifecycle.train(_load(), tmp_path / "b", handle_signals=False, runner_factory=Boom)
+    assert out.status == "failed" and out.error["type"] == "OSError"
+    assert out.error["message"] == "[Errno 5] Input/output error"
