@@ -191,3 +191,16 @@ def test_warm_up_compiles_only_when_cold_and_tells(monkeypatch):
     monkeypatch.setattr(W, "is_cold", lambda kind: False)
     heard.clear()
     assert W.warm_up(spec, heard.append) is None and heard == []
+
+
+def test_stamps_of_a_kernel_without_a_disk_cache_are_unknown():
+    mod = types.ModuleType("nocache")
+    mod.value = 3
+    mod.kernel = numba.njit(cache=False)(lambda x: x)  # its cache has no directory
+    assert W._stamps(mod, "transition") is None
+    cached = types.ModuleType("cached")
+    cached.first = 1
+    cached.kernel = importlib.import_module("dftseq.learn.batch").__dict__[next(
+        k for k, v in vars(importlib.import_module("dftseq.learn.batch")).items()
+        if isinstance(v, numba.core.dispatcher.Dispatcher) and v._cache is not None)]
+    assert W._stamps(cached, "neural")[1].name == "dftseq_compiled_neural"
