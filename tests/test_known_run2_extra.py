@@ -43,3 +43,52 @@ def test_a_resumed_block_runner_is_built_at_its_checkpoint():
         assert runner.snapshot().transition == 20
         runner.state_dict()
         assert [len(b.executor.calls) for b in runner.blocks] == calls
+
+
+def test_a_manifest_that_cannot_be_rewritten_on_resume_names_the_manifest(tmp_path,
+                                                                         monkeypatch):
+    """The error has no file name of its own: the failure record names the manifest."""
+    import errno
+
+    from test_known_run2_driver import _interrupted
+
+    from dftseq.record import manifest as M
+    from dftseq.run import lifecycle
+
+    run = _interrupted(tmp_path, at=100)
+    real = M.Manifest.update
+
+    def update(self, **fields):
+        if fields.get("status") == M.RUNNING:
+            raise OSError(errno.EACCES, "Permission denied")
+        real(self, **fields)
+
+    monkeypatch.setattr(M.Manifest, "update", update)
+    from conftest import fake_factory
+
+    out = lifecycle.resume(run, handle_signals=False, runner_factory=fake_factory())
+    assert out.status == "failed"
+    assert out.error["storage"].startswith(str(run / "manifest.json"))
+
+
+def test_run_block_returns_int64_trial_ids_whatever_it_is_given():
+    from conftest import TASKS
+
+    from dftseq.run.block import run_block
+    from dftseq.spec import load_task
+
+    spec = load_task(TASKS / "pick_place.yaml", ["run.trials=3"]).spec
+    res = run_block(spec, np.array([0, 2], dtype=np.int32), 1)
+    assert res.trial_ids.dtype == np.int64 and res.trial_ids.tolist() == [0, 2]
+
+
+def test_a_physics_stamp_holds_the_extra_sources(tmp_path, monkeypatch):
+    from dftseq.run import warmup as W
+
+    sources, mine = tmp_path / "sources", tmp_path / "mine"
+    sources.write_text("D")
+    monkeypatch.setattr(W, "_stamps", lambda module, kind: (sources, mine))
+    W._mark_warm("bullet")
+    assert mine.read_text() == W._expected("bullet", "D") + "\n"
+    assert W._expected("bullet", "D") != W._expected("transition", "D")
+    assert not W.is_cold("bullet")
