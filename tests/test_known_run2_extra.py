@@ -80,6 +80,7 @@ def test_run_block_returns_int64_trial_ids_whatever_it_is_given():
     spec = load_task(TASKS / "pick_place.yaml", ["run.trials=3"]).spec
     res = run_block(spec, np.array([0, 2], dtype=np.int32), 1)
     assert res.trial_ids.dtype == np.int64 and res.trial_ids.tolist() == [0, 2]
+    assert res.transitions_done == 1 and res.step.checkpoint.transition == 1
 
 
 def test_a_physics_stamp_holds_the_extra_sources(tmp_path, monkeypatch):
