@@ -93,3 +93,47 @@ def test_a_physics_stamp_holds_the_extra_sources(tmp_path, monkeypatch):
     assert mine.read_text() == W._expected("bullet", "D") + "\n"
     assert W._expected("bullet", "D") != W._expected("transition", "D")
     assert not W.is_cold("bullet")
+
+
+def test_a_resume_recomputes_the_result_from_the_file(tmp_path):
+    """A completed run marked failed (as after a crash past its last checkpoint) resumes with
+    nothing left to run: its result comes from data.h5 alone; a resumed run's first event
+    shows the policy correctness of the checkpoint it resumes from."""
+    import h5py
+    from conftest import fake_factory
+    from test_known_run2_driver import _interrupted, _load
+
+    from dftseq.record import manifest as M
+    from dftseq.run import lifecycle
+
+    done = lifecycle.train(_load(), tmp_path / "a", handle_signals=False,
+                           runner_factory=fake_factory())
+    m = M.load_manifest(done.path)
+    m.update(status="failed", result=None)
+    again = lifecycle.resume(done.path, handle_signals=False, runner_factory=fake_factory())
+    assert again.status == "completed" and again.result == done.result
+
+    run = _interrupted(tmp_path / "b", at=100)
+    with h5py.File(run / "data.h5", "r") as f:
+        pc = f["curves/policy_correctness"][:, 1].astype(np.float64)
+        first = f["curves/policy_correctness"][:, 0].astype(np.float64)
+    assert np.mean(first) != np.mean(pc)
+    events = []
+    lifecycle.resume(run, progress=events.append, handle_signals=False,
+                     runner_factory=fake_factory())
+    assert events[0].transitions_done == 100
+    assert events[0].policy_correctness_mean == float(np.mean(pc))
+
+
+def test_error_record_keeps_the_whole_traceback():
+    import traceback
+
+    from dftseq.run import driver
+
+    try:
+        raise ValueError("deep")
+    except ValueError as exc:
+        caught = exc
+    rec = driver.error_record(caught)
+    assert rec["traceback"] == "".join(traceback.format_exception(caught))
+    assert rec["traceback"].startswith("Traceback (most recent call last):\n")
