@@ -137,3 +137,18 @@ def test_error_record_keeps_the_whole_traceback():
     rec = driver.error_record(caught)
     assert rec["traceback"] == "".join(traceback.format_exception(caught))
     assert rec["traceback"].startswith("Traceback (most recent call last):\n")
+
+
+def test_a_resume_of_a_real_run_recomputes_its_learned_result(tmp_path, monkeypatch):
+    from test_known_run2_driver import _load
+
+    from dftseq.record import manifest as M
+    from dftseq.run import lifecycle
+
+    done = lifecycle.train(_load(), tmp_path, handle_signals=False)
+    M.load_manifest(done.path).update(status="failed", result=None)
+    notices = []
+    monkeypatch.setattr(lifecycle, "warm_up", lambda spec, notice: notices.append(notice))
+    heard = object()
+    again = lifecycle.resume(done.path, handle_signals=False, compile_notice=heard)
+    assert again.result == done.result and notices == [heard]
