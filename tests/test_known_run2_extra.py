@@ -21,13 +21,14 @@ def _no_pause():
 
 def test_worker_init_installs_no_hooks_by_default(monkeypatch):
     monkeypatch.setattr(executors, "die_with_parent", lambda pid: None)
+    monkeypatch.setattr(executors, "_STOP", None)  # restored to None at teardown
     old = signal.getsignal(signal.SIGINT)
     try:
         executors.worker_init("S1")
         assert _testhooks.pause_at() == 0 and executors.worker_stop() == "S1"
     finally:
         signal.signal(signal.SIGINT, old)
-        monkeypatch.setattr(executors, "_STOP", None)
+        executors._STOP = None
 
 
 def test_a_resumed_block_runner_is_built_at_its_checkpoint():

@@ -349,6 +349,7 @@ def test_run_block_with_no_transitions_and_no_state_is_the_fresh_runner():
 def test_worker_init_without_a_parent_sets_the_stop_and_hooks(monkeypatch):
     calls = []
     monkeypatch.setattr(executors, "die_with_parent", calls.append)
+    monkeypatch.setattr(executors, "_STOP", None)  # restored to None at teardown
     old = signal.getsignal(signal.SIGINT)
     try:
         executors.worker_init("STOP", None, 0)
@@ -360,7 +361,7 @@ def test_worker_init_without_a_parent_sets_the_stop_and_hooks(monkeypatch):
         assert _testhooks.pause_at() == 5
     finally:
         signal.signal(signal.SIGINT, old)
-        monkeypatch.setattr(executors, "_STOP", None)
+        executors._STOP = None
 
 
 def test_one_thread_sets_one_numba_thread_and_restores():
