@@ -153,3 +153,38 @@ def test_a_resume_of_a_real_run_recomputes_its_learned_result(tmp_path, monkeypa
     heard = object()
     again = lifecycle.resume(done.path, handle_signals=False, compile_notice=heard)
     assert again.result == done.result and notices == [heard]
+
+
+def test_the_hint_of_a_state_that_cannot_be_loaded_and_a_status_seen_under_the_lock(
+        tmp_path, monkeypatch):
+    from conftest import FakeRunner, fake_factory
+    from test_known_run2_driver import _interrupted
+
+    from dftseq.errors import UserError
+    from dftseq.record import manifest as M
+    from dftseq.run import lifecycle
+
+    run = _interrupted(tmp_path, at=100)
+
+    class BadState(FakeRunner):
+        def load_state_dict(self, d):
+            raise KeyError("x")
+
+    with pytest.raises(UserError) as info:
+        lifecycle.resume(run, handle_signals=False, runner_factory=BadState)
+    assert info.value.hint == ("resume it with the dftseq that started it (an earlier version "
+                               "saved a smaller state), or start the run again")
+    # the run completed between the first look and the lock: the second look says so
+    real, calls = M.load_manifest, []
+
+    def load(d):
+        m = real(d)
+        calls.append(1)
+        if len(calls) == 2:
+            m.data["status"] = M.COMPLETED
+        return m
+
+    monkeypatch.setattr(M, "load_manifest", load)
+    with pytest.raises(UserError) as info:
+        lifecycle.resume(run, handle_signals=False, runner_factory=fake_factory())
+    assert str(info.value) == f"{run}: the run is already completed; nothing to resume"
