@@ -17,6 +17,7 @@ from typing import Any
 from pydantic import ValidationError
 from ruamel.yaml import YAML
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
+from ruamel.yaml.reader import ReaderError
 
 from dftseq.errors import SpecError
 from dftseq.spec import semantics
@@ -62,6 +63,11 @@ def parse_yaml(text: str, filename: str) -> Any:
         line = mark.line + 1 if mark else None
         col = mark.column + 1 if mark else None
         problem = (exc.problem or exc.context or "invalid YAML").strip()
+        raise SpecError(f"invalid YAML: {problem}", file=filename, line=line, col=col) from None
+    except ReaderError as exc:  # a control character: ruamel names its offset, not its line
+        before = text[:exc.position]
+        line, col = before.count("\n") + 1, len(before) - before.rfind("\n")
+        problem = str(exc).splitlines()[0]  # without ruamel's second line (the offset)
         raise SpecError(f"invalid YAML: {problem}", file=filename, line=line, col=col) from None
     except YAMLError as exc:
         raise SpecError(f"invalid YAML: {exc}", file=filename) from None
@@ -158,6 +164,8 @@ def _explain(err: Any) -> tuple[tuple[str | int, ...], str, str | None]:
         message = f"expected a mapping of keys to values (got {err.get('input')!r})"
     elif kind in {"tuple_type", "list_type"}:
         message = f"expected a list (got {err.get('input')!r})"
+    elif kind == "value_error":  # a section's own check: its sentence, not the whole section
+        message = str(err.get("ctx", {}).get("error", message))
     elif "input" in err:
         message = f"{message} (got {err['input']!r})"
     if kind == "literal_error" and isinstance(err.get("input"), str):
