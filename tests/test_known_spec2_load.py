@@ -136,6 +136,30 @@ def test_a_missing_key_and_a_bad_name():
     assert e.hint == "names are letters, digits and '_', and do not start with a digit"
 
 
+PHYS = "name: t\nworld: bullet\nbehaviours: [visual_search]\nsequence: [visual_search]\n"
+
+
+@pytest.mark.parametrize("bullet, key, hint", [
+    ("{camera: {widht: 5}}", "bullet.camera.widht", "did you mean 'width'?"),
+    ("{camera: {zzzzzz: 5}}", "bullet.camera.zzzzzz",
+     "allowed keys: width, height, fov, pitch, min_saturation, min_value, idle_every"),
+    ("{scene: {blocks: {a: {colour: yellow, position: [0, 0], sise: 1}}}}",
+     "bullet.scene.blocks.a.sise", "did you mean 'size'?"),
+    ("{blocks: [{colour: yellow, position: [0, 0], zzzz: 1}]}", "bullet.blocks.0.zzzz",
+     "allowed keys: colour, position, pedestal_height"),
+    ("{deliver: [{block: a, intoo: b}]}", "bullet.deliver.0.intoo", "did you mean 'into'?"),
+    ("{scene: {obstacles: [{position: [0, 0], zzzzzz: 1}]}}", "bullet.scene.obstacles.0.zzzzzz",
+     "allowed keys: position, radius, height"),
+    ("{scene: {blocks: {a: {colour: yellow, region: {x: [0, 1], y: [0, 1], zz: 1}}}}}",
+     "bullet.scene.blocks.a.region.zz", "allowed keys: x, y"),
+])
+def test_an_unknown_key_in_an_item_of_a_list_or_mapping_names_the_items_keys(bullet, key, hint):
+    """Sections inside lists and mappings (a block, a named block, a delivery, a region)
+    list their own keys, never an empty 'allowed keys: '."""
+    e = error_of(PHYS + f"bullet: {bullet}\n")
+    assert (e.key, e.message, e.hint, e.line) == (key, "unknown key", hint, 5)
+
+
 def test_an_unknown_argument_of_a_bound_behaviour_names_the_arguments():
     text = B.replace("behaviours: [a, b]", "behaviours: [{reach: {tgt: x}}, b]")
     e = error_of(text)
@@ -243,6 +267,26 @@ def test_model_at_follows_names_and_aliases_to_sections_only():
     assert model_at(("run", "trials")) is None  # a number, not a section
     assert model_at(("failure", "from")) is None  # a mapping, not a section
     assert model_at(("zz",)) is None and model_at(("learner", "zz")) is None
+
+
+def test_model_at_steps_into_the_items_of_lists_and_mappings_of_sections():
+    from dftseq.spec.bullet_section import Block
+    from dftseq.spec.scene_section import Delivery, Region, SceneBlock, SceneObstacle
+
+    assert model_at(("bullet", "blocks", 0)) is Block
+    assert model_at(("bullet", "blocks", "3")) is Block
+    assert model_at(("bullet", "scene", "blocks", "a")) is SceneBlock
+    assert model_at(("bullet", "scene", "blocks", "a", "region")) is Region  # Region | None
+    assert model_at(("bullet", "scene", "obstacles", 1)) is SceneObstacle  # list | None
+    assert model_at(("bullet", "deliver", 0)) is Delivery
+    assert model_at(("bullet", "blocks")) is None  # the list itself
+    assert model_at(("bullet", "scene", "blocks")) is None
+    assert model_at(("bullet", "blocks", 0, "colour")) is None  # a value of an item
+    assert model_at(("bullet", "blocks", 0, "zz")) is None
+    assert model_at(("behaviours", 0)) is None  # a name or a one-key mapping: no section
+    assert model_at(("failure", "from", "a")) is None  # a mapping of numbers
+    assert model_at(("neural", "log", "trials", 0)) is None
+    assert allowed_keys(("bullet", "deliver", 0)) == ["block", "into"]
 
 
 def test_allowed_keys_are_spelled_as_in_yaml():

@@ -6,19 +6,27 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
 from dftseq.spec.model import TaskSpec
+from dftseq.spec.reference import _element_model, _optional_inner
 
 
 def model_at(path: tuple[str | int, ...]) -> type[BaseModel] | None:
-    """The pydantic model class found at a key path of TaskSpec, or None."""
+    """The pydantic model class found at a key path of TaskSpec, or None. An item of a list
+    or mapping of sections is a section too (``bullet.blocks.0``, ``bullet.scene.blocks.a``)."""
     model: type[BaseModel] = TaskSpec
-    for part in path:
-        fld = _field_by_key(model, str(part))
+    parts = list(path)
+    while parts:
+        fld = _field_by_key(model, str(parts.pop(0)))
         if fld is None:
             return None
-        ann = fld.annotation
-        if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
+        ann = _optional_inner(fld.annotation)  # a section or None is a section
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            model = ann
+            continue
+        item = _element_model(ann)
+        if item is None or not parts:  # a value, or the list or mapping itself
             return None
-        model = ann
+        parts.pop(0)  # the item's index or name
+        model = item
     return model
 
 
