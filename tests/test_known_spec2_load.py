@@ -205,6 +205,11 @@ def test_an_override_is_named_as_the_place_of_its_error():
     assert (e.file, e.key, e.line) == ("--set  learner.alpha = 2", "learner.alpha", None)
     e = error_of(B, ["learner=5"])
     assert str(e) == "--set learner=5: learner: expected a mapping of keys to values (got 5)"
+    e = error_of(B, ["learner.kind=sarsaa"])  # the hint comes along
+    assert (e.file, e.key, e.hint) == ("--set learner.kind=sarsaa", "learner.kind",
+                                       "did you mean 'sarsa'?")
+    e = error_of(B, ["sequence=[a, bb]"])  # a semantic problem the override made, with its hint
+    assert (e.file, e.key, e.hint) == ("--set sequence=[a, bb]", "sequence.1", "did you mean 'b'?")
 
 
 def test_an_override_of_a_section_is_blamed_for_a_key_below_it():
@@ -324,6 +329,7 @@ def test_dump_resolved_writes_block_yaml_in_schema_order_under_the_header():
     assert lines[:8] == ["# made by dftseq", "# second line", "name: t", "description: ''",
                          "world: abstract", "agent: transition", "behaviours:", "- a"]
     assert "failure:\n  default: 1.0\n  anywhere: {}\n  from: {}\n" in text
+    assert "\n  timer: null\n" in text and "\n  robot_urdf: null\n" in text  # null, not empty
     assert spec_from_text(text, "spec.resolved.yaml") == spec
     assert dump_resolved(spec).splitlines()[0] == "name: t"
     assert dump_resolved(spec, "") == dump_resolved(spec)
