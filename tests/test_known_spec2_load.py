@@ -75,6 +75,31 @@ def test_nesting_too_deep_for_the_parser():
     assert parse_yaml(ok, "f.yaml")["a"]["a"]["a"] is not None
 
 
+def test_flow_nesting_past_the_limit_names_the_file():
+    e = error_of("a: " + "[" * 40 + "]" * 40 + "\n")
+    assert str(e) == "task.yaml:1:36: nested deeper than 32 levels"
+
+
+@pytest.mark.parametrize("problem, context, shown", [
+    (" found something odd ", None, "task.yaml: invalid YAML: found something odd"),
+    (None, "while scanning a thing", "task.yaml: invalid YAML: while scanning a thing"),
+    (None, None, "task.yaml: invalid YAML: invalid YAML"),
+])
+def test_a_yaml_error_without_a_position(monkeypatch, problem, context, shown):
+    """ruamel's marked errors name a problem and a position; one without a position (or
+    without words) still gives one line."""
+    from ruamel.yaml.error import MarkedYAMLError
+
+    from dftseq.spec import load
+
+    def refuse(text, filename):
+        raise MarkedYAMLError(problem=problem, context=context)
+
+    monkeypatch.setattr(load, "_refuse_tags", refuse)
+    e = error_of("name: t\n")
+    assert (str(e), e.line, e.col) == (shown, None, None)
+
+
 @pytest.mark.parametrize("text, line, col, code", [
     ("name: t\nx: \x07\n", 2, 4, "0007"),
     ("\x00", 1, 1, "0000"),
