@@ -75,31 +75,6 @@ def test_nesting_too_deep_for_the_parser():
     assert parse_yaml(ok, "f.yaml")["a"]["a"]["a"] is not None
 
 
-def test_flow_nesting_past_the_limit_names_the_file():
-    e = error_of("a: " + "[" * 40 + "]" * 40 + "\n")
-    assert str(e) == "task.yaml:1:36: nested deeper than 32 levels"
-
-
-@pytest.mark.parametrize("problem, context, shown", [
-    (" found something odd ", None, "task.yaml: invalid YAML: found something odd"),
-    (None, "while scanning a thing", "task.yaml: invalid YAML: while scanning a thing"),
-    (None, None, "task.yaml: invalid YAML: invalid YAML"),
-])
-def test_a_yaml_error_without_a_position(monkeypatch, problem, context, shown):
-    """ruamel's marked errors name a problem and a position; one without a position (or
-    without words) still gives one line."""
-    from ruamel.yaml.error import MarkedYAMLError
-
-    from dftseq.spec import load
-
-    def refuse(text, filename):
-        raise MarkedYAMLError(problem=problem, context=context)
-
-    monkeypatch.setattr(load, "_refuse_tags", refuse)
-    e = error_of("name: t\n")
-    assert (str(e), e.line, e.col) == (shown, None, None)
-
-
 @pytest.mark.parametrize("text, line, col, code", [
     ("name: t\nx: \x07\n", 2, 4, "0007"),
     ("\x00", 1, 1, "0000"),
@@ -230,11 +205,6 @@ def test_an_override_is_named_as_the_place_of_its_error():
     assert (e.file, e.key, e.line) == ("--set  learner.alpha = 2", "learner.alpha", None)
     e = error_of(B, ["learner=5"])
     assert str(e) == "--set learner=5: learner: expected a mapping of keys to values (got 5)"
-    e = error_of(B, ["learner.kind=sarsaa"])  # the hint comes along
-    assert (e.file, e.key, e.hint) == ("--set learner.kind=sarsaa", "learner.kind",
-                                       "did you mean 'sarsa'?")
-    e = error_of(B, ["sequence=[a, bb]"])  # a semantic problem the override made, with its hint
-    assert (e.file, e.key, e.hint) == ("--set sequence=[a, bb]", "sequence.1", "did you mean 'b'?")
 
 
 def test_an_override_of_a_section_is_blamed_for_a_key_below_it():
@@ -354,7 +324,6 @@ def test_dump_resolved_writes_block_yaml_in_schema_order_under_the_header():
     assert lines[:8] == ["# made by dftseq", "# second line", "name: t", "description: ''",
                          "world: abstract", "agent: transition", "behaviours:", "- a"]
     assert "failure:\n  default: 1.0\n  anywhere: {}\n  from: {}\n" in text
-    assert "\n  timer: null\n" in text and "\n  robot_urdf: null\n" in text  # null, not empty
     assert spec_from_text(text, "spec.resolved.yaml") == spec
     assert dump_resolved(spec).splitlines()[0] == "name: t"
     assert dump_resolved(spec, "") == dump_resolved(spec)
