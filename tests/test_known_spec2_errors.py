@@ -57,3 +57,39 @@ def test_the_resolved_yaml_writes_null_not_an_empty_value():
     text = dump_resolved(spec_from_text(B, "t.yaml"))
     assert "\n  timer: null\n" in text and "\n  robot_urdf: null\n" in text
     assert "\n  init_values: null\n" in text
+
+
+def test_a_tag_shows_the_core_prefix_as_bang_bang_once():
+    e = error_of(B + "x: !<tag:yaml.org,2002:tag:yaml.org,2002:tag:yaml.org,2002:x> 1\n")
+    assert str(e) == ("task.yaml:4:4: invalid YAML: tag !!tag:yaml.org,2002:tag:yaml.org,2002:x "
+                      "is not allowed")
+
+
+def test_another_yaml_error_is_one_line_naming_the_file(monkeypatch):
+    from ruamel.yaml.error import YAMLError
+
+    from dftseq.spec import load
+
+    def refuse(text, filename):
+        raise YAMLError("the stream broke")
+
+    monkeypatch.setattr(load, "_refuse_tags", refuse)
+    assert str(error_of("name: t\n")) == "task.yaml: invalid YAML: the stream broke"
+
+
+def test_a_key_that_is_not_a_string_names_the_file():
+    e = error_of(B + "1: x\n")
+    assert (str(e), e.hint) == ("task.yaml:4:1: keys must be strings (got int 1)",
+                                "quote the key")
+
+
+def test_the_limits_hold_after_the_overrides_too():
+    # each part is within the limits; together (6 keys, 30 lists) they nest too deeply
+    e = error_of(B, ["failure.from.x.y.z.w=" + "[" * 30 + "]" * 30])
+    assert str(e) == "task.yaml: nested deeper than 32 levels"
+
+
+def test_an_override_whose_value_holds_an_equals_sign_is_blamed_by_its_key():
+    e = error_of(B, ["name=a=b"])
+    assert (e.file, e.key) == ("--set name=a=b", "name")
+    assert e.message.endswith("(got 'a=b')")
