@@ -99,6 +99,9 @@ def test_a_storage_error_names_the_place_and_the_reason():
     assert (str(e), e.hint) == ("it broke", HINT)
     e = StorageError.from_os_error(OSError(errno.EROFS, "Read-only file system"))
     assert str(e) == "Read-only file system"
+    # the error's own words win over the errno's standard text
+    e = StorageError.from_os_error(OSError(errno.ENOSPC, "quota of /d used up"), "/d/z")
+    assert str(e) == "/d/z: quota of /d used up"
 
 
 def test_run_interrupted_keeps_its_hint():
@@ -280,6 +283,15 @@ def test_train_takes_a_path_and_workers(fake_train, tmp_path):
     assert loaded.path == task and runs_dir == Path("runs") and kw["name"] is None
     assert kw["argv"] == ["dftseq.train", str(task)]
     assert isinstance(kw["runner_factory"], BlockRunners)
+
+
+def test_a_neural_task_runs_its_trials_on_workers(fake_train):
+    from dftseq.run.parallel import BlockRunners
+
+    rec = fake_train("completed")
+    dftseq.train("pick_place_neural")
+    (loaded, runs_dir, kw), = rec.calls
+    assert loaded.spec.agent == "neural" and isinstance(kw["runner_factory"], BlockRunners)
 
 
 def test_a_failed_run_names_its_error_and_manifest(fake_train, tmp_path):
