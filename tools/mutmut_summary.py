@@ -101,8 +101,11 @@ def mutable_modules(root: Path) -> list[str]:
     for src in sorted((root / "dftseq").rglob("*.py")):
         rel = src.relative_to(root).as_posix()
         tree = ast.parse(src.read_text(encoding="utf-8"))
-        if rel in skip or not any(mutable(n) for n in ast.walk(tree)):
-            continue
+        protocol = {id(f) for c in ast.walk(tree) if isinstance(c, ast.ClassDef)
+                    and any(getattr(b, "id", getattr(b, "attr", "")) == "Protocol"
+                            for b in c.bases) for f in ast.walk(c)}
+        if rel in skip or not any(mutable(n) and id(n) not in protocol for n in ast.walk(tree)):
+            continue  # mutmut leaves Protocol classes alone
         mods.append(rel[:-3].replace("/", "."))
     return mods
 
