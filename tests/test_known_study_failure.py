@@ -278,3 +278,114 @@ def test_analyse_and_markdown(tmp_path, monkeypatch):
     assert md[j + 17] == "    dftseq sweep p0.0 True"
     assert md[j + 21] == "    dftseq sweep fine"
     assert md[j + 22:] == ["", "</details>"]
+
+
+# ---------------------------------------------------------------- figures (captured, not saved)
+
+
+@pytest.fixture
+def captured(monkeypatch):
+    figs = {}
+
+    def save(fig, out_dir, stem, output=None):
+        figs[stem] = fig
+        return [Path(out_dir) / f"{stem}.png"]
+
+    monkeypatch.setattr(failure, "save", save)
+    return figs
+
+
+def _labels(ax):
+    return [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def _coarse_rows():
+    rows = []
+    for wrong in (True, False):
+        for p, ks in ((0.0, (10, 10, 9)), (0.5, (9, 2, 8))):
+            for kind, k in zip(failure.KINDS, ks, strict=True):
+                c = cell([7] * k + [-1] * (10 - k), kind=kind, pc=[1.0] * k + [0.5] * (10 - k))
+                rows.append({"p": p, "wrong": wrong, "kind": kind, "rate": (k / 10, 0.1, 1.0),
+                             "correct": [5.0, 7.0, np.inf] if k > 5 else [np.inf] * 3,
+                             "cell": c})
+    return rows
+
+
+def test_figure_rates_medians_and_predictions(tmp_path, captured):
+    ctx = core.Context(quick=True, out=tmp_path, sweeps_dir=tmp_path)
+    path = failure._figure(_coarse_rows(), THEORY, ctx)
+    assert path == tmp_path / "beyond" / "failure.png"
+    axes = captured["failure"].axes
+    assert len(axes) == 4
+    on_rate, off_rate, on_med, off_med = axes
+    assert on_rate.get_title() == "reliable wrong option on"
+    assert off_rate.get_title() == "reliable wrong option off"
+    assert on_med.get_title() == "median [IQR] where half learned, wrong option on"
+    assert on_rate.get_xlabel() == "failure probability p of the two hard steps"
+    assert on_rate.get_ylabel() == "fraction learned (Wilson 95 %)"
+    assert on_med.get_ylabel() == "transitions to a correct policy"
+    assert on_med.get_yscale() == "log" and on_rate.get_ylim() == pytest.approx((-0.03, 1.03))
+    assert _labels(on_rate) == ["SARSA predicted: fixed point, ε=0",
+                                "SARSA predicted: frontier, ε=0", "T(λ)", "SARSA(λ)", "Q(λ)"]
+    assert _labels(off_rate) == ["T(λ)", "SARSA(λ)", "Q(λ)"]  # no predictions without it
+    # rates: SARSA's series offset by 0 on x, T(λ) by -0.008, Q(λ) by +0.008
+    series = {c.get_label(): c.lines[0] for c in on_rate.containers}
+    t, s, q = (series[lab] for lab in failure.LEARNER.values())
+    np.testing.assert_allclose(t.get_xdata(), [-0.008, 0.492])
+    np.testing.assert_allclose(s.get_xdata(), [0.0, 0.5])
+    np.testing.assert_allclose(s.get_ydata(), [1.0, 0.2])
+    np.testing.assert_allclose(q.get_xdata(), [0.008, 0.508])
+    assert s.get_color() == failure.learner_colour("sarsa") and s.get_marker() == "s"
+    assert t.get_marker() == "o" and q.get_marker() == "^"
+    vlines = [ln for ln in on_rate.get_lines() if ln.get_label().startswith("SARSA predicted")]
+    assert [ln.get_xdata()[0] for ln in vlines] == [0.7, 0.35]
+    assert [ln.get_linestyle() for ln in vlines] == [":", "--"]
+    # medians only where half learned: SARSA at p 0.5 (2 of 10) has none
+    meds = {c.get_label(): c.lines[0] for c in on_med.containers}
+    np.testing.assert_allclose(meds["SARSA(λ)"].get_xdata(), [0.0])
+    np.testing.assert_allclose(meds["SARSA(λ)"].get_ydata(), [7.0])
+    np.testing.assert_allclose(meds["T(λ)"].get_xdata(), [0.0, 0.5])
+
+
+def test_cross_figure(tmp_path, captured):
+    fine = []
+    for seed, ks in enumerate(((8, 2), (6, 4))):
+        for p, k in zip((0.6, 0.7), ks, strict=True):
+            fine.append(row(p, (k / 10, 0, 1), seed=seed, c=cell([5] * k + [-1] * (10 - k))))
+    s = failure.Scale((0.0,), 10, 1000, 10, (0.6, 0.7), (0, 1))
+    cross = failure._crossovers(fine, s)
+    ctx = core.Context(quick=True, out=tmp_path, sweeps_dir=tmp_path)
+    theory = {**THEORY, "frontier_eps_end": 0.66}
+    path = failure._cross_figure(fine, cross, theory, s, ctx)
+    assert path.name == "failure_crossover.png"
+    (ax,) = captured["failure_crossover"].axes
+    assert ax.get_title() == "SARSA(λ): the crossover over seeds"
+    assert ax.get_ylabel() == "fraction learned"
+    assert _labels(ax) == ["seed 0", "seed 1", "crossover: t 95 % CI",
+                           "predicted: fixed point, final ε", "predicted: frontier, final ε",
+                           "2 seeds pooled (Wilson 95 %)"]
+    seed0 = next(ln for ln in ax.get_lines() if ln.get_label() == "seed 0")
+    np.testing.assert_allclose(seed0.get_ydata(), [0.8, 0.2])
+    assert seed0.get_alpha() == 0.35
+    (pooled,) = (c.lines[0] for c in ax.containers)
+    np.testing.assert_allclose(pooled.get_ydata(), [0.7, 0.3])
+    assert pooled.get_marker() == "s"
+    pred = [ln for ln in ax.get_lines() if ln.get_label().startswith("predicted")]
+    assert [ln.get_xdata()[0] for ln in pred] == [0.62, 0.66]
+
+
+def test_profile_figure(tmp_path, captured):
+    ctx = core.Context(quick=True, out=tmp_path, sweeps_dir=tmp_path)
+    failure._profile(_coarse_rows(), ctx)
+    on, off = captured["failure_profile"].axes
+    assert on.get_title() == "performance profile, wrong option on"
+    assert off.get_title() == "performance profile, wrong option off"
+    assert on.get_xlabel() == "final policy correctness τ"
+    assert on.get_ylabel() == "fraction of trials (all p) ≥ τ"
+    assert _labels(on) == ["T(λ)", "SARSA(λ)", "Q(λ)"]
+    s = on.get_lines()[1]
+    np.testing.assert_allclose(s.get_xdata(), np.linspace(0, 1, 29))
+    # SARSA, wrong option on: 12 of 20 trials end at 1.0, 8 at 0.5
+    y = s.get_ydata()
+    assert y[0] == 1.0 and y[14] == 1.0 and y[15] == pytest.approx(0.6) and y[-1] == 0.6
+    assert s.get_drawstyle() == "steps"
