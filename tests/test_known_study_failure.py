@@ -389,3 +389,37 @@ def test_profile_figure(tmp_path, captured):
     y = s.get_ydata()
     assert y[0] == 1.0 and y[14] == 1.0 and y[15] == pytest.approx(0.6) and y[-1] == 0.6
     assert s.get_drawstyle() == "steps"
+
+
+def test_theory_asks_for_each_crossover(monkeypatch):
+    seen = []
+    answers = iter([0.7, 0.4, None, None, 0.6, None, None, 0.9])
+
+    def crossover(fn, gamma, eps):
+        seen.append((fn(0.3), gamma, eps))
+        return next(answers)
+
+    monkeypatch.setattr(failure.expected, "crossover", crossover)
+    monkeypatch.setattr(failure.expected, "frontier", lambda w, j: ("front", w, j))
+    monkeypatch.setattr(failure, "_world", lambda p, wrong=True: (p, wrong))
+    s = failure.Scale((0.0,), 10, 1000, 10, (0.6,), (0,))
+    out = failure._theory(s)
+    eps = 0.999 * 0.99999 ** 1000
+    assert out == {"eps_end": pytest.approx(eps), "fixed_eps0": 0.7, "frontier_eps0": 0.4,
+                   "nowrong_eps0": None, "fixed_eps_end": 0.6, "frontier_eps_end": None,
+                   "nowrong_eps_end": 0.9}
+    hard = [failure.PICK.index("reach"), failure.PICK.index("close_gripper")]
+    assert hard == [3, 4]
+    w, nw = (0.3, True), (0.3, False)
+    assert seen == [(w, 0.5, 0.0), (("front", w, 3), 0.5, 0.0), (("front", w, 4), 0.5, 0.0),
+                    (nw, 0.5, 0.0), (w, 0.5, pytest.approx(eps)),
+                    (("front", w, 3), 0.5, pytest.approx(eps)),
+                    (("front", w, 4), 0.5, pytest.approx(eps)), (nw, 0.5, pytest.approx(eps))]
+
+
+def test_world_is_the_generated_high_failure_task():
+    w = failure._world(0.7)
+    i, j = (w.behaviours.index(b) for b in ("orient_arm", "reach"))
+    assert w.fail_prob[i, j] == pytest.approx(0.7)
+    assert w.fail_prob[0, 0] == pytest.approx(0.05)  # searching again: possible anywhere
+    assert failure._world(0.7, False).fail_prob[i, 0] == 1.0
