@@ -58,6 +58,7 @@ def test_plan_passes_grid_sets_and_seed_and_writes_the_command(tmp_path, monkeyp
                       ["reward.shaping.enabled=true", "log.values=false", "learner.kind=x y"],
                       7, sweeps)]
     assert p.meta == {"n": 4} and p.cells == []
+    assert p.plan.path == sweeps  # the planned sweep itself
     assert p.command == (
         "dftseq sweep t/chain.yaml --grid learner.alpha=0.05,0.1 --grid run.trials=3 "
         "--set reward.shaping.enabled=true --set log.values=false --set 'learner.kind=x y' "
@@ -117,7 +118,7 @@ def test_record_cost_appends_runs_and_skips_runs_that_computed_nothing(tmp_path,
          "workers": 2, "scheduler": None, "load_average": [1.3, 2.0, 3.0]},
         {"utc": "2026-12-21T00:00:00.000Z", "wall_s": 1.1, "cpu_s": 2.0, "cells_run": 1,
          "workers": 2, "scheduler": None, "load_average": [1.3, 2.0, 3.0]}]
-    assert path.read_text().endswith("]\n")
+    assert path.read_text() == json.dumps(runs, indent=1) + "\n"  # one space per level
 
 
 def _manifest(d: Path, duration) -> None:
@@ -251,6 +252,21 @@ def test_write_section_into_a_new_file(tmp_path):
         beyond.HEADER.format(names=names) + "\n<!-- study:failure -->\n## 2. F\n"
         "<!-- /study:failure -->\n")
     assert beyond.HEADER.startswith("# Beyond the paper: scaling, where SARSA breaks")
+
+
+def test_section_and_note_keep_their_spaces_and_letters(tmp_path):
+    nested = tmp_path / "a" / "b"
+    beyond.write_section(nested, "scaling", "\n    indented X\n")  # parents are created
+    path = nested / "beyond.md"
+    text = path.read_text(encoding="utf-8")
+    assert beyond.sections(text) == {"scaling": "    indented X"}  # only newlines stripped
+    text = text.replace("<!-- /study:scaling -->\n", "<!-- /study:scaling -->\n  X marks. \n")
+    assert beyond.notes(text) == {"scaling": "  X marks. "}
+    path.write_text(text, encoding="utf-8")
+    beyond.write_section(nested, "failure", "X first")
+    text = path.read_text(encoding="utf-8")
+    assert beyond.sections(text)["failure"] == "X first"
+    assert beyond.notes(text)["scaling"] == "  X marks. "
 
 
 def test_sections_follow_the_studies_order_and_unknown_ones_come_last(tmp_path):

@@ -345,6 +345,36 @@ def test_figure_rates_medians_and_predictions(tmp_path, captured):
     np.testing.assert_allclose(meds["SARSA(λ)"].get_xdata(), [0.0])
     np.testing.assert_allclose(meds["SARSA(λ)"].get_ydata(), [7.0])
     np.testing.assert_allclose(meds["T(λ)"].get_xdata(), [0.0, 0.5])
+    _figure_style(captured["failure"], on_rate, on_med, series, vlines)
+
+
+def _bars(container):
+    """(lower, upper) ends of each error bar of an errorbar container."""
+    (segs,) = container.lines[2]
+    return [(float(sg[0][1]), float(sg[1][1])) for sg in segs.get_segments()]
+
+
+def _figure_style(fig, on_rate, on_med, series, vlines):
+    from matplotlib.colors import to_rgba
+
+    assert tuple(fig.get_size_inches()) == pytest.approx((10.0, 6.5))
+    for kind, label in failure.LEARNER.items():
+        assert to_rgba(series[label].get_color()) == to_rgba(failure.learner_colour(kind))
+    bars = {c.get_label(): c for c in on_rate.containers}
+    # rate bars: from the Wilson bounds (0.1, 1.0) of each cell
+    assert np.ravel(_bars(bars["SARSA(λ)"])) == pytest.approx([0.1, 1.0, 0.1, 1.0])
+    assert all(c.get_markersize() == 4 for c in bars["SARSA(λ)"].lines[1])  # capsize 2
+    med = {c.get_label(): c for c in on_med.containers}
+    # median 7 with quartiles [5, inf]: the upper end falls back to the median
+    assert np.ravel(_bars(med["T(λ)"])) == pytest.approx([5.0, 7.0, 5.0, 7.0])
+    assert all(c.get_markersize() == 4 for c in med["T(λ)"].lines[1])
+    assert to_rgba(med["T(λ)"].lines[0].get_color()) == to_rgba(failure.learner_colour("tlearn"))
+    assert all(to_rgba(ln.get_color()) == to_rgba("grey") and ln.get_linewidth() == 1
+               for ln in vlines)
+    half = next(ln for ln in on_rate.get_lines() if list(ln.get_ydata()) == [0.5, 0.5])
+    assert to_rgba(half.get_color()) == to_rgba("black") and half.get_linewidth() == 0.5
+    assert on_rate.get_legend()._loc == 0  # "best"
+    assert on_med.get_xlabel() == "failure probability p of the two hard steps"
 
 
 def test_cross_figure(tmp_path, captured):
@@ -372,6 +402,35 @@ def test_cross_figure(tmp_path, captured):
     assert pooled.get_marker() == "s"
     pred = [ln for ln in ax.get_lines() if ln.get_label().startswith("predicted")]
     assert [ln.get_xdata()[0] for ln in pred] == [0.62, 0.66]
+    _cross_style(captured["failure_crossover"], ax, seed0, pooled, pred)
+
+
+def _cross_style(fig, ax, seed0, pooled, pred):
+    """What a reader sees: size, colours, widths, error bars, the shaded interval."""
+    from matplotlib.colors import to_rgba
+
+    sarsa = to_rgba(failure.learner_colour("sarsa"))
+    assert tuple(fig.get_size_inches()) == pytest.approx((5.0, 3.6))
+    assert to_rgba(seed0.get_color()) == sarsa and seed0.get_linewidth() == 1
+    assert to_rgba(pooled.get_color()) == sarsa and pooled.get_linewidth() == 2
+    (bars,) = ax.containers
+    caps = bars.lines[1]
+    assert caps and all(c.get_markersize() == 4 for c in caps)  # capsize 2 -> 4 points
+    (segs,) = bars.lines[2]
+    lo_hi = [float(v) for sg in segs.get_segments() for v in (sg[0][1], sg[1][1])]
+    assert lo_hi == pytest.approx([*wilson(14, 20), *wilson(6, 20)])
+    assert to_rgba(segs.get_colors()[0]) == sarsa
+    assert [ln.get_linestyle() for ln in pred] == [":", "-."]
+    assert all(to_rgba(ln.get_color()) == to_rgba("black") and ln.get_linewidth() == 1
+               for ln in pred)
+    (span,) = ax.patches
+    assert span.get_facecolor() == pytest.approx(to_rgba("grey", 0.2))
+    half = next(ln for ln in ax.get_lines() if list(ln.get_ydata()) == [0.5, 0.5])
+    assert to_rgba(half.get_color()) == to_rgba("black") and half.get_linewidth() == 0.5
+    assert ax.get_xlabel() == "failure probability p of the two hard steps"
+    assert ax.get_ylim() == pytest.approx((-0.03, 1.03))
+    legend = ax.get_legend()
+    assert legend._loc == 3  # lower left (apply_style sets the legend font size)
 
 
 def test_profile_figure(tmp_path, captured):
@@ -389,6 +448,16 @@ def test_profile_figure(tmp_path, captured):
     y = s.get_ydata()
     assert y[0] == 1.0 and y[14] == 1.0 and y[15] == pytest.approx(0.6) and y[-1] == 0.6
     assert s.get_drawstyle() == "steps"
+    from matplotlib.colors import to_rgba
+
+    fig = captured["failure_profile"]
+    assert tuple(fig.get_size_inches()) == pytest.approx((10.0, 3.4))
+    assert to_rgba(s.get_color()) == to_rgba(failure.learner_colour("sarsa"))
+    bands = on.collections
+    assert len(bands) == 3
+    assert tuple(bands[1].get_facecolor()[0]) == pytest.approx(
+        to_rgba(failure.learner_colour("sarsa"), 0.15))
+    assert _labels(off) == ["T(λ)", "SARSA(λ)", "Q(λ)"]
 
 
 def test_theory_asks_for_each_crossover(monkeypatch):
