@@ -208,7 +208,11 @@ def test_high_failure_task_with_and_without_the_wrong_option():
     assert t["exploration"] == {"epsilon0": 0.999, "decay": 0.99999}
     assert t["run"] == {"trials": 100, "transitions": 150000, "seed": 0,
                         "checkpoint_every": 1000}
-    assert t["learner"]["kind"] == "tlearn" and t["reward"]["final"] == 100
+    assert t["learner"] == {"kind": "tlearn", "alpha": 0.05, "gamma": 0.5, "lambda": 0.95,
+                            "trace": "replacing", "ties": "random"}
+    assert t["reward"] == {"final": 100, "shaping": {"enabled": True, "step": 1}}
+    assert (t["world"], t["agent"], t["log"]) == ("abstract", "transition", {"values": False})
+    assert t["durations"] == {"default": [20, 120]}
     n = tasks.high_failure_task(0.055, wrong_option=False)
     assert n["name"] == "high_failure_p06_nowrong"  # round(5.5) = 6, two digits
     assert n["description"].endswith("reliable wrong option off")
@@ -308,12 +312,16 @@ class FakeStudy:
     title: str = "Fake"
     summary: str = "a fake study"
 
+    seen: tuple = ()
+
     def plans(self, c):
+        FakeStudy.seen = (c,)
         jobs = [1, 2]
         return [core.Planned({"n": 1}, SimpleNamespace(jobs=jobs, path=Path("p1")), "c1"),
                 core.Planned({"n": 2}, SimpleNamespace(jobs=jobs, path=Path("p2")), "c2")]
 
     def analyse(self, c, planned, cost):
+        FakeStudy.seen += (c, cost)
         assert [len(p.cells) for p in planned] == [2, 2]
         c.fig_dir.mkdir(parents=True, exist_ok=True)  # a study saves its figures there
         return core.Section("fake", "## fake\n", [], {"x": math.nan, "p": Path("f")})
@@ -322,20 +330,27 @@ class FakeStudy:
 def test_run_study_plans_runs_analyses_and_writes(tmp_path, monkeypatch):
     monkeypatch.setattr(run, "studies", lambda: {"fake": FakeStudy()})
     ran: list = []
-    monkeypatch.setattr(run, "run_plans", lambda plans, w, s: ran.append((plans, w, s)) or
-                        Cost(2.04, 3.06, 0, 4))
+    cost = Cost(2.04, 3.06, 2, 2)
+    monkeypatch.setattr(run, "run_plans", lambda plans, w, s: ran.append((plans, w, s)) or cost)
+    monkeypatch.setattr(core, "utc_now", lambda: "T")
     monkeypatch.setattr(core.Planned, "load", lambda self: setattr(self, "cells", [0, 0]))
     logged: list[str] = []
-    c = ctx(tmp_path, quick=True, workers=3)
+    c = ctx(tmp_path, quick=True, workers=3, scheduler="tcp://h:1")
+    c.study_dir("fake").mkdir(parents=True)  # where its sweeps would be
     path = run.run_study("fake", c, logged.append)
+    assert FakeStudy.seen == (c, c, cost)
     assert path == c.out / "beyond.md"
     assert "<!-- study:fake -->\n## fake\n<!-- /study:fake -->" in path.read_text()
-    assert [p.path for p in ran[0][0]] == [Path("p1"), Path("p2")] and ran[0][1:] == (3, None)
-    assert json.loads((c.fig_dir / "fake.json").read_text()) == {
-        "study": "fake", "quick": True, "wall_s": 2.0, "cpu_s": 3.1, "x": None, "p": "f"}
+    assert [p.path for p in ran[0][0]] == [Path("p1"), Path("p2")]
+    assert ran[0][1:] == (3, "tcp://h:1")
+    assert (c.fig_dir / "fake.json").read_text() == (
+        '{\n "study": "fake",\n "quick": true,\n "wall_s": 2.0,\n "cpu_s": 3.1,\n "x": null,\n'
+        ' "p": "f"\n}\n')
     assert logged == [f"fake: 2 sweeps, 4 cells under {c.study_dir('fake')}",
                       f"fake: 2 s wall, 3 s CPU -> {path}"]
-    assert not (c.study_dir("fake") / core.COST_FILE).exists()  # no cell computed
+    (recorded,) = json.loads((c.study_dir("fake") / core.COST_FILE).read_text())
+    assert (recorded["cells_run"], recorded["workers"], recorded["scheduler"]) == (
+        2, 3, "tcp://h:1")
     run.run_study("fake", c)  # without a log: the same, silently
 
 
@@ -346,6 +361,12 @@ def test_run_study_with_failed_cells_is_a_user_error(tmp_path, monkeypatch):
     with pytest.raises(UserError) as e:
         run.run_study("fake", ctx(tmp_path))
     assert e.value.message == "2 sweeps of study fake have failed cells (p1, p2...)"
+    three = FakeStudy.plans
+    monkeypatch.setattr(FakeStudy, "plans", lambda self, c: [
+        *three(self, c), core.Planned({}, SimpleNamespace(jobs=[1, 2], path=Path("p3")), "c")])
+    with pytest.raises(UserError) as e:
+        run.run_study("fake", ctx(tmp_path))
+    assert e.value.message == "3 sweeps of study fake have failed cells (p1, p2...)"
     assert e.value.hint == "see their results.json; rerun `dftseq study fake` to retry"
     assert not (tmp_path / "out" / "beyond.md").exists()
 

@@ -62,8 +62,13 @@ def _plans(tmp_path):
 
 
 def test_run_plans_runs_missing_cells_once_and_reuses_finished_ones(tmp_path, pool):
+    import time
+
     a, b = _plans(tmp_path)
+    t0, c0 = time.perf_counter(), _usage()
     cost = execute.run_plans([a, b], workers=4)
+    assert cost.wall_s <= time.perf_counter() - t0  # the time of the call itself
+    assert cost.cpu_s <= _usage() - c0
     assert (cost.cells_run, cost.cells_reused) == (3, 0)
     assert cost.wall_s > 0 and cost.cpu_s > 0
     assert pool["opened"] == [(3, None)]  # no more workers than cells
@@ -98,7 +103,7 @@ def test_a_lost_cell_is_recorded_as_failed_and_not_read(tmp_path, pool, monkeypa
     real = execute.run_cell
 
     def flaky(job):
-        if job.index == 1:
+        if job.index == 0:
             raise RuntimeError("gone")
         return real(job)
 
@@ -106,10 +111,11 @@ def test_a_lost_cell_is_recorded_as_failed_and_not_read(tmp_path, pool, monkeypa
     cost = execute.run_plans([a], workers=2)
     assert cost.cells_run == 2
     by_index = {r["index"]: r for r in layout.read_results(a.path)}
-    assert by_index[0]["status"] == "completed"
-    assert by_index[1]["status"] == "failed"
-    assert by_index[1]["error"] == "worker lost: RuntimeError: gone"
-    assert [c.values for c in execute.read_cells(a)] == [{"learner.kind": "tlearn"}]
+    assert by_index[1]["status"] == "completed"
+    assert by_index[0]["status"] == "failed"
+    assert by_index[0]["error"] == "worker lost: RuntimeError: gone"
+    # the failed first cell is skipped, the completed second one still read
+    assert [c.values for c in execute.read_cells(a)] == [{"learner.kind": "sarsa"}]
     monkeypatch.setattr(execute, "run_cell", real)
     retry = execute.run_plans([a], workers=2)  # the failed cell runs again, alone
     assert (retry.cells_run, retry.cells_reused) == (1, 1)
@@ -134,6 +140,33 @@ def test_a_scheduler_gets_no_local_worker_count(tmp_path, pool):
     a, _ = _plans(tmp_path)
     execute.run_plans([a], workers=2, scheduler="tcp://h:1")
     assert pool["opened"] == [(None, "tcp://h:1")]
+
+
+def test_read_cells_fallbacks_of_older_and_empty_runs(tmp_path, pool, monkeypatch):
+    from types import SimpleNamespace
+
+    from dftseq.record import reader
+
+    a, _ = _plans(tmp_path)
+    execute.run_plans([a], workers=1)
+    conv = np.array([5, -1])
+    pc = np.array([[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]])
+    older = SimpleNamespace(path=tmp_path, n_trials=2, n_checkpoints=3,
+                            transitions=np.array([100, 200, 300]), policy_correctness=pc,
+                            trials={"discovery_transition": conv, "convergence_transition": conv})
+    monkeypatch.setattr(reader, "read_run", lambda path, values: older)
+    c = execute.read_cells(a)[0]
+    np.testing.assert_array_equal(c.convergence, conv)  # no learned_transition: checkpoints
+    np.testing.assert_array_equal(c.final_pc, [0.3, 0.6])  # the last checkpoint
+    assert c.transitions == 300
+    empty = SimpleNamespace(path=tmp_path, n_trials=2, n_checkpoints=0, transitions=np.array([]),
+                            policy_correctness=np.zeros((2, 0)),
+                            trials={"discovery_transition": conv, "convergence_transition": conv,
+                                    "learned_transition": conv})
+    monkeypatch.setattr(reader, "read_run", lambda path, values: empty)
+    c = execute.read_cells(a)[0]
+    np.testing.assert_array_equal(c.final_pc, [0.0, 0.0])
+    assert c.final_pc.shape == (2,) and c.transitions == 0
 
 
 def _usage() -> float:
