@@ -7,7 +7,6 @@ from __future__ import annotations
 import io
 from types import SimpleNamespace
 
-import pytest
 from rich.console import Console
 from rich.progress import (
     BarColumn,
@@ -16,24 +15,10 @@ from rich.progress import (
     TimeElapsedColumn,
     TimeRemainingColumn,
 )
+from test_cli_progress import Clock, clock  # noqa: F401 - the shared fake clock fixture
 
 from dftseq.cli import progress as P
 from dftseq.run.events import ProgressEvent
-
-
-class Clock:
-    def __init__(self) -> None:
-        self.t = 100.0
-
-    def __call__(self) -> float:
-        return self.t
-
-
-@pytest.fixture
-def clock(monkeypatch: pytest.MonkeyPatch) -> Clock:
-    c = Clock()
-    monkeypatch.setattr(P.time, "perf_counter", c)
-    return c
 
 
 def _console(terminal: bool) -> tuple[Console, io.StringIO]:
@@ -130,7 +115,7 @@ def _plain(every: float = 30.0, steps=None) -> tuple[P.PlainProgress, io.StringI
     return P.PlainProgress(console, "[x]tlearn", every, steps), buf
 
 
-def test_plain_progress_lines_exactly(clock):
+def test_plain_progress_lines_exactly(clock):  # noqa: F811 - the imported fixture
     steps = iter([None, 1500, 3_000_000])
     bar, buf = _plain(every=10.0, steps=lambda: next(steps))
     assert (bar.label, bar.every, bar.t0, bar.last, bar.first) == ("[x]tlearn", 10.0, 100.0,
@@ -155,7 +140,7 @@ def test_plain_progress_lines_exactly(clock):
         "sim 3.0M steps, 16 s"]
 
 
-def test_plain_progress_line_after_exactly_every_seconds(clock):
+def test_plain_progress_line_after_exactly_every_seconds(clock):  # noqa: F811
     bar, buf = _plain(every=10.0)
     bar(ProgressEvent(0, 100, 1, None, False))
     clock.t += 10.0
@@ -167,7 +152,7 @@ def test_plain_progress_line_after_exactly_every_seconds(clock):
                      "[x]tlearn: 10/100 transitions x 1 trials, 1.0 tr/s, pc -, 10 s"]
 
 
-def test_plain_progress_has_no_rate_without_progress_or_time(clock):
+def test_plain_progress_has_no_rate_without_progress_or_time(clock):  # noqa: F811
     bar, buf = _plain(every=0.0)
     bar(ProgressEvent(50, 100, 2, None, False))
     bar(ProgressEvent(60, 100, 2, None, False))          # no time passed

@@ -12,8 +12,9 @@ import pytest
 from pydantic import BaseModel, Field
 
 from dftseq.spec import reference
+from dftseq.spec.keys import element_model, optional_inner
 from dftseq.spec.model import TaskSpec
-from dftseq.spec.reference import _default, _element_model, _optional_inner, _type_name, rows
+from dftseq.spec.reference import _default, _type_name, rows
 
 
 @pytest.mark.parametrize("schema, shown", [
@@ -121,19 +122,19 @@ def test_default_column_of_every_kind_of_default(name, shown):
 
 
 def test_element_models_of_lists_mappings_and_optionals():
-    assert _element_model(list[Item]) is Item
-    assert _element_model(dict[str, Item]) is Item
-    assert _element_model(dict[str, Item] | None) is Item
-    assert _element_model(Optional[list[Item]]) is Item  # noqa: UP045
-    assert _element_model(list[int]) is None
-    assert _element_model(dict[str, list[int]]) is None
-    assert _element_model(Item) is None
-    assert _element_model(int | None) is None
-    assert _optional_inner(int | None) is int
-    assert _optional_inner(Optional[str]) is str  # noqa: UP045
-    assert _optional_inner(int | str) == int | str  # a real union stays itself
-    assert _optional_inner(int | str | None) == int | str | None
-    assert _optional_inner(list[int]) == list[int]
+    assert element_model(list[Item]) is Item
+    assert element_model(dict[str, Item]) is Item
+    assert element_model(dict[str, Item] | None) is Item
+    assert element_model(Optional[list[Item]]) is Item  # noqa: UP045
+    assert element_model(list[int]) is None
+    assert element_model(dict[str, list[int]]) is None
+    assert element_model(Item) is None
+    assert element_model(int | None) is None
+    assert optional_inner(int | None) is int
+    assert optional_inner(Optional[str]) is str  # noqa: UP045
+    assert optional_inner(int | str) == int | str  # a real union stays itself
+    assert optional_inner(int | str | None) == int | str | None
+    assert optional_inner(list[int]) == list[int]
 
 
 def test_the_page_is_the_intro_then_one_line_per_row():

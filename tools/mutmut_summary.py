@@ -20,6 +20,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from mutmut_report import package_of as report_package  # tools/: the script's folder
+
 HEADER = re.compile(r"^mutmut (\S+) report, (\d{4}-\d\d-\d\d \d\d:\d\d) UTC, commit (\w+)")
 MODULE = re.compile(r"^(dftseq[\w.]*): (\d+) mutants, .*other (\d+), equivalent (\d+): "
                     r"score ([\d.]+) %")
@@ -50,10 +52,8 @@ class Score:
 
 
 def package_of(module: str) -> str:
-    parts = module.split(".")
-    if len(parts) == 2:
-        return "dftseq (top level)"
-    return ".".join(parts[:3] if parts[1] == "worlds" else parts[:2])
+    """The report's package of ``module``; the modules of ``dftseq/*.py`` together."""
+    return "dftseq (top level)" if module.count(".") == 1 else report_package(module)
 
 
 def read_report(path: Path) -> list[Score]:

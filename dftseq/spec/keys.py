@@ -2,11 +2,28 @@
 
 from __future__ import annotations
 
+from types import UnionType
+from typing import Any, Union, get_args, get_origin
+
 from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
 from dftseq.spec.model import TaskSpec
-from dftseq.spec.reference import _element_model, _optional_inner
+
+
+def optional_inner(ann: Any) -> Any:
+    """``X`` of ``X | None``, else ``ann``."""
+    args = [a for a in get_args(ann) if a is not type(None)]
+    return args[0] if get_origin(ann) in (Union, UnionType) and len(args) == 1 else ann
+
+
+def element_model(ann: Any) -> type[BaseModel] | None:
+    """The model of the items of a ``list[Model]`` or ``dict[str, Model]`` field, else None."""
+    inner = optional_inner(ann)
+    if get_origin(inner) not in (list, dict):
+        return None
+    item = get_args(inner)[-1]
+    return item if isinstance(item, type) and issubclass(item, BaseModel) else None
 
 
 def model_at(path: tuple[str | int, ...]) -> type[BaseModel] | None:
@@ -18,11 +35,11 @@ def model_at(path: tuple[str | int, ...]) -> type[BaseModel] | None:
         fld = _field_by_key(model, str(parts.pop(0)))
         if fld is None:
             return None
-        ann = _optional_inner(fld.annotation)  # a section or None is a section
+        ann = optional_inner(fld.annotation)  # a section or None is a section
         if isinstance(ann, type) and issubclass(ann, BaseModel):
             model = ann
             continue
-        item = _element_model(ann)
+        item = element_model(ann)
         if item is None or not parts:  # a value, or the list or mapping itself
             return None
         parts.pop(0)  # the item's index or name

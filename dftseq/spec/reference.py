@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterator
-from types import UnionType
-from typing import Any, Union, get_args, get_origin
+from typing import Any, get_origin
 
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined, to_jsonable_python
 
+from dftseq.spec.keys import element_model, optional_inner
 from dftseq.spec.model import TaskSpec
 
 INTRO = """\
@@ -112,25 +112,10 @@ def rows(model: type[BaseModel] = TaskSpec, prefix: str = "") -> Iterator[str]:
             continue
         desc = (field.description or "").replace("|", "\\|")
         yield f"| `{path}` | {_type_name(props.get(key, {}))} | {_default(field)} | {desc} |"
-        element = _element_model(ann)
+        element = element_model(ann)
         if element is not None:  # the keys of each item: `<path>.<name>.key` or `<path>[].key`
-            mapping = get_origin(_optional_inner(ann)) is dict
+            mapping = get_origin(optional_inner(ann)) is dict
             yield from rows(element, f"{path}.<name>." if mapping else f"{path}[].")
-
-
-def _optional_inner(ann: Any) -> Any:
-    """``X`` of ``X | None``, else ``ann``."""
-    args = [a for a in get_args(ann) if a is not type(None)]
-    return args[0] if get_origin(ann) in (Union, UnionType) and len(args) == 1 else ann
-
-
-def _element_model(ann: Any) -> type[BaseModel] | None:
-    """The model of the items of a ``list[Model]`` or ``dict[str, Model]`` field, else None."""
-    inner = _optional_inner(ann)
-    if get_origin(inner) not in (list, dict):
-        return None
-    item = get_args(inner)[-1]
-    return item if isinstance(item, type) and issubclass(item, BaseModel) else None
 
 
 def markdown_reference() -> str:
