@@ -180,7 +180,7 @@ def value_graph_figure(panels: Sequence[tuple[np.ndarray, str]], states: Sequenc
     fig = new_figure(max(5.6, 4.2 * n + 0.6), 5.8)
     with style():
         axes = fig.subplots(1, n, squeeze=False)[0]
-        for ax, (values, subtitle) in zip(axes, panels, strict=True):
+        for ax, (values, subtitle) in zip(axes, panels, strict=False):  # no panel: one blank
             draw_value_graph(ax, values, states, sequence, subtitle)
         value_graph_legend(fig, ncols=3 if n > 1 else 2)
         fig.suptitle(title)
@@ -239,7 +239,8 @@ def value_heatmap_figure(values: np.ndarray, rows: Sequence[str], cols: Sequence
                         color="white" if dark else "black")
         bar = fig.colorbar(im, ax=ax, shrink=0.8, ticks=ticks)
         bar.set_label(f"{value_name} (symmetric log scale)")
-        bar.ax.yaxis.set_major_formatter(FuncFormatter(lambda x, _p: f"{x:,.3g}"))
+        bar.ax.yaxis.set_major_formatter(FuncFormatter(  # 1,000 (not 1e+03), 0.01
+            lambda x, _p: f"{x:,.0f}" if abs(x) >= 1 else f"{x:.3g}"))
         bar.ax.yaxis.set_minor_locator(NullLocator())
         ax.set_title(title)
         ax.spines[:].set_visible(False)
