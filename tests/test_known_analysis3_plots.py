@@ -73,7 +73,7 @@ def _fake_run(tmp_path, values=True, fields=()):
         transitions=np.array([100, 12_000]), n_trials=2,
         policy_correctness=np.array([[0.0, 1.0], [0.5, 0.5]]),
         trials={"discovery_transition": np.array([50, -1]),
-                "convergence_transition": np.array([100, -1])},
+                "convergence_transition": np.array([0, -1])},
         manifest={"transitions": 15_000},
         final_values=lambda: final if values else None,
         names={"states": ["a", "b", "failure"], "sequence": ["a", "b"],
