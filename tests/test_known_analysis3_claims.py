@@ -408,16 +408,15 @@ def test_pp_seventy_times_held_with_its_text():
         "held: any other ratio, or no completion at all")
 
 
-def test_pp_seventy_times_boundaries():
-    def verdict(long_at: int) -> str:
-        return RC.pp_seventy_times(_seventy(long_at, 1000), "random").verdict
+@pytest.mark.parametrize(("long_at", "verdict"), [
+    (140_000, "held"),  # ratio 140: the interval meets 35–140
+    (35_000, "held"), (141_000, "partly held"), (34_000, "partly held"),
+    (11_000, "partly held"), (10_000, "not held")])  # 10 is not above 10
+def test_pp_seventy_times_boundaries(long_at, verdict):
+    assert RC.pp_seventy_times(_seventy(long_at, 1000), "random").verdict == verdict
 
-    assert verdict(140_000) == "held"  # ratio 140: the interval meets 35–140
-    assert verdict(35_000) == "held"
-    assert verdict(141_000) == "partly held"
-    assert verdict(34_000) == "partly held"
-    assert verdict(11_000) == "partly held"
-    assert verdict(10_000) == "not held"  # 10 is not above 10
+
+def test_pp_seventy_times_censored_trial():
     # a censored trial: exposure = (2 × 500,000 + 1,000,000) / 2 events
     out = _seventy(500_000, 10_000)
     out["pp_noshaping_long_random"].results.discovery_transition[2] = -1
@@ -650,7 +649,8 @@ def _full_out() -> dict[str, Outcome]:
     return out
 
 
-def test_all_claims_order_with_and_without_events():
+def test_all_claims_order_with_and_without_events(monkeypatch):
+    monkeypatch.setattr(RC, "_ratio_ci", lambda *a, **k: (1.0, 1.0))  # only the order here
     out = _full_out()
     keys = [(c.key, c.ties) for c in RC.all_claims(out)]
     fig3 = ["fig3_shaping_faster", "fig3_fast_decay_fails", "fig3_quick_shaping_faster",

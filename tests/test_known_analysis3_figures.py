@@ -257,7 +257,8 @@ def test_curves_figure_caps_the_faint_trials_and_one_column_legend():
     assert fig.legends[0]._ncols == 1  # two entries
     fig = F.curves_figure([F.CurveSet("M", x, many)], "t", faint=False)
     assert fig.legends[0]._ncols == 1
-    fig = F.curves_figure([F.CurveSet("e", x, np.zeros((0, 2)))], "t")
+    with pytest.warns(UserWarning, match="No artists with labels"):
+        fig = F.curves_figure([F.CurveSet("e", x, np.zeros((0, 2)))], "t")
     assert fig.get_axes()[0].get_lines() == []
 
 

@@ -366,6 +366,19 @@ def test_read_fields(tmp_path):
     assert d.timeline == {} and d.trial.shape == (61,)
 
 
+def _fake_timeline_figure(monkeypatch):
+    """``timeline_figure`` replaced (drawn and checked in the tests above)."""
+    drawn = []
+
+    def fake(data, trial, sequence=None, n_explore=14, title=""):
+        assert n_explore == 14
+        drawn.append((trial, sequence, title))
+        return f"FIG{trial}"
+
+    monkeypatch.setattr(TL, "timeline_figure", fake)
+    return drawn
+
+
 def test_plot_fields_names_and_titles(tmp_path, monkeypatch):
     saved = capture(monkeypatch, TL)
     with h5py.File(tmp_path / "data.h5", "w") as f:
@@ -379,6 +392,7 @@ def test_plot_fields_names_and_titles(tmp_path, monkeypatch):
         g["fields/arm.field"] = frames
         g["fields/empty"] = np.zeros((0, 4))
         g.attrs["behaviours"] = np.array([b.encode() for b in BEHAVIOURS])
+    drawn = _fake_timeline_figure(monkeypatch)
     run = SimpleNamespace(path=str(tmp_path), names={"sequence": ["grab", "nope"]},
                           task="pick_place_neural")
     paths = TL.plot_fields(run, tmp_path / "out", "O")
@@ -387,13 +401,11 @@ def test_plot_fields_names_and_titles(tmp_path, monkeypatch):
                      "field_arm_field_spacetime"]
     assert paths == [tmp_path / "out" / f"{s}.png" for s in stems]
     assert {s[3] for s in saved} == {"O"}
-    assert saved[0][0]._suptitle.get_text() == ("Pick and place, neural agent: elementary "
-                                                "behaviours, trial 0")
-    # the sequence is the known names only: [grab] = behaviour 1, done last at transition 4
-    assert saved[0][0].get_axes()[1].get_title() == "learned sequence: transitions 4–4"
-    # trial 1 never did grab
-    assert saved[1][0].get_axes()[1].get_title() == ("last attempts (sequence not performed): "
-                                                     "transitions 2–2")
+    # the sequence is the known names only: [grab] = behaviour 1
+    assert drawn == [(0, [1], "Pick and place, neural agent: elementary behaviours, trial 0"),
+                     (1, [1], "Pick and place, neural agent: elementary behaviours, trial 1")]
+    assert [type(t) for t, _, _ in drawn] == [int, int]
+    assert saved[0][0] == "FIG0" and saved[1][0] == "FIG1"
     snap = saved[2][0].get_axes()[0]
     assert snap.get_title() == "arm.field at its strongest peak"
     np.testing.assert_array_equal(snap.get_lines()[0].get_ydata(), [0.0, 0.0, 5.0, 0.0])
@@ -412,9 +424,11 @@ def test_plot_fields_without_timeline_or_names(tmp_path, monkeypatch):
         f["x"] = 0
     assert TL.plot_fields(SimpleNamespace(path=tmp_path), tmp_path) == []
     _write_fields(tmp_path / "data.h5", trial_name="trial")
+    drawn = _fake_timeline_figure(monkeypatch)
     paths = TL.plot_fields(SimpleNamespace(path=tmp_path, names=None), tmp_path / "o")
     assert [p.name for p in paths][:2] == ["timeline_trial0.png", "timeline_trial1.png"]
-    assert saved[0][0]._suptitle.get_text() == ": elementary behaviours, trial 0"
+    assert drawn[0] == (0, None, ": elementary behaviours, trial 0")
+    assert saved[0][3] is None
 
 
 # ----------------------------------------------------------------------------- sweeps

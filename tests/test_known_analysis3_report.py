@@ -17,12 +17,15 @@ from dftseq.analysis import report as R
 from dftseq.analysis import report_experiments as RE
 from dftseq.analysis import report_figures as RF
 from dftseq.analysis import report_robust as RR
+from dftseq.analysis import robust
 from dftseq.analysis import style as S
 from dftseq.analysis.report_claims import Claim
 from dftseq.errors import UserError
 from dftseq.learn.engine import Results
 
 BLUE, VERMILLION, GREEN = "#0072B2", "#D55E00", "#009E73"
+ROBUST_BACKEND = robust.backend()
+# (the optional rliable backend imports in seconds: once, when the file is collected)
 
 
 def outcome(name: str, pc, transitions, discovery=None, margins=None, values=None,
@@ -385,7 +388,7 @@ def _robust_out():
     x = [100, 1000]
     return {"pp_tlearn_trace": outcome("pp_tlearn_trace", [[1.0, 1.0]] * 4, x,
                                        label="T(λ), shaping + trace"),
-            "pp_sarsa_trace": outcome("pp_sarsa_trace", [[0.0, 0.0]] * 4, x),
+            "pp_sarsa_trace": outcome("pp_sarsa_trace", [[1.0, 0.0]] * 4, x),
             "zzz": outcome("zzz", [[0.0, 0.0]] * 4, x)}
 
 
@@ -401,8 +404,6 @@ ROBUST_HEAD = [
 
 
 def test_robust_section_of_constant_scores(tmp_path, captured):
-    from dftseq.analysis import robust
-
     lines = RR.section(_robust_out(), tmp_path / "figures", tmp_path)
     head = [*ROBUST_HEAD]
     head[2] = head[2].format(robust.backend())
@@ -410,7 +411,7 @@ def test_robust_section_of_constant_scores(tmp_path, captured):
         *head,
         "| pick_place: T(λ) vs SARSA(λ) (`pp_tlearn_trace` vs `pp_sarsa_trace`) | "
         "1.000 [1.000, 1.000] | 0.000 [0.000, 0.000] | 1.000 [1.000, 1.000] | "
-        "0.900 [0.900, 0.900] | 0.000 [0.000, 0.000] | 1.000 [1.000, 1.000] |", "",
+        "0.900 [0.900, 0.900] | 0.900 [0.900, 0.900] | 0.500 [0.500, 0.500] |", "",
         "Performance profiles of the speed score (fraction of trials above τ, stratified "
         "bootstrap 95 % bands):", "", "![performance profiles](figures/robust_profiles.svg)",
         ""]
@@ -421,7 +422,7 @@ def test_robust_section_of_constant_scores(tmp_path, captured):
     taus = np.linspace(0.0, 1.0, 41)
     np.testing.assert_array_equal(t.get_xdata(), taus)
     np.testing.assert_array_equal(t.get_ydata(), (taus < 0.9).astype(float))
-    np.testing.assert_array_equal(s.get_ydata(), np.zeros(41))
+    np.testing.assert_array_equal(s.get_ydata(), (taus < 0.9).astype(float))
     assert (t.get_color(), s.get_color()) == (BLUE, VERMILLION)
     assert (t.get_linestyle(), s.get_linestyle()) == ("-", "-")
     assert (t.get_label(), s.get_label()) == ("T(λ), shaping + trace", "pp_sarsa_trace")
@@ -443,7 +444,6 @@ def test_robust_section_of_constant_scores(tmp_path, captured):
 
 
 def test_robust_section_without_profiled_conditions_and_outside_base(tmp_path, captured):
-    from dftseq.analysis import robust
 
     lines = RR.section({"zzz": _robust_out()["zzz"]}, tmp_path, tmp_path)
     assert lines == [*ROBUST_HEAD[:2], ROBUST_HEAD[2].format(robust.backend()),
