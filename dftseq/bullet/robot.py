@@ -157,6 +157,8 @@ class YouBot:
         pos, rot = self.link_pose(self.link["arm_link_2"])
         u = rot[:, 0].copy()
         u[2] = 0.0
+        if rot[2, 2] < 0.0:  # joint 2 past pi/2 (its limit is 1.5708): the x axis leans back,
+            u = -u  # its horizontal part points behind the platform
         norm = np.linalg.norm(u)
         if norm < 1e-6:  # link 2 upright (joint 2 at its pi/2 limit; pybullet's ~1e-8 noise
             # would pick any direction, or 0/0): the platform's direction
