@@ -304,3 +304,28 @@ def test_chart_window_and_time_ticks():
     first = 118 + (times[times >= 7.5][0] - 7.5) / 12 * 514  # the trace starts in the window
     assert _px(img, int(first) + 2, CHART_Y + 4) == pn.INTENTION
     assert _px(img, 632, CHART_Y + 4) == pn.INTENTION
+
+
+def test_without_dejavu_the_font_is_pillows_default(monkeypatch):
+    monkeypatch.setattr(pn, "_font_dirs", lambda: [Path("/nonexistent")])
+    pn.font.cache_clear()
+    try:
+        f = pn.font(17, bold=True)
+        assert not isinstance(getattr(f, "path", None), str)  # Pillow's built-in font
+        assert f.getbbox("x") is not None
+    finally:
+        pn.font.cache_clear()
+
+
+def test_bold_and_regular_are_looked_up_by_file_name(monkeypatch, tmp_path):
+    import shutil
+
+    src = Path(pn.font(11).path).parent
+    shutil.copy(src / "DejaVuSans.ttf", tmp_path / "DejaVuSans.ttf")
+    monkeypatch.setattr(pn, "_font_dirs", lambda: [tmp_path / "none", tmp_path])
+    pn.font.cache_clear()
+    try:
+        assert Path(pn.font(12).path) == tmp_path / "DejaVuSans.ttf"
+        assert not isinstance(getattr(pn.font(12, bold=True), "path", None), str)
+    finally:
+        pn.font.cache_clear()

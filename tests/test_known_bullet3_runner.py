@@ -371,3 +371,17 @@ def test_make_bullet_runner(stub):
     r = rn.make_bullet_runner(_spec(), np.array([1]), init_values=np.full((4, 4), 2.0))
     assert isinstance(r, BulletRunner) and r.trial_ids.tolist() == [1]
     assert float(r.learners[0].values[0, 0]) == 2.0
+
+
+def test_load_values_of_a_run_directory(tmp_path, monkeypatch):
+    from dftseq.record import reader
+
+    runs = {"with": np.full((1, 4, 4), 2.0), "without": None}
+    monkeypatch.setattr(reader, "read_run", lambda p: SimpleNamespace(
+        final_values=lambda: runs[p.name]))
+    got = load_values(tmp_path / "with")
+    assert isinstance(got, np.ndarray) and got.tolist() == runs["with"].tolist()
+    with pytest.raises(UserError) as e:
+        load_values(tmp_path / "without")
+    assert str(e.value).startswith(f"run {tmp_path / 'without'} has no value tables")
+    assert e.value.hint == "train with log.values: true"

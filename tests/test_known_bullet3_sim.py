@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from dftseq.bullet import sim as sim_module
 from dftseq.bullet.physics_log import record, stop_recording
 from dftseq.bullet.sim import Sim, pb
 from dftseq.data import robot_urdf
@@ -306,3 +307,34 @@ def test_rgbd_near_far_and_render_depth(sim):
     rgb, depth = sim.render((0, 0, 8.0), (0, 0, 0), (0, 1, 0), 4, 2, 60.0)  # beyond 6 m
     assert rgb.shape == (2, 4, 3) and depth.shape == (2, 4)
     np.testing.assert_allclose(depth, 6.0, atol=1e-3)
+
+
+class _FakeClient:
+    """Stands in for pybullet's client: records the connection mode and every call."""
+
+    made: list = []
+
+    def __init__(self, connection_mode):
+        self.mode = connection_mode
+        self.calls = []
+        _FakeClient.made.append(self)
+
+    def __getattr__(self, name):
+        def call(*args, **kw):
+            self.calls.append((name, args, kw))
+        return call
+
+
+def test_the_gui_window_has_its_side_panels_and_shadows_off(monkeypatch):
+    _FakeClient.made = []
+    monkeypatch.setattr(sim_module, "_BoundClient", _FakeClient)
+    s = Sim(gui=True)
+    c, = _FakeClient.made
+    assert c.mode == pb.GUI and s.client is c
+    assert c.calls[:2] == [("configureDebugVisualizer", (pb.COV_ENABLE_GUI, 0), {}),
+                           ("configureDebugVisualizer", (pb.COV_ENABLE_SHADOWS, 0), {})]
+    assert [n for n, _, _ in c.calls[2:]] == ["setPhysicsEngineParameter", "setGravity"]
+    Sim()
+    assert _FakeClient.made[1].mode == pb.DIRECT
+    assert [n for n, _, _ in _FakeClient.made[1].calls] == ["setPhysicsEngineParameter",
+                                                            "setGravity"]
