@@ -329,3 +329,110 @@ def test_bold_and_regular_are_looked_up_by_file_name(monkeypatch, tmp_path):
         assert not isinstance(getattr(pn.font(12, bold=True), "path", None), str)
     finally:
         pn.font.cache_clear()
+
+
+# ----------------------------------------------------------------------------- text
+# Each strip of the frame redrawn here from the layout's numbers: the same strings at the
+# same places in the same fonts must give the very same pixels.
+def _ref(size, fill):
+    from PIL import Image, ImageDraw
+
+    img = Image.new("RGB", size, fill)
+    return img, ImageDraw.Draw(img)
+
+
+def test_the_header_strips_say_what_each_panel_shows():
+    img = _compose(_frame())
+    ref, d = _ref((640, 18), pn.BG)
+    d.text((6, 3), "scene (fixed camera)", fill=pn.TEXT, font=pn.font(11, bold=True))
+    d.text((326, 3), "robot camera (its own RGB) + perceptual peak", fill=pn.TEXT,
+           font=pn.font(11, bold=True))
+    assert np.array_equal(img[0:18], np.asarray(ref))
+    ref, d = _ref((640, 18), pn.BG)
+    d.text((6, 3), "gripper close-up (from its left)", fill=pn.TEXT,
+           font=pn.font(11, bold=True))
+    d.text((326, 3), "perceptual field u(hue, image column)", fill=pn.TEXT,
+           font=pn.font(11, bold=True))
+    assert np.array_equal(img[258:276], np.asarray(ref))
+
+
+def test_the_chart_header_and_its_legend():
+    img = _compose(_frame())
+    ref, d = _ref((640, 18), pn.BG)
+    d.text((6, 3), "EB node outputs", fill=pn.TEXT, font=pn.font(11, bold=True))
+    x = 124
+    for colour, label in ((pn.INTENTION, "intention"), (pn.COS, "CoS (success)"),
+                          (pn.COD, "CoD (failure)")):
+        d.rectangle((x, 6, x + 10, 13), fill=colour)
+        d.text((x + 14, 3), label, fill=pn.TEXT, font=pn.font(11))
+        x += 26 + int(d.textlength(label, font=pn.font(11)))
+    assert np.array_equal(img[462:480], np.asarray(ref))
+
+
+def test_the_status_box_text():
+    img = _compose(_frame(t=65.25, active="approach_target",
+                          status=["line one", "line two", "line three", "hidden"]))
+    ref, d = _ref((320, 90), pn.BG)
+    d.rectangle((0, 0, 319, 89), fill=pn.PANEL)
+    d.text((8, 4), "t =  65.2 s", fill=pn.TEXT, font=pn.font(13, True))
+    d.text((8, 22), "active EB: approach target", fill=pn.INTENTION, font=pn.font(13, True))
+    for i, line in enumerate(("line one", "line two", "line three")):
+        d.text((8, 42 + 15 * i), line, fill=pn.DIM, font=pn.font(11))
+    assert np.array_equal(img[372:462, 320:640], np.asarray(ref))
+    img = _compose(_frame(t=5.0, active=None, status=[]))
+    ref, d = _ref((320, 90), pn.BG)
+    d.rectangle((0, 0, 319, 89), fill=pn.PANEL)
+    d.text((8, 4), "t =   5.0 s", fill=pn.TEXT, font=pn.font(13, True))
+    d.text((8, 22), "active EB: -", fill=pn.DIM, font=pn.font(13, True))
+    assert np.array_equal(img[372:462, 320:640], np.asarray(ref))
+
+
+def test_the_placeholders():
+    img = _compose(_frame())
+    ref, d = _ref((304, 186), pn.PANEL)
+    d.text((8, 6), "no close-up", fill=pn.DIM, font=pn.font(11))
+    assert np.array_equal(img[276:462, 0:304], np.asarray(ref))
+    ref, d = _ref((320, 240), (200, 10, 10))
+    d.text((8, 220), "no perceptual peak", fill=pn.TEXT, font=pn.font(12))
+    assert np.array_equal(img[18:258, 320:640], np.asarray(ref))
+
+
+def test_the_peak_label():
+    profile = np.zeros(80)
+    profile[10:14] = 1.0
+    img = _compose(_frame(profile=profile))
+    ref, d = _ref((320, 240), (200, 10, 10))
+    d.rectangle((40, 1, 55, 238), outline=pn.PEAK, width=2)
+    d.polygon(((43, 2), (57, 2), (50, 12)), fill=pn.PEAK)
+    d.text((59, 4), "peak", fill=pn.PEAK, font=pn.font(12, bold=True))
+    assert np.array_equal(img[18:258, 320:640], np.asarray(ref))
+
+
+def test_a_peak_at_the_right_edge_keeps_its_label_in_the_frame():
+    profile = np.zeros(80)
+    profile[76:] = 1.0  # box to x 639: the label at WIDTH - 40
+    img = _compose(_frame(profile=profile))
+    ref, d = _ref((320, 240), (200, 10, 10))
+    d.text((280, 4), "peak", fill=pn.PEAK, font=pn.font(12, bold=True))
+    strip = np.asarray(ref)[4:20, 280:300]
+    assert np.array_equal(img[22:38, 600:620], strip)
+
+
+def test_the_row_labels():
+    img = _compose(_frame(active="approach_target"))
+    for i, (name, active) in enumerate((("visual search", False), ("approach target", True),
+                                        ("open gripper", False))):
+        ref, d = _ref((118, 25), pn.ACTIVE_ROW if active else pn.PANEL)
+        d.text((6, 6), name, fill=pn.TEXT if active else pn.DIM, font=pn.font(11, bold=active))
+        top = 480 + 26 * i
+        assert np.array_equal(img[top:top + 25, 0:118], np.asarray(ref)), name
+
+
+def test_the_time_axis_labels():
+    img = _compose(_frame(t=5.0))
+    ref, d = _ref((640, 17), pn.BG)
+    for s in range(0, 13, 2):
+        x = 118 + (s - 0.0) / 12.0 * (632 - 118)
+        d.line((x, -1, x, 3), fill=pn.DIM)
+        d.text((x - 8, 2), f"{s} s", fill=pn.DIM, font=pn.font(10))
+    assert np.array_equal(img[557:574], np.asarray(ref))

@@ -145,6 +145,7 @@ def test_named_scene_bodies_sizes_and_target():
         assert list(s.sim.bodies) == ["floor", "red_block_pedestal", "red_block", "blue_block",
                                       "cyan_block_pedestal", "cyan_block", "bin", "box"]
         assert s.target_index == 1 and s.target == "blue_block" and s.half == 0.03
+        assert s.sim.client.getNumBodies() == 8 and s.sim.uid("floor") == 0  # no pedestal
         assert s.target_support == "floor" and s.blocks["blue_block"].size == 0.06
         assert s.containers["box"] == Container("box", "orange", 0.3, 0.2)
         np.testing.assert_allclose(s.position("blue_block"), (0.0, 1.0, 0.03), atol=1e-9)
@@ -275,6 +276,7 @@ def test_reset_of_a_floor_block_moves_no_pedestal():
         np.testing.assert_allclose(s.position("box"), (0.0, -1.0, 0.0), atol=1e-9)
         np.testing.assert_allclose(s.position("red_block_pedestal"), (1.0, 0.0, 0.05),
                                    atol=1e-9)
+        np.testing.assert_allclose(s.position("floor"), (0.0, 0.0, -0.01), atol=1e-12)
     finally:
         s.sim.close()
 

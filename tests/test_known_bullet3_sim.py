@@ -153,6 +153,8 @@ def test_open_box_is_a_floor_plate_and_four_walls(sim):
         assert col[2] == pb.GEOM_BOX
         np.testing.assert_allclose(col[3], size, atol=1e-6)
         np.testing.assert_allclose(c.getLinkState(uid, link)[4], pos, atol=1e-6)
+        np.testing.assert_allclose(c.getLinkState(uid, link)[0], pos, atol=1e-6)  # inertia
+        np.testing.assert_allclose(c.getLinkState(uid, link)[5], (0, 0, 0, 1), atol=1e-9)
         info = c.getJointInfo(uid, link)
         assert info[2] == pb.JOINT_FIXED and info[16] == -1  # every part on the base
         assert c.getDynamicsInfo(uid, link)[0] == 0.0
