@@ -436,3 +436,17 @@ def test_the_time_axis_labels():
         d.line((x, -1, x, 3), fill=pn.DIM)
         d.text((x - 8, 2), f"{s} s", fill=pn.DIM, font=pn.font(10))
     assert np.array_equal(img[557:574], np.asarray(ref))
+
+
+def test_cos_and_cod_lines_are_two_pixels_wide_and_need_visible_outputs():
+    n = 25
+    out = np.zeros((n, 3, 3))
+    out[:, 2, 2] = 0.5  # open gripper's CoD: y = top + 21 - 8.5
+    out[:, 1, 1] = 0.0205  # just above VISIBLE
+    out[:, 0, 1] = 0.0195  # just below
+    img = _compose(_frame(), n=n, outputs=out)
+    col = img[:, 300]
+    cod = np.all(col == np.array(pn.COD, dtype=np.uint8), axis=1)
+    assert cod.sum() == 2 and set(np.flatnonzero(cod)) <= set(range(532 + 11, 532 + 15))
+    cos = np.all(img[:, 200:400] == np.array(pn.COS, dtype=np.uint8), axis=2)
+    assert cos[506:532].any() and not cos[480:506].any()
