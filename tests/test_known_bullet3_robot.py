@@ -391,3 +391,15 @@ def test_camera_image_and_depth_carry_the_sensor_noise(home):
     home.noise = SensorNoise()
     assert np.array_equal(home.metric_depth(noisy), noisy.metric_depth())
     home.noise_rng = np.random.default_rng(0)
+
+
+def test_the_bumper_ignores_the_robot_touching_itself():
+    sim = Sim()
+    try:
+        b = YouBot(sim, np.random.default_rng(0))
+        b.reset((0.0, 0.0, 0.0), np.array([0.0, 0.0, 2.5, 1.78]))  # the wrist folded down
+        sim.step(1)
+        assert sim.contact_normal_sum(b.uid, None, -99, skip_links=b.fingers) > 100.0
+        assert b.bumper() == 0.0
+    finally:
+        sim.close()
