@@ -176,6 +176,11 @@ def test_the_robot_noise_streams_are_the_worlds_keys_7_and_8():
         np.testing.assert_array_equal(w.scene.layout.robot, (0.0, 0.0, 0.0))
         np.testing.assert_allclose(w.bot.pose(), (0.0, 0.0, 0.0), atol=1e-5)
         assert w.ticks == 0 and w.binding is w.bindings[0]
+        assert w.observers == [] and w.estimates == {} and w.gate == 0.0
+        assert w.arch.behaviours == tuple(SEQ) and w.arch.kinds == tuple(SEQ)
+        assert w.arch.cfg is w.cfg.perception
+        assert w.arch.sim.fields["percept"].u.shape == (24, 80)
+        assert w.profile.shape == (80,) and w.rgb.shape == (60, 80, 3)
     finally:
         w.close()
 
@@ -199,6 +204,17 @@ def test_blocks_have_a_friction_anchor():
     finally:
         sim_module.Sim.friction_anchor = orig
     assert calls == [(u, [-1]) for u in uids]
+
+
+def test_physics_rate_and_solver_come_from_the_section():
+    _, ws, ns = trial_seeds(0, 0)
+    w = BulletWorld(_spec(bullet={"physics_hz": 120, "substeps": 4,
+                                  "solver_iterations": 60}), ws, ns)
+    try:
+        assert (w.sim.hz, w.sim.solver_iterations) == (120, 60)
+        assert w.tick_dt == 4 / 120
+    finally:
+        w.close()
 
 
 def test_the_configured_odometry_noise_reaches_the_robot():
