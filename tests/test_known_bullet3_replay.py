@@ -562,3 +562,11 @@ def test_real_time_sleeps_off_the_lead_and_resyncs_after_a_lag(monkeypatch):
     clock["t"] = 10.6  # exactly on time: no sleep either
     pace(None)
     assert len(slept) == 1 and pace.next == 10.6
+
+
+def test_run_greedy_chooses_among_the_behaviours_only(quiet_ticks):
+    values = np.zeros((4, 4))  # T(lambda)'s tables have a column past the behaviours
+    values[3] = (0.0, 1.0, 0.0, 9.0)
+    world = _GreedyWorld([Attempt(1, True, False, 1, deposited=True)])
+    rec = rp.run_greedy(world, values, _GreedyTask(terminal_at=1))
+    assert world.log[0] == ("attempt", 1) and rec.timeline[0][3] == 1
