@@ -120,6 +120,7 @@ def test_the_fingers_are_geared_against_each_other(bot):
     assert info[0] == bot.uid and info[1] == 9 and info[2] == bot.uid and info[3] == 10
     assert info[4] == pb.JOINT_GEAR
     np.testing.assert_allclose(info[5], (0, 1, 0))
+    assert info[6] == (0.0, 0.0, 0.0) and info[7] == (0.0, 0.0, 0.0)  # pivots
     assert info[10] == 50 and info[11] == -1 and info[14] == pytest.approx(0.1)
 
 
