@@ -217,14 +217,16 @@ def test_q_learning_exploration_draws_and_decay():
     env = ScriptedEnv(0, [(0, 0.0, False, False)] * 6)
     q.train(env, 6, 100, lambda: True)
     rng = np.random.default_rng(11)
-    expected = []
+    expected, explored = [], 0
     eps = 1.0
-    for _ in range(6):
-        u = rng.random()
-        expected.append(int(rng.integers(2)) if u < eps else None)
+    for _ in range(6):  # rewards 0: the table stays 0, so a greedy step is a tie of both
+        if rng.random() < eps:
+            expected.append(int(rng.integers(2)))
+            explored += 1
+        else:
+            expected.append(int(rng.choice(np.array([0, 1]))))
         eps *= 0.5
-    chosen = [a for a, e in zip(env.actions, expected, strict=True) if e is not None]
-    assert chosen == [e for e in expected if e is not None] and len(chosen) >= 1
+    assert env.actions == expected and 1 <= explored < 6
     assert q.eps == pytest.approx(0.5 ** 6)
 
 
@@ -318,6 +320,7 @@ def test_kaplan_meier_figure(tmp_path, captured):
     assert tuple(fig.get_size_inches()) == pytest.approx((2.9 * 2 + 1.6, 2.6))
     a, b = fig.axes
     assert (a.get_title(), b.get_title()) == ("a", "b")
+    assert a.get_shared_y_axes().joined(a, b)
     for ax in (a, b):
         assert ax.get_xscale() == "log" and ax.get_xlabel() == "transitions (log scale)"
         assert ax.get_ylim() == pytest.approx((-0.02, 1.02))

@@ -283,6 +283,8 @@ def test_figure(tmp_path, captured):
     assert fig._suptitle.get_fontsize() == 10
     rate_on, med_on, rate_off, med_off = fig.axes[:4]
     assert len(fig.axes) == 4 + 4  # every panel has a finite value: a colour bar each
+    assert [cb._colorbar_info["shrink"] for cb in fig.axes[4:]] == [0.85] * 4
+    assert [cb._colorbar_info["parents"] for cb in fig.axes[4:]] == [[a] for a in fig.axes[:4]]
     assert rate_on.get_title() == "shaping: fraction learned in 5,000"
     assert med_on.get_title() == "shaping: log10 median transitions to a correct policy"
     assert rate_off.get_title() == "no shaping: fraction learned in 5,000"
@@ -302,7 +304,7 @@ def test_figure(tmp_path, captured):
                                                  ("0.60", "black"), ("1.00", "black")]
     (im,) = rate_on.get_images()
     np.testing.assert_array_equal(im.get_array(), [[1.0, 1.0], [0.5, 0.0]])
-    assert im.get_clim() == (0, 1) and im.origin == "lower"
+    assert im.get_clim() == (0, 1) and im.origin == "lower" and rate_on.get_aspect() == "auto"
     assert im.get_cmap().name.startswith("viridis")
     assert to_rgba(im.get_cmap().get_bad()) == to_rgba("lightgrey")
     (im,) = med_on.get_images()

@@ -390,7 +390,7 @@ def test_figure(tmp_path, captured):
     assert len(b_med.containers) == 0  # no finite median
     (legend,) = fig.legends
     assert [x.get_text() for x in legend.get_texts()] == list(rate)
-    assert legend._ncols == 3
+    assert legend._ncols == 3 and legend.get_texts()[0].get_fontsize() == 7
     assert not a_rate.spines["top"].get_visible()
 
 
@@ -416,6 +416,14 @@ def test_mechanism_figure(tmp_path, captured):
               "n = 20, B = 20 (3 of 4 unlearned)"]
     (legend,) = fig.legends
     assert [x.get_text() for x in legend.get_texts()] == labels and legend._ncols == 3
+    assert legend.get_texts()[0].get_fontsize() == 7
+    from matplotlib.figure import Figure
+
+    ref = Figure().subplots()  # the same histograms drawn directly
+    ref.hist(np.array([2, 3, 5]) / 10, bins=np.linspace(0, 1, 21), histtype="step")
+    ref.hist(np.log10(np.array([0.5, 0.25, 0.125])), bins=20, histtype="step")
+    np.testing.assert_allclose(a_pos.patches[0].get_xy(), ref.patches[0].get_xy())
+    np.testing.assert_allclose(a_eps.patches[0].get_xy(), ref.patches[1].get_xy())
     hists = a_pos.patches
     assert [p.get_label() for p in hists] == labels
     ns = [10, 14, 20]  # colour by the index of n among every n (with or without unlearned)
