@@ -308,6 +308,7 @@ def _figure_trials():
           _trial(5000, 20_000, learner="T(λ), 20k", task="a")]
     t += [_trial(50, learner="Other", task="a")]  # not among the learners: not drawn
     t += [_trial(-1, 2000, learner=lr, task="b") for lr in ("T(λ)", "DQN")]
+    t += [_trial(-1, 20_000, learner="T(λ), 20k", task="b")]  # not of the common budget
     return t
 
 

@@ -108,6 +108,7 @@ def test_cache_key_get_and_reload(tmp_path):
     again = bs.Cache(path)
     assert again.rows == {"k1": t1, "k2": t2}
     assert again.get("k2", lambda: pytest.fail("recomputed")) == t2
+    assert bs.Cache(tmp_path / "d").rows == {}  # a directory is no cache file
 
 
 @pytest.fixture

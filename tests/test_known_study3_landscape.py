@@ -117,7 +117,15 @@ def test_best_breaks_exact_ties_by_row_then_column_without_a_paper_point():
     assert L.best(q) == ("0.3", "0.7")
     q["rate"][1, 0] = 0.6
     assert L.best(q) == ("0.4", "0.6")
-    q["xs"] = ["0.05", "0.4"]  # α on the paper's value, γ not: no point
+    q["xs"], q["ys"] = ["0.3", "0.05"], ["0.6", "0.5"]  # the paper's point: (1, 1)
+    q["rate"][:] = 0.5
+    q["median"][:] = 100.0
+    assert L.paper_point(q) == (1, 1) and L.best(q) == ("0.05", "0.5")  # an exact tie
+    q["median"][1, 1] = 100.5
+    assert L.best(q) == ("0.3", "0.6")
+    q["xs"], q["ys"] = ["0.05", "0.4"], ["0.6", "0.7"]  # α on the paper's value, γ not
+    assert L.paper_point(q) is None
+    q["ys"] = ["0.6", "0.7"]
     assert L.paper_point(q) is None
     q["ys"] = ["0.6", "0.5"]
     assert L.paper_point(q) == (0, 1)
