@@ -175,7 +175,7 @@ def test_target_text():
                    "[91, 100] learned, KM median 108,771 [107,261, 110,753]; B = 25: 100 % [96, "
                    "100] learned, KM median > budget. Target (≥ 95 % of the trials within the "
                    "budget): met.")
-    missed = R._target([_remedy_row(20, 0.949)])
+    missed = R._target([_remedy_row(20, 1.0), _remedy_row(25, 0.949)])  # every B must
     assert missed.endswith("Target (≥ 95 % of the trials within the budget): not met.")
     other = dict(_remedy_row(20, 1.0), kind="sarsa")
     assert R._target([other, _remedy_row(20, 1.0, n=14)]) == \
