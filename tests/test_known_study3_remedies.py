@@ -457,6 +457,7 @@ def test_mechanism_figure(tmp_path, captured):
     assert to_rgba(diag.get_color()) == to_rgba("black") and diag.get_linewidth() == 0.5
     lo, hi = diag.get_xdata()
     assert lo < 0.1 and hi >= 2.0  # from the left edge to past every point
+    assert not any(ax.spines["right"].get_visible() for ax in fig.axes)  # styled
 
 
 def test_mechanism_figure_markers_follow_B(tmp_path, captured):

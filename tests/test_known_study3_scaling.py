@@ -482,3 +482,4 @@ def test_profile_figure(tmp_path, captured, monkeypatch):
                                                                   "T(λ), no shaping"]
     assert [t.get_text() for t in b.get_legend().get_texts()] == ["SARSA(λ), shaping"]
     assert to_rgba(b.get_lines()[0].get_color()) == to_rgba(learner_colour("sarsa"))
+    assert not any(ax.spines["top"].get_visible() for ax in (a, b))  # styled
