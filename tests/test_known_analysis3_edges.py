@@ -6,11 +6,11 @@ wall times that must be elapsed times, JSON layout, and the remaining artist det
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 from matplotlib.colors import to_hex
+from test_known_analysis3_plots import capture
 
 from dftseq.analysis import figures as F
 from dftseq.analysis import report as R
@@ -41,17 +41,6 @@ def outcome(name, pc, x, margins=None, total=None, names=None, wall=1.0) -> RE.O
     cond = RE.Condition(name, "pick_place.yaml", (), t, int(x[-1]) if total is None else total,
                         int(x[0]))
     return RE.Outcome(cond, res, names or {}, wall)
-
-
-def capture(monkeypatch, module):
-    saved: list[tuple] = []
-
-    def fake_save(fig, out_dir, stem, output=None):
-        saved.append((fig, Path(out_dir), stem, output))
-        return [Path(out_dir) / f"{stem}.png"]
-
-    monkeypatch.setattr(module, "save", fake_save)
-    return saved
 
 
 @pytest.fixture

@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import json
 from contextlib import contextmanager
-from pathlib import Path
 
 import numpy as np
 import pytest
 from matplotlib.colors import to_hex
 from matplotlib.ticker import NullLocator
 from scipy import stats as sst
+from test_known_analysis3_plots import capture
 
 from dftseq.analysis import figures as F
 from dftseq.analysis import report_claims as RC
@@ -47,17 +47,6 @@ def outcome(name, pc, x, discovery=None, margins=None, overrides=(), label="", t
     cond = RE.Condition(name, "pick_place.yaml", tuple(overrides), t,
                         int(x[-1]) if total is None else total, int(x[0]), label)
     return RE.Outcome(cond, res, {}, wall)
-
-
-def capture(monkeypatch, module):
-    saved: list[tuple] = []
-
-    def fake_save(fig, out_dir, stem, output=None):
-        saved.append((fig, Path(out_dir), stem, output))
-        return [Path(out_dir) / f"{stem}.png"]
-
-    monkeypatch.setattr(module, "save", fake_save)
-    return saved
 
 
 # ----------------------------------------------------------------------------- neural loop
