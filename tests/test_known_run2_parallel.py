@@ -391,13 +391,16 @@ def test_rows_and_split_state_by_hand():
 def test_join_field_logs_by_hand():
     a = FieldLog(time=np.array([0, 1, 0]), trial=np.array([1, 1, 0]),
                  nodes={"u": np.array([10.0, 11.0, 0.0])},
+                 fields={"f": np.array([[10.0, 10.5], [11.0, 11.5], [0.0, 0.5]])},
                  timeline={"trial": np.array([1, 0]), "transition": np.array([2, 5])},
                  behaviours=("b",), states=("s",), decimation=2)
     b = FieldLog(time=np.array([1]), trial=np.array([0]), nodes={"u": np.array([1.0])},
+                 fields={"f": np.array([[1.0, 1.5]])},
                  timeline={"trial": np.array([0]), "transition": np.array([1])})
     out = parallel.join_field_logs([a, b])
     assert out.time.tolist() == [0, 1, 0, 1] and out.trial.tolist() == [0, 0, 1, 1]
     assert out.nodes["u"].tolist() == [0.0, 1.0, 10.0, 11.0]
+    assert out.fields["f"].tolist() == [[0.0, 0.5], [1.0, 1.5], [10.0, 10.5], [11.0, 11.5]]
     assert out.timeline["trial"].tolist() == [0, 0, 1]
     assert out.timeline["transition"].tolist() == [1, 5, 2]
     assert (out.behaviours, out.states, out.decimation) == (("b",), ("s",), 2)
@@ -407,6 +410,7 @@ def test_join_field_logs_by_hand():
     assert parallel.join_field_logs([empty]).timeline["trial"].tolist() == []
     none = FieldLog(time=np.array([0]), trial=np.array([0]), nodes={})
     assert parallel.join_field_logs([none]).timeline == {}
+    assert parallel.join_field_logs([none]).fields == {}
 
 
 def test_block_runners_remember_what_they_made():

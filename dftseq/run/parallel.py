@@ -274,10 +274,11 @@ def join_field_logs(logs: list[Any]) -> Any:
     trial = np.concatenate([lg.trial for lg in logs])
     order = np.lexsort((time_, trial))
     nodes = {k: np.concatenate([lg.nodes[k] for lg in logs])[order] for k in first.nodes}
+    fields = {k: np.concatenate([lg.fields[k] for lg in logs])[order] for k in first.fields}
     tl = {k: np.concatenate([lg.timeline[k] for lg in logs]) for k in first.timeline}
     tl_order = (np.lexsort((tl["transition"], tl["trial"])) if tl and len(tl["trial"])
                 else slice(None))
-    return FieldLog(time=time_[order], trial=trial[order], nodes=nodes,
+    return FieldLog(time=time_[order], trial=trial[order], nodes=nodes, fields=fields,
                     timeline={k: v[tl_order] for k, v in tl.items()},
                     behaviours=first.behaviours, states=first.states,
                     decimation=first.decimation)
