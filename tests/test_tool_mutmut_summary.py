@@ -40,3 +40,36 @@ def test_summary_per_package(tmp_path):
     assert row == ("| `dftseq.pkg` | 2 of 4 | 210 | 75.0 % | b 60.0 % "
                    "| b (partly run), c, static |")
     assert "| `dftseq.pkg.a` | 110 | 10 | 90.0 % | new.txt | 2026-12-21 10:00 | bbb |" in out
+
+
+def test_a_module_changed_since_its_report_is_not_complete(tmp_path):
+    (tmp_path / "pyproject.toml").write_text("[tool.mutmut]\n")
+    pkg = tmp_path / "dftseq" / "pkg"
+    pkg.mkdir(parents=True)
+    for name in ("a", "b"):
+        (pkg / f"{name}.py").write_text("def f(x):\n    return x + 1\n")
+
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-C", str(tmp_path), "-c", "user.name=t", "-c",
+                               "user.email=t@t", *args], capture_output=True, text=True,
+                              check=True).stdout.strip()
+
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-qm", "x")
+    commit = git("rev-parse", "HEAD")
+    docs = tmp_path / "docs" / "mutation"
+    docs.mkdir(parents=True)
+    (docs / "r.txt").write_text(f"mutmut 3.10.0 report, 2026-12-21 10:00 UTC, commit {commit}\n"
+                                + line("dftseq.pkg.a", 10, 0, 0, 90.0) + "\n"
+                                + line("dftseq.pkg.b", 10, 0, 0, 90.0) + "\n")
+
+    def row() -> str:
+        out = subprocess.run([sys.executable, str(TOOL), "--root", str(tmp_path)],
+                             capture_output=True, text=True, check=True).stdout.splitlines()
+        return next(r for r in out if r.startswith("| `dftseq.pkg`"))
+
+    assert row() == "| `dftseq.pkg` | **complete**: 2 of 2 | 20 | 90.0 % | a 90.0 % | - |"
+    (pkg / "b.py").write_text("def f(x):\n    return x - 1\n")
+    assert row() == ("| `dftseq.pkg` | 2 of 2 | 20 | 90.0 % | a 90.0 % "
+                     "| b (changed since its report) |")

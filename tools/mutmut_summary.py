@@ -7,7 +7,9 @@ Markdown table: per package the modules mutmut may mutate (not in ``do_not_mutat
 ``pyproject.toml``, and with an undecorated function: mutmut mutates only those), how many
 were scored, their mutants, the score over the scored modules, the lowest module score,
 and the modules never scored. A package's score counts
-only when every one of its modules was scored.
+only when every one of its modules was scored, from the source it has now: in a git
+checkout, a module whose file differs from the one at its report's commit is listed as
+"changed since its report" and the package is not complete.
 
     python tools/mutmut_summary.py > docs/mutation/summary.md
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import ast
 import re
+import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -110,16 +113,50 @@ def mutable_modules(root: Path) -> list[str]:
     return mods
 
 
-def table(modules: list[str], scores: dict[str, Score]) -> str:
+def _git(root: Path, *args: str) -> subprocess.CompletedProcess[bytes]:
+    return subprocess.run(["git", "-C", str(root), *args], capture_output=True, check=False)
+
+
+def changed_modules(root: Path, scores: dict[str, Score]) -> set[str]:
+    """Modules whose file differs from the one at their report's commit (by the name of that
+    day, ``MOVED``); none outside a git checkout."""
+    if _git(root, "rev-parse", "--git-dir").returncode != 0:
+        return set()
+    changed = set()
+    for mod, s in scores.items():
+        path = mod.replace(".", "/")
+        now = root / f"{path}.py"
+        now = now if now.is_file() else root / path / "__init__.py"
+        olds = [path] + [path.replace(new.replace(".", "/"), old.replace(".", "/"), 1)
+                         for old, new in MOVED.items() if path.startswith(new.replace(".", "/"))]
+        before = None
+        for old in olds:
+            for rel in (f"{old}.py", f"{old}/__init__.py"):
+                got = _git(root, "show", f"{s.commit}:{rel}")
+                if got.returncode == 0:
+                    before = got.stdout
+                    break
+            if before is not None:
+                break
+        if before is None or not now.is_file() or now.read_bytes() != before:
+            changed.add(mod)
+    return changed
+
+
+def table(modules: list[str], scores: dict[str, Score], changed: set[str] = frozenset()
+          ) -> str:
     rows = ["| package | modules in a report | mutants scored | score (scored modules) "
-            "| lowest module | never scored (or partly) |", "|---|---|---|---|---|---|"]
+            "| lowest module | never scored, partly run or changed since |",
+            "|---|---|---|---|---|---|"]
     by_pkg: dict[str, list[str]] = {}
     for mod in modules:
         by_pkg.setdefault(package_of(mod), []).append(mod)
     for pkg, mods in sorted(by_pkg.items()):
         got = [scores[m] for m in mods if m in scores]  # partly run: not checked = not caught
-        missing = [m.rsplit(".", 1)[-1] + ("" if m not in scores else " (partly run)")
-                   for m in mods if m not in scores or not scores[m].complete]
+        missing = [m.rsplit(".", 1)[-1] + ("" if m not in scores else " (partly run)"
+                                           if not scores[m].complete
+                                           else " (changed since its report)")
+                   for m in mods if m not in scores or not scores[m].complete or m in changed]
         n = sum(s.mutants - s.equivalent for s in got)
         caught = sum(s.caught for s in got)
         score = f"{100 * caught / n:.1f} %" if n else "-"
@@ -143,7 +180,7 @@ def main() -> None:
           "(mutants − equivalent) over the modules scored; a module never scored is not in "
           "the score, so a package's score holds for the whole package only where it says "
           "complete.\n")
-    print(table(mutable_modules(args.root), scores))
+    print(table(mutable_modules(args.root), scores, changed_modules(args.root, scores)))
     print("\n| module | mutants | equivalent | score | report | date (UTC) | commit |")
     print("|---|---|---|---|---|---|---|")
     for mod, s in sorted(scores.items()):
