@@ -117,9 +117,18 @@ def _git(root: Path, *args: str) -> subprocess.CompletedProcess[bytes]:
     return subprocess.run(["git", "-C", str(root), *args], capture_output=True, check=False)
 
 
+def _source_at(root: Path, commit: str, path: str) -> bytes | None:
+    """The module ``path`` (``dftseq/pkg/mod``, a file or a package) at ``commit``."""
+    for rel in (f"{path}.py", f"{path}/__init__.py"):
+        got = _git(root, "show", f"{commit}:{rel}")
+        if got.returncode == 0:
+            return got.stdout
+    return None
+
+
 def changed_modules(root: Path, scores: dict[str, Score]) -> set[str]:
-    """Modules whose file differs from the one at their report's commit (by the name of that
-    day, ``MOVED``); none outside a git checkout."""
+    """Modules whose file differs from the one at their report's commit (under the name of
+    that day, ``MOVED``); none outside a git checkout."""
     if _git(root, "rev-parse", "--git-dir").returncode != 0:
         return set()
     changed = set()
@@ -127,20 +136,20 @@ def changed_modules(root: Path, scores: dict[str, Score]) -> set[str]:
         path = mod.replace(".", "/")
         now = root / f"{path}.py"
         now = now if now.is_file() else root / path / "__init__.py"
-        olds = [path] + [path.replace(new.replace(".", "/"), old.replace(".", "/"), 1)
-                         for old, new in MOVED.items() if path.startswith(new.replace(".", "/"))]
-        before = None
-        for old in olds:
-            for rel in (f"{old}.py", f"{old}/__init__.py"):
-                got = _git(root, "show", f"{s.commit}:{rel}")
-                if got.returncode == 0:
-                    before = got.stdout
-                    break
-            if before is not None:
-                break
+        names = [path] + [path.replace(new.replace(".", "/"), old.replace(".", "/"), 1)
+                          for old, new in MOVED.items() if path.startswith(new.replace(".", "/"))]
+        before = next((b for n in names if (b := _source_at(root, s.commit, n)) is not None),
+                      None)
         if before is None or not now.is_file() or now.read_bytes() != before:
             changed.add(mod)
     return changed
+
+
+def _why(mod: str, scores: dict[str, Score], changed: set[str]) -> str:
+    """Why ``mod`` keeps its package from complete ("" if it was never scored)."""
+    if mod not in scores:
+        return ""
+    return " (partly run)" if not scores[mod].complete else " (changed since its report)"
 
 
 def table(modules: list[str], scores: dict[str, Score], changed: set[str] = frozenset()
@@ -153,10 +162,8 @@ def table(modules: list[str], scores: dict[str, Score], changed: set[str] = froz
         by_pkg.setdefault(package_of(mod), []).append(mod)
     for pkg, mods in sorted(by_pkg.items()):
         got = [scores[m] for m in mods if m in scores]  # partly run: not checked = not caught
-        missing = [m.rsplit(".", 1)[-1] + ("" if m not in scores else " (partly run)"
-                                           if not scores[m].complete
-                                           else " (changed since its report)")
-                   for m in mods if m not in scores or not scores[m].complete or m in changed]
+        missing = [m.rsplit(".", 1)[-1] + _why(m, scores, changed) for m in mods
+                   if m not in scores or not scores[m].complete or m in changed]
         n = sum(s.mutants - s.equivalent for s in got)
         caught = sum(s.caught for s in got)
         score = f"{100 * caught / n:.1f} %" if n else "-"
