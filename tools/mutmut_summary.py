@@ -145,8 +145,8 @@ def changed_modules(root: Path, scores: dict[str, Score]) -> set[str]:
     return changed
 
 
-def _why(mod: str, scores: dict[str, Score], changed: set[str]) -> str:
-    """Why ``mod`` keeps its package from complete ("" if it was never scored)."""
+def _why(mod: str, scores: dict[str, Score]) -> str:
+    """Why ``mod`` (never scored, partly run or changed) keeps its package from complete."""
     if mod not in scores:
         return ""
     return " (partly run)" if not scores[mod].complete else " (changed since its report)"
@@ -162,7 +162,7 @@ def table(modules: list[str], scores: dict[str, Score], changed: set[str] = froz
         by_pkg.setdefault(package_of(mod), []).append(mod)
     for pkg, mods in sorted(by_pkg.items()):
         got = [scores[m] for m in mods if m in scores]  # partly run: not checked = not caught
-        missing = [m.rsplit(".", 1)[-1] + _why(m, scores, changed) for m in mods
+        missing = [m.rsplit(".", 1)[-1] + _why(m, scores) for m in mods
                    if m not in scores or not scores[m].complete or m in changed]
         n = sum(s.mutants - s.equivalent for s in got)
         caught = sum(s.caught for s in got)
