@@ -137,3 +137,38 @@ preconditions:
         (("preconditions", "reach_red_block", 1), need + "it cannot need 'reach_red_block'",
          hint),
         (("preconditions", "reach_red_block", 2), need + "it cannot need 'failure'", hint)]
+
+
+ONE_BOX = """bullet:
+  scene:
+    blocks:
+      red_block: {colour: red, position: [1.0, 0.2]}
+    containers:
+      bin: {colour: green, position: [0.0, -0.9]}
+"""
+BEHAVIOURS = """behaviours:
+  - visual_search: {target: red_block}
+sequence: [visual_search_red_block]
+"""
+GOAL_HINT = "add bullet.deliver: [{block: ..., into: ...}, ...]"
+
+
+def test_two_containers_without_a_goal_ask_which_block_goes_where():
+    s = spec(BEHAVIOURS, scene=TWO_BLOCKS + "  target_colour: red\n")
+    assert list(S._deliveries(s)) == [
+        (("bullet", "scene", "containers"), "the scene has 2 containers, so the goal must say "
+         "which block goes where", GOAL_HINT)]
+    assert list(S._deliveries(spec(BEHAVIOURS, scene=TWO_BLOCKS + "  target_colour: red\n",
+                                   world="abstract"))) == []
+
+
+def test_no_block_of_the_target_colour_without_a_goal_leaves_the_goal_undefined():
+    s = spec(BEHAVIOURS, scene=ONE_BOX + "  target_colour: blue\n")
+    assert list(S._deliveries(s)) == [
+        (("bullet", "target_colour"), "no block has target_colour 'blue', so the goal is "
+         "undefined", GOAL_HINT)]
+    assert list(S._deliveries(spec(BEHAVIOURS, scene=ONE_BOX + "  target_colour: blue\n",
+                                   world="abstract"))) == []
+    goal = ONE_BOX + "  target_colour: blue\n  deliver: [{block: red_block, into: bin}]\n"
+    assert list(S._deliveries(spec(BEHAVIOURS, scene=goal))) == []
+    assert list(S._deliveries(spec(BEHAVIOURS, scene=ONE_BOX + "  target_colour: red\n"))) == []
