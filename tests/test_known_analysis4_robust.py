@@ -13,15 +13,16 @@ from test_known_analysis3_report import outcome
 
 from dftseq.analysis import report_robust as RR
 from dftseq.analysis import robust
+from dftseq.analysis.report_experiments import Outcome
 from dftseq.analysis.style import learner_colour
 
 TAUS = np.linspace(0.0, 1.0, 41)
 X = [0, 100, 200, 400]
 
 
-def _varied(name: str, seed: int) -> object:
+def _varied(name: str, seed: int) -> Outcome:
     """Twelve trials: first fully correct at a checkpoint drawn per trial (0 = the first,
-    4 = never), final correctness drawn in [0.5, 1] where not yet correct."""
+    4 = never), correctness drawn in [0.5, 0.99) before it."""
     rng = np.random.default_rng(seed)
     solved = rng.integers(0, 5, size=12)
     pc = rng.uniform(0.5, 0.99, size=(12, len(X)))
